@@ -1,0 +1,32 @@
+cmake_minimum_required(VERSION 3.20)
+project(umbra VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(UMBRA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(UMBRA_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(UMBRA_BUILD_TESTS "Build the tests" ON)
+option(UMBRA_BUILD_BENCH "Build the benchmarks" ON)
+set(UMBRA_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
+    "The shared folder with real scenarios (tests skip what it lacks)")
+
+include(cmake/UmbraDependencies.cmake)
+include(cmake/UmbraWarnings.cmake)
+
+add_subdirectory(kernels)
+add_subdirectory(engine)
+add_subdirectory(samples)
+if(UMBRA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(UMBRA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

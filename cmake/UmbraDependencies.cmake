@@ -1,0 +1,23 @@
+# Every dependency comes from a Debian package (cmake/debian-packages.txt).
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(octomap REQUIRED)
+find_package(TBB REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nanoflann REQUIRED)
+find_package(pugixml REQUIRED)
+find_package(GEOS REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+if(UMBRA_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(UMBRA_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()
+
+# octomap's package exports plain targets without include directories on some
+# versions; wrap it in one target that carries them.
+add_library(umbra_octomap INTERFACE)
+target_include_directories(umbra_octomap SYSTEM INTERFACE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(umbra_octomap INTERFACE ${OCTOMAP_LIBRARIES})

@@ -1,0 +1,16 @@
+# engine/: the domain (scenario, road network, lane frames, grids, tracking)
+add_library(umbra_engine
+  src/commonroad_reader.cpp
+  src/scenario.cpp
+  src/geometry.cpp
+  src/curvilinear_frame.cpp
+  src/road_network.cpp
+  src/route.cpp
+)
+add_library(umbra::engine ALIAS umbra_engine)
+target_include_directories(umbra_engine PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(umbra_engine
+  PUBLIC Eigen3::Eigen umbra_kernels
+  PRIVATE umbra_options pugixml::pugixml nanoflann::nanoflann TBB::tbb yaml-cpp umbra_octomap)

@@ -1,0 +1,93 @@
+// The road network: lanelets as a graph (successors, predecessors, same- and
+// opposite-direction neighbours) with one curvilinear frame per lanelet, and
+// spatial queries (which lanelets hold a point, which is nearest).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "umbra/curvilinear_frame.hpp"
+#include "umbra/scenario.hpp"
+
+namespace umbra {
+
+struct Box2 {
+  Vec2 lo{0, 0}, hi{0, 0};
+  bool contains(const Vec2& p) const {
+    return p.x() >= lo.x() && p.x() <= hi.x() && p.y() >= lo.y() && p.y() <= hi.y();
+  }
+};
+
+// One lanelet of the network. Indices (not ids) link lanes; -1 means none.
+struct Lane {
+  Id id = 0;
+  int index = 0;
+  std::vector<LaneletType> types;
+  bool walkable = false;            // sidewalk or crosswalk: both directions
+  std::optional<double> speed_limit_mps;
+  CurvilinearFrame frame;           // along the centre line, d > 0 to the left
+  std::vector<Vec2> polygon;        // left bound, then right bound reversed
+  Box2 box;
+  std::vector<int> successors, predecessors;
+  int left = -1, right = -1;        // adjacent lanes
+  bool left_same_direction = true, right_same_direction = true;
+  // Left width (d of the left bound, > 0) and right width (-d of the right
+  // bound, > 0) sampled at `width_s`; use left_width()/right_width().
+  std::vector<double> width_s, width_left, width_right;
+
+  double length() const { return frame.length(); }
+  double left_width(double s) const;
+  double right_width(double s) const;
+  bool contains(const Vec2& p) const;  // point in the lanelet polygon
+  bool has_type(LaneletType t) const;
+};
+
+class RoadNetwork {
+ public:
+  // Throws InputError (scenario file and the lanelet's line) for lanelets whose
+  // geometry cannot form a frame (zero length, zero width everywhere).
+  explicit RoadNetwork(const Scenario& scenario);
+  ~RoadNetwork();
+  RoadNetwork(RoadNetwork&&) noexcept;
+  RoadNetwork& operator=(RoadNetwork&&) noexcept;
+
+  std::size_t size() const { return lanes_.size(); }
+  const Lane& lane(int index) const { return lanes_[static_cast<std::size_t>(index)]; }
+  const std::vector<Lane>& lanes() const { return lanes_; }
+  std::optional<int> index_of(Id id) const;
+  Box2 bounds() const { return bounds_; }
+
+  // Lanes whose polygon holds p, in index order. O(log n + k) via the index.
+  std::vector<int> lanes_at(const Vec2& p) const;
+  // The lane whose centre line passes nearest to p (within max_distance_m).
+  std::optional<int> nearest_lane(const Vec2& p, double max_distance_m = 1e9) const;
+
+ private:
+  struct Index;
+  std::vector<Lane> lanes_;
+  Box2 bounds_;
+  std::unique_ptr<Index> index_;
+};
+
+// A route for a planning problem: the lanelet sequence and the reference path
+// Γ as one smooth frame.
+struct Route {
+  std::vector<int> lanes;       // lane indices, start to goal
+  CurvilinearFrame reference;   // smooth, along the route's centre lines
+  bool reaches_goal = false;    // false when the goal has no position
+};
+
+// Throws InputError when the initial state lies on no lanelet or no route
+// reaches the goal.
+Route plan_route(const RoadNetwork& net, const PlanningProblem& problem,
+                 const std::string& file = "");
+
+// Straightest successor chain from a lane, up to max_length_m.
+std::vector<int> straightest_chain(const RoadNetwork& net, int start, double max_length_m);
+// One smooth frame through a lane sequence (successors or same-direction
+// neighbours), starting at s_start on the first lane.
+CurvilinearFrame reference_path(const RoadNetwork& net, const std::vector<int>& lanes);
+
+}  // namespace umbra

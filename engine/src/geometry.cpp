@@ -1,0 +1,48 @@
+#include "umbra/geometry.hpp"
+
+#include <cmath>
+
+namespace umbra {
+
+bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p) {
+  bool in = false;
+  const std::size_t n = poly.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec2& a = poly[i];
+    const Vec2& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y())) {
+      const double x = (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x();
+      if (p.x() < x) in = !in;
+    }
+  }
+  return in;
+}
+
+double signed_area(const std::vector<Vec2>& poly) {
+  double a = 0;
+  const std::size_t n = poly.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++)
+    a += poly[j].x() * poly[i].y() - poly[i].x() * poly[j].y();
+  return 0.5 * a;
+}
+
+std::vector<Vec2> primitive_outline(const ShapePrimitive& p) {
+  switch (p.kind) {
+    case ShapePrimitive::Kind::Rectangle: {
+      const double c = std::cos(p.orientation_rad), s = std::sin(p.orientation_rad);
+      const Vec2 u(c * p.length_m / 2, s * p.length_m / 2), v(-s * p.width_m / 2, c * p.width_m / 2);
+      return {p.center - u - v, p.center + u - v, p.center + u + v, p.center - u + v};
+    }
+    case ShapePrimitive::Kind::Polygon: return p.points;
+    case ShapePrimitive::Kind::Circle: return {p.center};
+  }
+  return {};
+}
+
+double wrap_angle(double a) {
+  a = std::remainder(a, 2.0 * M_PI);
+  if (a <= -M_PI) a += 2.0 * M_PI;
+  return a;
+}
+
+}  // namespace umbra

@@ -1,0 +1,215 @@
+#include "umbra/road_network.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <set>
+#include <stdexcept>
+#include <unordered_map>
+
+#include <nanoflann.hpp>
+
+#include "umbra/error.hpp"
+#include "umbra/geometry.hpp"
+
+namespace umbra {
+namespace {
+// Spacing of the centre-line samples that the spatial index holds, and of
+// the bound samples that define the widths; fine enough that piecewise-linear
+// interpolation of widths is exact to millimetres on urban curves.
+constexpr double kSampleStepM = 0.5;
+}  // namespace
+
+// nanoflann adaptor over centre-line samples: the points live here, no copies
+// are made by the tree.
+struct RoadNetwork::Index {
+  struct Cloud {
+    std::vector<Vec2> pts;
+    std::vector<int> lane;
+    std::size_t kdtree_get_point_count() const { return pts.size(); }
+    double kdtree_get_pt(std::size_t i, std::size_t dim) const { return pts[i][static_cast<int>(dim)]; }
+    template <class B>
+    bool kdtree_get_bbox(B&) const { return false; }
+  };
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 2, std::size_t>;
+  Cloud cloud;
+  double search_radius_m = 0;  // farthest a lanelet point can be from its nearest sample
+  std::unique_ptr<Tree> tree;
+  std::unordered_map<Id, int> by_id;
+};
+
+RoadNetwork::~RoadNetwork() = default;
+RoadNetwork::RoadNetwork(RoadNetwork&&) noexcept = default;
+RoadNetwork& RoadNetwork::operator=(RoadNetwork&&) noexcept = default;
+
+static double interp(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
+  if (xs.empty()) return 0.0;
+  if (x <= xs.front()) return ys.front();
+  if (x >= xs.back()) return ys.back();
+  auto it = std::upper_bound(xs.begin(), xs.end(), x);
+  const std::size_t j = static_cast<std::size_t>(it - xs.begin());
+  const double w = (x - xs[j - 1]) / (xs[j] - xs[j - 1]);
+  return ys[j - 1] + w * (ys[j] - ys[j - 1]);
+}
+
+double Lane::left_width(double s) const { return interp(width_s, width_left, s); }
+double Lane::right_width(double s) const { return interp(width_s, width_right, s); }
+bool Lane::contains(const Vec2& p) const { return box.contains(p) && point_in_polygon(polygon, p); }
+bool Lane::has_type(LaneletType t) const { return std::find(types.begin(), types.end(), t) != types.end(); }
+
+// Width of one bound along the frame: project densified bound points, keep
+// them monotone in s, return (s, |d|).
+static void bound_widths(const CurvilinearFrame& f, const std::vector<Vec2>& bound,
+                         std::vector<double>& s_out, std::vector<double>& w_out) {
+  for (const Vec2& p : densify(bound, kSampleStepM)) {
+    auto fp = f.project(p);
+    if (!fp) continue;
+    if (!s_out.empty() && fp->s <= s_out.back() + 1e-9) continue;
+    s_out.push_back(fp->s);
+    w_out.push_back(std::abs(fp->d));
+  }
+}
+
+RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>()) {
+  lanes_.reserve(sc.lanelets.size());
+  for (std::size_t i = 0; i < sc.lanelets.size(); ++i)
+    index_->by_id.emplace(sc.lanelets[i].id, static_cast<int>(i));
+  bounds_.lo = Vec2::Constant(std::numeric_limits<double>::infinity());
+  bounds_.hi = -bounds_.lo;
+  for (std::size_t i = 0; i < sc.lanelets.size(); ++i) {
+    const Lanelet& l = sc.lanelets[i];
+    Lane lane;
+    lane.id = l.id;
+    lane.index = static_cast<int>(i);
+    lane.types = l.types;
+    lane.walkable = l.walkable();
+    lane.speed_limit_mps = l.speed_limit_mps;
+    // Centre line: point-wise mean of the bounds; bounds with different
+    // point counts are first resampled to a common count by arc length.
+    std::vector<Vec2> left = l.left_bound, right = l.right_bound;
+    if (left.size() != right.size()) {
+      const std::size_t n = std::max(left.size(), right.size());
+      left = resample(left, n);
+      right = resample(right, n);
+    }
+    std::vector<Vec2> centre(left.size());
+    for (std::size_t k = 0; k < left.size(); ++k) centre[k] = 0.5 * (left[k] + right[k]);
+    try {
+      lane.frame = CurvilinearFrame(densify(centre, kSampleStepM));
+    } catch (const std::invalid_argument&) {
+      throw InputError(sc.file, l.line,
+                       "lanelet " + std::to_string(l.id) + " is degenerate: its centre line has zero length");
+    }
+    std::vector<double> sl, wl, sr, wr;
+    bound_widths(lane.frame, l.left_bound, sl, wl);
+    bound_widths(lane.frame, l.right_bound, sr, wr);
+    // One width table on the union of sample positions.
+    std::vector<double> s_all = sl;
+    s_all.insert(s_all.end(), sr.begin(), sr.end());
+    s_all.push_back(0.0);
+    s_all.push_back(lane.frame.length());
+    std::sort(s_all.begin(), s_all.end());
+    s_all.erase(std::unique(s_all.begin(), s_all.end(), [](double a, double b) { return b - a < 1e-6; }),
+                s_all.end());
+    bool any_width = false;
+    for (double s : s_all) {
+      if (s < -1e-9 || s > lane.frame.length() + 1e-9) continue;
+      lane.width_s.push_back(s);
+      lane.width_left.push_back(interp(sl, wl, s));
+      lane.width_right.push_back(interp(sr, wr, s));
+      any_width |= lane.width_left.back() + lane.width_right.back() > 1e-3;
+    }
+    if (!any_width)
+      throw InputError(sc.file, l.line, "lanelet " + std::to_string(l.id) + " is degenerate: zero width");
+    lane.polygon = l.left_bound;
+    lane.polygon.insert(lane.polygon.end(), l.right_bound.rbegin(), l.right_bound.rend());
+    lane.box.lo = lane.box.hi = lane.polygon.front();
+    for (const Vec2& p : lane.polygon) {
+      lane.box.lo = lane.box.lo.cwiseMin(p);
+      lane.box.hi = lane.box.hi.cwiseMax(p);
+    }
+    bounds_.lo = bounds_.lo.cwiseMin(lane.box.lo);
+    bounds_.hi = bounds_.hi.cwiseMax(lane.box.hi);
+    auto idx = [&](Id id) { return index_->by_id.at(id); };
+    for (Id s : l.successors) lane.successors.push_back(idx(s));
+    for (Id p : l.predecessors) lane.predecessors.push_back(idx(p));
+    if (l.adjacent_left) {
+      lane.left = idx(l.adjacent_left->id);
+      lane.left_same_direction = l.adjacent_left->same_direction;
+    }
+    if (l.adjacent_right) {
+      lane.right = idx(l.adjacent_right->id);
+      lane.right_same_direction = l.adjacent_right->same_direction;
+    }
+    lanes_.push_back(std::move(lane));
+  }
+  // Files often list a link on one side only: make successor/predecessor
+  // symmetric so the graph can be walked both ways.
+  for (Lane& a : lanes_) {
+    for (int s : a.successors) {
+      auto& p = lanes_[static_cast<std::size_t>(s)].predecessors;
+      if (std::find(p.begin(), p.end(), a.index) == p.end()) p.push_back(a.index);
+    }
+  }
+  for (Lane& a : lanes_) {
+    for (int p : a.predecessors) {
+      auto& s = lanes_[static_cast<std::size_t>(p)].successors;
+      if (std::find(s.begin(), s.end(), a.index) == s.end()) s.push_back(a.index);
+    }
+  }
+  for (Lane& a : lanes_) {
+    std::sort(a.successors.begin(), a.successors.end());
+    std::sort(a.predecessors.begin(), a.predecessors.end());
+  }
+  if (lanes_.empty()) bounds_ = Box2{};
+  // Spatial index over centre-line samples.
+  double max_half_width = 0;
+  for (const Lane& lane : lanes_) {
+    for (std::size_t k = 0; k < lane.width_s.size(); ++k)
+      max_half_width = std::max({max_half_width, lane.width_left[k], lane.width_right[k]});
+    for (const Vec2& p : densify(lane.frame.vertices(), kSampleStepM)) {
+      index_->cloud.pts.push_back(p);
+      index_->cloud.lane.push_back(lane.index);
+    }
+  }
+  index_->search_radius_m = max_half_width + kSampleStepM;
+  index_->tree = std::make_unique<Index::Tree>(2, index_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  index_->tree->buildIndex();
+}
+
+std::optional<int> RoadNetwork::index_of(Id id) const {
+  auto it = index_->by_id.find(id);
+  if (it == index_->by_id.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<int> RoadNetwork::lanes_at(const Vec2& p) const {
+  std::vector<int> out;
+  if (lanes_.empty()) return out;
+  std::vector<std::pair<std::size_t, double>> hits;
+  const double q[2] = {p.x(), p.y()};
+  const double r = index_->search_radius_m;
+  index_->tree->radiusSearch(q, r * r, hits, nanoflann::SearchParams(32, 0, false));
+  std::vector<int> cand;
+  for (const auto& h : hits) cand.push_back(index_->cloud.lane[h.first]);
+  std::sort(cand.begin(), cand.end());
+  cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+  for (int c : cand)
+    if (lanes_[static_cast<std::size_t>(c)].contains(p)) out.push_back(c);
+  return out;
+}
+
+std::optional<int> RoadNetwork::nearest_lane(const Vec2& p, double max_distance_m) const {
+  if (lanes_.empty()) return std::nullopt;
+  auto inside = lanes_at(p);
+  if (!inside.empty()) return inside.front();
+  std::size_t idx = 0;
+  double d2 = 0;
+  const double q[2] = {p.x(), p.y()};
+  if (index_->tree->knnSearch(q, 1, &idx, &d2) == 0) return std::nullopt;
+  if (std::sqrt(d2) > max_distance_m) return std::nullopt;
+  return index_->cloud.lane[idx];
+}
+
+}  // namespace umbra

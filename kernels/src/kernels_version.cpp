@@ -1,0 +1,1 @@
+namespace umbra::kernels { int version() { return 1; } }

@@ -1,0 +1,56 @@
+// umbra: occlusion awareness for automated vehicles, from the command line.
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "commands.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: umbra <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  validate FILE...     read CommonRoad files, print what they hold and every warning\n"
+    "  run [SCENARIO]       replay a scenario: visibility and occlusion tracking per step\n"
+    "  config               print every parameter with its default and unit (YAML)\n"
+    "\n"
+    "options:\n"
+    "  -h, --help           this help; `umbra <command> --help` for a command\n"
+    "  --version            print the version\n"
+    "\n"
+    "Exit codes: 0 success, 1 usage error, 2 unusable input (the message names file and line).\n";
+
+}  // namespace
+
+void umbra::cli::print_error(const std::string& what) { std::cerr << "error: " << what << "\n"; }
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fputs(kUsage, stderr);
+    return 1;
+  }
+  const std::string cmd = argv[1];
+  umbra::cli::Args rest(argv + 2, argv + argc);
+  if (cmd == "-h" || cmd == "--help" || cmd == "help") {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  if (cmd == "--version") {
+    std::printf("umbra %s\n", UMBRA_VERSION);
+    return 0;
+  }
+  try {
+    if (cmd == "validate") return umbra::cli::cmd_validate(rest);
+#ifdef UMBRA_HAVE_RUN
+    if (cmd == "run") return umbra::cli::cmd_run(rest);
+    if (cmd == "config") return umbra::cli::cmd_config(rest);
+#endif
+  } catch (const std::exception& e) {
+    umbra::cli::print_error(e.what());
+    return 2;
+  }
+  umbra::cli::print_error("unknown command '" + cmd + "'; see umbra --help");
+  return 1;
+}
