@@ -4,6 +4,7 @@ add_library(umbra_engine
   src/scenario.cpp
   src/geometry.cpp
   src/curvilinear_frame.cpp
+  src/lane_frame.cpp
   src/road_network.cpp
   src/route.cpp
 )

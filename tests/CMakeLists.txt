@@ -1,1 +1,16 @@
-
+# tests/: mirrors what it checks. Real scenarios come from UMBRA_SHARED_DIR.
+include(GoogleTest)
+add_executable(umbra_tests
+  test_main.cpp
+  test_reader.cpp
+  test_bad_input.cpp
+  test_frames.cpp
+)
+target_link_libraries(umbra_tests PRIVATE umbra_engine umbra_options GTest::gtest pugixml::pugixml)
+target_compile_definitions(umbra_tests PRIVATE
+  UMBRA_SHARED_DIR="${UMBRA_SHARED_DIR}"
+  UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  UMBRA_BINARY="$<TARGET_FILE:umbra>")
+gtest_discover_tests(umbra_tests DISCOVERY_TIMEOUT 60)
+add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:umbra>
+         ${PROJECT_SOURCE_DIR} ${UMBRA_SHARED_DIR})

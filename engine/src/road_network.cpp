@@ -16,8 +16,6 @@
 namespace umbra {
 namespace {
 // Spacing of the centre-line samples that the spatial index holds, and of
-// the bound samples that define the widths; fine enough that piecewise-linear
-// interpolation of widths is exact to millimetres on urban curves.
 constexpr double kSampleStepM = 0.5;
 }  // namespace
 
@@ -43,33 +41,8 @@ RoadNetwork::~RoadNetwork() = default;
 RoadNetwork::RoadNetwork(RoadNetwork&&) noexcept = default;
 RoadNetwork& RoadNetwork::operator=(RoadNetwork&&) noexcept = default;
 
-static double interp(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
-  if (xs.empty()) return 0.0;
-  if (x <= xs.front()) return ys.front();
-  if (x >= xs.back()) return ys.back();
-  auto it = std::upper_bound(xs.begin(), xs.end(), x);
-  const std::size_t j = static_cast<std::size_t>(it - xs.begin());
-  const double w = (x - xs[j - 1]) / (xs[j] - xs[j - 1]);
-  return ys[j - 1] + w * (ys[j] - ys[j - 1]);
-}
-
-double Lane::left_width(double s) const { return interp(width_s, width_left, s); }
-double Lane::right_width(double s) const { return interp(width_s, width_right, s); }
 bool Lane::contains(const Vec2& p) const { return box.contains(p) && point_in_polygon(polygon, p); }
 bool Lane::has_type(LaneletType t) const { return std::find(types.begin(), types.end(), t) != types.end(); }
-
-// Width of one bound along the frame: project densified bound points, keep
-// them monotone in s, return (s, |d|).
-static void bound_widths(const CurvilinearFrame& f, const std::vector<Vec2>& bound,
-                         std::vector<double>& s_out, std::vector<double>& w_out) {
-  for (const Vec2& p : densify(bound, kSampleStepM)) {
-    auto fp = f.project(p);
-    if (!fp) continue;
-    if (!s_out.empty() && fp->s <= s_out.back() + 1e-9) continue;
-    s_out.push_back(fp->s);
-    w_out.push_back(std::abs(fp->d));
-  }
-}
 
 RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>()) {
   lanes_.reserve(sc.lanelets.size());
@@ -85,42 +58,22 @@ RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>())
     lane.types = l.types;
     lane.walkable = l.walkable();
     lane.speed_limit_mps = l.speed_limit_mps;
-    // Centre line: point-wise mean of the bounds; bounds with different
-    // point counts are first resampled to a common count by arc length.
-    std::vector<Vec2> left = l.left_bound, right = l.right_bound;
-    if (left.size() != right.size()) {
-      const std::size_t n = std::max(left.size(), right.size());
-      left = resample(left, n);
-      right = resample(right, n);
-    }
-    std::vector<Vec2> centre(left.size());
-    for (std::size_t k = 0; k < left.size(); ++k) centre[k] = 0.5 * (left[k] + right[k]);
+    // Centre line: point-wise mean of the bounds (bounds with different point
+    // counts are first resampled to a common count by arc length).
     try {
-      lane.frame = CurvilinearFrame(densify(centre, kSampleStepM));
+      lane.frame = LaneFrame(l.left_bound, l.right_bound);
     } catch (const std::invalid_argument&) {
       throw InputError(sc.file, l.line,
                        "lanelet " + std::to_string(l.id) + " is degenerate: its centre line has zero length");
     }
-    std::vector<double> sl, wl, sr, wr;
-    bound_widths(lane.frame, l.left_bound, sl, wl);
-    bound_widths(lane.frame, l.right_bound, sr, wr);
-    // One width table on the union of sample positions.
-    std::vector<double> s_all = sl;
-    s_all.insert(s_all.end(), sr.begin(), sr.end());
-    s_all.push_back(0.0);
-    s_all.push_back(lane.frame.length());
-    std::sort(s_all.begin(), s_all.end());
-    s_all.erase(std::unique(s_all.begin(), s_all.end(), [](double a, double b) { return b - a < 1e-6; }),
-                s_all.end());
-    bool any_width = false;
-    for (double s : s_all) {
-      if (s < -1e-9 || s > lane.frame.length() + 1e-9) continue;
-      lane.width_s.push_back(s);
-      lane.width_left.push_back(interp(sl, wl, s));
-      lane.width_right.push_back(interp(sr, wr, s));
-      any_width |= lane.width_left.back() + lane.width_right.back() > 1e-3;
-    }
-    if (!any_width)
+    double max_w = 0;
+    for (double s = 0; s <= lane.frame.length(); s += kSampleStepM) max_w = std::max(max_w, lane.frame.width(s));
+    max_w = std::max(max_w, lane.frame.width(lane.frame.length()));
+    if (!lane.frame.one_to_one())
+      warnings_.push_back(InputError::format(
+          sc.file, l.line, "lanelet " + std::to_string(l.id) + ": bounds fold back or cross in " +
+                               std::to_string(lane.frame.folded_segments()) + " place(s)"));
+    if (max_w < 1e-3)
       throw InputError(sc.file, l.line, "lanelet " + std::to_string(l.id) + " is degenerate: zero width");
     lane.polygon = l.left_bound;
     lane.polygon.insert(lane.polygon.end(), l.right_bound.rbegin(), l.right_bound.rend());
@@ -166,9 +119,8 @@ RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>())
   // Spatial index over centre-line samples.
   double max_half_width = 0;
   for (const Lane& lane : lanes_) {
-    for (std::size_t k = 0; k < lane.width_s.size(); ++k)
-      max_half_width = std::max({max_half_width, lane.width_left[k], lane.width_right[k]});
-    for (const Vec2& p : densify(lane.frame.vertices(), kSampleStepM)) {
+    for (const Vec2& p : densify(lane.frame.centre(), kSampleStepM)) {
+      max_half_width = std::max(max_half_width, lane.frame.project(p) ? lane.frame.width(lane.frame.project(p)->s) : 0.0);
       index_->cloud.pts.push_back(p);
       index_->cloud.lane.push_back(lane.index);
     }

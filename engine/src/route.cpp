@@ -115,7 +115,7 @@ CurvilinearFrame reference_path(const RoadNetwork& net, const std::vector<int>& 
         next_from = fp ? std::clamp(fp->s, 0.0, n.length()) : 0.0;
       }
     }
-    const auto& v = l.frame.vertices();
+    const auto& v = l.frame.centre();
     const auto& s = l.frame.arc_lengths();
     pts.push_back(l.frame.point(s_from));
     for (std::size_t k = 0; k < v.size(); ++k)

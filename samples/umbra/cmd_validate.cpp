@@ -43,6 +43,7 @@ int cmd_validate(const Args& args) {
     try {
       Scenario sc = read_commonroad_file(file);
       RoadNetwork net(sc);
+      sc.warnings.insert(sc.warnings.end(), net.warnings().begin(), net.warnings().end());
       std::map<std::string, int> lanelet_types, obstacle_types;
       for (const Lanelet& l : sc.lanelets) {
         if (l.types.empty()) ++lanelet_types["(no type)"];

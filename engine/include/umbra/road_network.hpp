@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "umbra/curvilinear_frame.hpp"
+#include "umbra/lane_frame.hpp"
 #include "umbra/scenario.hpp"
 
 namespace umbra {
@@ -27,19 +28,17 @@ struct Lane {
   std::vector<LaneletType> types;
   bool walkable = false;            // sidewalk or crosswalk: both directions
   std::optional<double> speed_limit_mps;
-  CurvilinearFrame frame;           // along the centre line, d > 0 to the left
+  LaneFrame frame;                  // ruled between the bounds, d > 0 to the left
   std::vector<Vec2> polygon;        // left bound, then right bound reversed
   Box2 box;
   std::vector<int> successors, predecessors;
   int left = -1, right = -1;        // adjacent lanes
   bool left_same_direction = true, right_same_direction = true;
-  // Left width (d of the left bound, > 0) and right width (-d of the right
-  // bound, > 0) sampled at `width_s`; use left_width()/right_width().
-  std::vector<double> width_s, width_left, width_right;
-
   double length() const { return frame.length(); }
-  double left_width(double s) const;
-  double right_width(double s) const;
+  // Offsets of the bounds from the centre line (the centre is the midpoint,
+  // so both equal half the lane width at s).
+  double left_width(double s) const { return frame.width(s); }
+  double right_width(double s) const { return frame.width(s); }
   bool contains(const Vec2& p) const;  // point in the lanelet polygon
   bool has_type(LaneletType t) const;
 };
@@ -58,6 +57,8 @@ class RoadNetwork {
   const std::vector<Lane>& lanes() const { return lanes_; }
   std::optional<int> index_of(Id id) const;
   Box2 bounds() const { return bounds_; }
+  // Geometry that is usable but suspect ("FILE:LINE: what"), e.g. folded bounds.
+  const std::vector<std::string>& warnings() const { return warnings_; }
 
   // Lanes whose polygon holds p, in index order. O(log n + k) via the index.
   std::vector<int> lanes_at(const Vec2& p) const;
@@ -68,6 +69,7 @@ class RoadNetwork {
   struct Index;
   std::vector<Lane> lanes_;
   Box2 bounds_;
+  std::vector<std::string> warnings_;
   std::unique_ptr<Index> index_;
 };
 
