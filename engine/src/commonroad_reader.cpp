@@ -236,10 +236,11 @@ class Reader {
     l.right_bound = bound(need(n, "rightBound"), l.right_marking);
     for (pugi::xml_node c : n.children()) {
       std::string tag = c.name();
-      if (tag == "predecessor") l.predecessors.push_back(id_attr(c, "ref"));
-      else if (tag == "successor") l.successors.push_back(id_attr(c, "ref"));
+      const std::string who = "lanelet " + std::to_string(l.id) + " " + tag;
+      if (tag == "predecessor") l.predecessors.push_back(lanelet_ref(c, who));
+      else if (tag == "successor") l.successors.push_back(lanelet_ref(c, who));
       else if (tag == "adjacentLeft" || tag == "adjacentRight") {
-        LaneletRef r{id_attr(c, "ref"), true};
+        LaneletRef r{lanelet_ref(c, who), true};
         std::string dir = lower(c.attribute("drivingDir").as_string("same"));
         if (dir == "opposite") r.same_direction = false;
         else if (dir != "same") warn(c, "unknown drivingDir \"" + dir + "\" read as same");
@@ -290,9 +291,15 @@ class Reader {
     return t;
   }
 
-  std::vector<Id> refs(pugi::xml_node parent, const char* tag) const {
+  // A reference to a lanelet, checked once every lanelet is read.
+  Id lanelet_ref(pugi::xml_node n, const std::string& who) {
+    Id r = id_attr(n, "ref");
+    pending_refs_.push_back({r, line(n), who});
+    return r;
+  }
+  std::vector<Id> refs(pugi::xml_node parent, const char* tag, const std::string& who) {
     std::vector<Id> out;
-    for (pugi::xml_node c : parent.children(tag)) out.push_back(id_attr(c, "ref"));
+    for (pugi::xml_node c : parent.children(tag)) out.push_back(lanelet_ref(c, who));
     return out;
   }
 
@@ -303,15 +310,16 @@ class Reader {
     for (pugi::xml_node in : n.children("incoming")) {
       IntersectionIncoming inc;
       inc.id = id_attr(in);
-      inc.incoming_lanelets = refs(in, "incomingLanelet");
-      inc.successors_right = refs(in, "successorsRight");
-      inc.successors_straight = refs(in, "successorsStraight");
-      inc.successors_left = refs(in, "successorsLeft");
+      const std::string who = "intersection " + std::to_string(x.id);
+      inc.incoming_lanelets = refs(in, "incomingLanelet", who);
+      inc.successors_right = refs(in, "successorsRight", who);
+      inc.successors_straight = refs(in, "successorsStraight", who);
+      inc.successors_left = refs(in, "successorsLeft", who);
       if (pugi::xml_node l = in.child("isLeftOf")) inc.is_left_of = id_attr(l, "ref");
       x.incomings.push_back(std::move(inc));
     }
     for (pugi::xml_node c : n.children("crossing")) {
-      auto r = refs(c, "crossingLanelet");
+      auto r = refs(c, "crossingLanelet", "intersection " + std::to_string(x.id) + " crossing");
       x.crossings.insert(x.crossings.end(), r.begin(), r.end());
     }
     return x;
@@ -368,7 +376,8 @@ class Reader {
       else if (tag == "position") {
         if (pugi::xml_node pt = c.child("point")) s.position = point(pt);
         s.position_shapes = shape(c, false);
-        for (pugi::xml_node l : c.children("lanelet")) s.position_lanelets.push_back(id_attr(l, "ref"));
+        for (pugi::xml_node l : c.children("lanelet"))
+          s.position_lanelets.push_back(lanelet_ref(l, "goal position"));
         if (!s.position && !s.position_shapes.empty() && !goal) {
           // Uncertain obstacle position given as a region: use its centre.
           const ShapePrimitive& p = s.position_shapes.front();
@@ -509,16 +518,11 @@ class Reader {
       if (!pps.insert(p.id).second)
         throw InputError(name_, p.line, "duplicate planning problem id " + std::to_string(p.id));
 
-    auto need_lanelet = [&](Id ref, int ln, const std::string& what) {
-      if (!ll.count(ref))
-        throw InputError(name_, ln, what + " refers to missing lanelet " + std::to_string(ref));
-    };
+    for (const PendingRef& r : pending_refs_)
+      if (!ll.count(r.id))
+        throw InputError(name_, r.line, r.who + " refers to missing lanelet " + std::to_string(r.id));
     for (const Lanelet& l : sc.lanelets) {
       const std::string who = "lanelet " + std::to_string(l.id);
-      for (Id r : l.predecessors) need_lanelet(r, l.line, who + " predecessor");
-      for (Id r : l.successors) need_lanelet(r, l.line, who + " successor");
-      if (l.adjacent_left) need_lanelet(l.adjacent_left->id, l.line, who + " adjacentLeft");
-      if (l.adjacent_right) need_lanelet(l.adjacent_right->id, l.line, who + " adjacentRight");
       for (Id r : l.traffic_signs)
         if (!signs.count(r))
           warnings_.push_back(InputError::format(name_, l.line, who + " refers to missing traffic sign " +
@@ -528,19 +532,6 @@ class Reader {
           warnings_.push_back(InputError::format(name_, l.line, who + " refers to missing traffic light " +
                                                                     std::to_string(r)));
     }
-    for (const Intersection& x : sc.intersections) {
-      const std::string who = "intersection " + std::to_string(x.id);
-      for (const IntersectionIncoming& in : x.incomings) {
-        for (const auto* v : {&in.incoming_lanelets, &in.successors_left, &in.successors_right,
-                              &in.successors_straight})
-          for (Id r : *v) need_lanelet(r, x.line, who);
-      }
-      for (Id r : x.crossings) need_lanelet(r, x.line, who + " crossing");
-    }
-    for (const PlanningProblem& p : sc.planning_problems)
-      for (const State& g : p.goal_states)
-        for (Id r : g.position_lanelets)
-          need_lanelet(r, g.line, "goal of planning problem " + std::to_string(p.id));
   }
 
   // Speed limits from traffic signs: 274 (Germany, km/h in the sign, m/s in
@@ -569,6 +560,12 @@ class Reader {
   const ReaderLimits& limits_;
   const LineIndex& lines_;
   std::vector<std::string> warnings_;
+  struct PendingRef {
+    Id id;
+    int line;
+    std::string who;
+  };
+  std::vector<PendingRef> pending_refs_;
 };
 
 }  // namespace
@@ -580,6 +577,11 @@ Scenario read_commonroad_string(std::string_view xml, const std::string& name,
                                   " bytes, beyond the limit of " +
                                   std::to_string(limits.max_file_bytes));
   LineIndex lines(xml);
+  // Entity declarations are how a file makes a parser's memory explode
+  // ("billion laughs"); CommonRoad never needs them.
+  if (auto pos = xml.find("<!ENTITY"); pos != std::string_view::npos)
+    throw InputError(name, lines.line_of(static_cast<std::ptrdiff_t>(pos)),
+                     "malformed XML: DOCTYPE entity declarations are not supported");
   pugi::xml_document doc;
   // No DOCTYPE entity expansion (pugixml never expands custom entities), no
   // processing instructions: nothing in the file can make the parse grow.
