@@ -7,6 +7,9 @@ add_library(umbra_engine
   src/lane_frame.cpp
   src/road_network.cpp
   src/route.cpp
+  src/grid_engine.cpp
+  src/occluders.cpp
+  src/config.cpp
 )
 add_library(umbra::engine ALIAS umbra_engine)
 target_include_directories(umbra_engine PUBLIC

@@ -1,0 +1,170 @@
+// The grid engine: lane-aligned raster grids, ray-cast visibility, occlusion
+// tracking. Built once per road network; step() allocates nothing.
+//
+// One step: occluders at t -> polar depth buffer -> visible cells per lane
+// grid -> tracking (dilate along s, exchange between lanes, subtract visible)
+// -> union areas. Worst case per step: O(cells + occluder edges * bins spanned
+// + lanes * k * words), bounded by EngineConfig::max_cells and the occluder
+// capacity fixed at construction.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "umbra/config.hpp"
+#include "umbra/road_network.hpp"
+#include "umbra/scenario.hpp"
+
+namespace umbra {
+
+// One lanelet's grid: rows along s, columns across the lane at fixed fractions
+// of its width (so the cells tile the lanelet polygon).
+struct LaneGrid {
+  int lane = 0;
+  int rows = 0, cols = 0, words = 0;  // words: 64-bit words per row
+  double ds_m = 0;                    // row length along s
+  std::size_t cell0 = 0;              // first cell in the flat cell arrays
+  std::size_t word0 = 0;              // first word in the flat bit arrays
+  double speed_mps = 0;               // propagation speed
+  bool both_ways = false;             // walkable
+  std::size_t cells() const { return static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols); }
+  std::size_t nwords() const { return static_cast<std::size_t>(rows) * static_cast<std::size_t>(words); }
+};
+
+// Occluders at one time step, in the engine's local frame (world - origin).
+struct Occluders {
+  std::vector<float> seg;      // ax, ay, bx, by per segment
+  std::vector<std::int32_t> seg_owner;
+  std::vector<float> circ;     // cx, cy, r per circle
+  std::vector<std::int32_t> circ_owner;
+  void clear() {
+    seg.clear();
+    seg_owner.clear();
+    circ.clear();
+    circ_owner.clear();
+  }
+};
+
+struct EgoState {
+  Vec2 position{0, 0};
+  double orientation_rad = 0;
+  double velocity_mps = 0;
+};
+
+struct StepResult {
+  int step = 0;
+  double visible_area_m2 = 0;
+  double occluded_area_m2 = 0;       // inside sensor range
+  double occluded_area_all_m2 = 0;   // whole road
+  double memoryless_occluded_area_m2 = 0;  // not visible, inside range (the baseline)
+  int visible_obstacles = 0;
+  double step_us = 0;
+};
+
+class GridEngine {
+ public:
+  // Throws InputError when the grids would exceed the configured budget.
+  // dt_s: the scenario's time step (tracking moves fronts by v * dt_s *
+  // update_every per update).
+  GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file = "");
+  ~GridEngine();
+
+  // Static occluder segments (e.g. from an OctoMap), world frame.
+  void set_static_segments(const std::vector<std::array<Vec2, 2>>& segments);
+  // Number of obstacle ids that step() may see (owner ids < n).
+  void set_obstacle_capacity(std::size_t n) { visible_obstacle_.assign(n, 0); }
+
+  // One engine step. `occ` holds this step's obstacle occluders (local frame,
+  // see to_local()); `targets` the obstacles to test for visibility (may
+  // include non-occluding ones), owner ids index `visible_obstacle`.
+  StepResult step(int step, const EgoState& ego, const Occluders& occ, const Occluders& targets);
+
+  void reset();  // forget tracking history
+  const std::vector<LaneGrid>& grids() const { return grids_; }
+  Vec2 origin() const { return origin_; }
+  Vec2 to_local(const Vec2& p) const { return p - origin_; }
+  std::size_t cell_count() const { return cx_.size(); }
+  // Flat per-cell arrays (local frame) and per-lane bitsets.
+  std::span<const float> cell_x() const { return cx_; }
+  std::span<const float> cell_y() const { return cy_; }
+  std::span<const float> cell_area() const { return area_; }
+  std::span<const float> cell_weight() const { return weight_; }
+  std::span<const std::uint64_t> visible_bits() const { return visible_; }
+  std::span<const std::uint64_t> occluded_bits() const { return occluded_; }
+  std::span<const std::uint64_t> valid_bits() const { return valid_; }
+  bool visible(const LaneGrid& g, int r, int c) const { return bit(visible_, g, r, c); }
+  bool occluded(const LaneGrid& g, int r, int c) const { return bit(occluded_, g, r, c); }
+  bool valid(const LaneGrid& g, int r, int c) const { return bit(valid_, g, r, c); }
+  // World corners of a cell (for drawing), counter-clockwise.
+  std::array<Vec2, 4> cell_corners(const LaneGrid& g, int r, int c) const;
+  const std::vector<char>& visible_obstacle() const { return visible_obstacle_; }
+  // Road area as the union of lanelets (overlaps counted once).
+  double road_area_m2() const;
+  const EngineConfig& config() const { return cfg_; }
+
+ private:
+  static bool bit(const std::vector<std::uint64_t>& b, const LaneGrid& g, int r, int c) {
+    const std::size_t w = g.word0 + static_cast<std::size_t>(r) * static_cast<std::size_t>(g.words) +
+                          static_cast<std::size_t>(c / 64);
+    return (b[w] >> (c % 64)) & 1u;
+  }
+  void propagate(double dt_s);
+  double effective_sum(const std::vector<std::uint64_t>& bits, bool in_range_only);
+
+  const RoadNetwork& net_;
+  EngineConfig cfg_;
+  double dt_s_ = 0.1;
+  Vec2 origin_{0, 0};
+  std::vector<LaneGrid> grids_;
+  std::vector<float> cx_, cy_, area_, weight_;
+  std::vector<std::uint64_t> valid_, visible_, in_range_, occluded_, scratch_, effective_;
+  // Overlaps: cell i (global) is also covered by cell alias_to_[k] for k in
+  // [alias_begin_[lane], alias_begin_[lane+1]) with alias_from_[k] == i.
+  std::vector<std::uint32_t> alias_from_, alias_to_;
+  std::vector<std::size_t> alias_begin_;
+  // Tracking state per lane: front remainder (m, in (-ds, 0]) and overflow rows.
+  std::vector<double> remainder_;
+  std::vector<int> shift_rows_;
+  std::vector<std::uint64_t> overflow_fwd_, overflow_bwd_;
+  std::vector<std::size_t> overflow0_;
+  int max_shift_ = 0;
+  // Column maps for flow between lanes: for connection (from, to) and column
+  // j of `from`, the columns of `to` it enters, as a bitmask row.
+  struct Link {
+    int from, to;
+    bool backward;  // from's start into to's end (walkable)
+    std::size_t mask0;
+  };
+  std::vector<Link> links_;
+  std::vector<std::size_t> links_in_begin_;  // per receiving lane, into links_ (sorted by to)
+  std::vector<std::uint64_t> link_masks_;
+  std::vector<double> lane_sums_;
+  std::vector<float> depth2_;
+  std::vector<std::int32_t> owner_;
+  std::vector<float> static_seg_;
+  std::vector<char> visible_obstacle_;
+  bool initialised_ = false;
+  struct Threads;
+  std::unique_ptr<Threads> threads_;
+};
+
+// Occluders of a scenario at a time step: every obstacle present then, except
+// bicycles unless configured, with its exact shape. Writes into `out` (cleared
+// first), world -> engine local frame. `targets` gets every present obstacle.
+// Owner ids are obstacle indices in the scenario. Allocates only when the
+// buffers are smaller than the scenario's largest step (reserve first).
+void scenario_occluders(const Scenario& sc, int step, const GridEngine& eng, bool bicycles_occlude,
+                        Occluders& out, Occluders& targets);
+// Capacity needed by scenario_occluders() for any step.
+void reserve_for(const Scenario& sc, Occluders& o);
+
+// Static occluders from an OctoMap .bt file: occupied leaves within the height
+// band, as the four edges of each leaf's footprint. Throws InputError.
+std::vector<std::array<Vec2, 2>> octomap_segments(const std::string& path, double sensor_height_m,
+                                                  double band_m);
+
+}  // namespace umbra

@@ -1,1 +1,0 @@
-namespace umbra::kernels { int version() { return 1; } }

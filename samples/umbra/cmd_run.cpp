@@ -1,0 +1,233 @@
+// umbra run [SCENARIO]: replay a scenario step by step with the grid engine
+// and write what the ego saw and what stayed occluded.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "run_io.hpp"
+#include "umbra/commonroad.hpp"
+#include "umbra/error.hpp"
+#include "umbra/grid_engine.hpp"
+#include "umbra/road_network.hpp"
+#ifdef UMBRA_HAVE_RENDER
+#include "render.hpp"
+#endif
+
+namespace umbra::cli {
+namespace {
+
+const char* kRunHelp =
+    "usage: umbra run [SCENARIO] [options]\n"
+    "\n"
+    "Replays a CommonRoad scenario with the grid engine: per step the visible area,\n"
+    "the occluded area (tracked) and the visible obstacles. Without SCENARIO it runs\n"
+    "the bundled T-junction with a parked truck (samples/scenarios/umbra_t_junction.xml).\n"
+    "\n"
+    "options:\n"
+    "  --ego route|FILE.csv   ego motion: along the planning problem's route at its\n"
+    "                         initial speed (>= 1 m/s; default), or a CSV with columns\n"
+    "                         step,x,y,orientation,velocity (vehicle centre, radians)\n"
+    "  --steps N              at most N steps\n"
+    "  --resolution M         cell size in metres (default 0.25)\n"
+    "  --sensor-range M       sensor range in metres (default 60)\n"
+    "  --sensor-fov DEG       field of view in degrees (default 360)\n"
+    "  --tracking on|off      occlusion tracking (default on)\n"
+    "  --update-every K       tracking update every K steps (default 1; the reference uses 3)\n"
+    "  --occluder-map FILE.bt static occluders from an OctoMap\n"
+    "  --threads N            worker threads (default: all cores)\n"
+    "  --config FILE.yaml     every parameter (see umbra config); options override it\n"
+    "  --out DIR              write DIR/steps.csv and DIR/summary.json\n"
+    "  --frames               also write DIR/frames/step_NNNN.png and DIR/occluded_area.png\n"
+    "  -h, --help             this help\n";
+
+struct Options {
+  std::string scenario = UMBRA_DEFAULT_SCENARIO;
+  std::string ego = "route";
+  int steps = -1;
+  std::string out;
+  bool frames = false;
+  std::string occluder_map;
+  EngineConfig cfg;
+};
+
+double to_double(const std::string& opt, const std::string& v) {
+  try {
+    std::size_t pos = 0;
+    double d = std::stod(v, &pos);
+    if (pos != v.size() || !std::isfinite(d)) throw std::invalid_argument("");
+    return d;
+  } catch (const std::exception&) {
+    throw UsageError(opt + " needs a number, got '" + v + "'");
+  }
+}
+
+Options parse(const Args& args) {
+  Options o;
+  // --config first, so that other options override it.
+  for (std::size_t i = 0; i + 1 < args.size(); ++i)
+    if (args[i] == "--config") o.cfg = config_from_yaml_file(args[i + 1]);
+  bool have_scenario = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "-h" || a == "--help") throw HelpRequested();
+    else if (a == "--ego") o.ego = value();
+    else if (a == "--steps") o.steps = static_cast<int>(to_double(a, value()));
+    else if (a == "--resolution") o.cfg.resolution_m = to_double(a, value());
+    else if (a == "--sensor-range") o.cfg.sensor_range_m = to_double(a, value());
+    else if (a == "--sensor-fov") o.cfg.sensor_fov_deg = to_double(a, value());
+    else if (a == "--tracking") {
+      std::string v = value();
+      if (v != "on" && v != "off") throw UsageError("--tracking takes on or off");
+      o.cfg.tracking = v == "on";
+    } else if (a == "--update-every") o.cfg.update_every = static_cast<int>(to_double(a, value()));
+    else if (a == "--occluder-map") o.occluder_map = value();
+    else if (a == "--threads") o.cfg.threads = static_cast<int>(to_double(a, value()));
+    else if (a == "--config") value();
+    else if (a == "--out") o.out = value();
+    else if (a == "--frames") o.frames = true;
+    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra run --help");
+    else if (have_scenario) throw UsageError("more than one scenario given");
+    else {
+      o.scenario = a;
+      have_scenario = true;
+    }
+  }
+  if (!(o.cfg.resolution_m > 0)) throw UsageError("--resolution must be positive");
+  if (!(o.cfg.sensor_range_m > 0)) throw UsageError("--sensor-range must be positive");
+  if (!(o.cfg.sensor_fov_deg > 0 && o.cfg.sensor_fov_deg <= 360)) throw UsageError("--sensor-fov must be in (0, 360]");
+  if (o.cfg.update_every < 1) throw UsageError("--update-every must be at least 1");
+  if (o.frames && o.out.empty()) throw UsageError("--frames needs --out DIR");
+  return o;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) ;
+  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
+}
+
+}  // namespace
+
+int cmd_run(const Args& args) {
+  Options o;
+  try {
+    o = parse(args);
+  } catch (const HelpRequested&) {
+    std::fputs(kRunHelp, stdout);
+    return 0;
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    return 1;
+  }
+  Scenario sc = read_commonroad_file(o.scenario);
+  RoadNetwork net(sc);
+  GridEngine eng(net, o.cfg, sc.dt_s, o.scenario);
+  if (!o.occluder_map.empty())
+    eng.set_static_segments(octomap_segments(o.occluder_map, o.cfg.sensor_height_m, o.cfg.occluder_band_m));
+  eng.set_obstacle_capacity(sc.obstacles.size());
+  EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
+  int steps = static_cast<int>(ego.states.size());
+  if (o.steps >= 0) steps = std::min(steps, o.steps);
+  Occluders occ, targets;
+  reserve_for(sc, occ);
+  reserve_for(sc, targets);
+  std::ofstream csv;
+  namespace fs = std::filesystem;
+  if (!o.out.empty()) {
+    fs::create_directories(o.out);
+    if (o.frames) fs::create_directories(fs::path(o.out) / "frames");
+    csv.open(fs::path(o.out) / "steps.csv");
+    if (!csv) throw InputError(o.out, 0, "cannot write steps.csv there");
+    csv << "step,time_s,ego_x,ego_y,ego_orientation,ego_velocity,visible_area_m2,occluded_area_m2,"
+           "occluded_area_all_m2,visible_obstacles,step_us,memoryless_occluded_area_m2\n";
+  }
+  const bool tty = isatty(STDERR_FILENO);
+  std::vector<double> times, t_s, occ_series, memoryless_series;
+  double sum_occ = 0, sum_occ_all = 0;
+  for (int k = 0; k < steps; ++k) {
+    const EgoState& e = ego.states[static_cast<std::size_t>(k)];
+    const int t = ego.steps[static_cast<std::size_t>(k)];
+    scenario_occluders(sc, t, eng, o.cfg.bicycles_occlude, occ, targets);
+    StepResult r = eng.step(t, e, occ, targets);
+    times.push_back(r.step_us);
+    t_s.push_back(t * sc.dt_s);
+    occ_series.push_back(r.occluded_area_m2);
+    memoryless_series.push_back(r.memoryless_occluded_area_m2);
+    sum_occ += r.occluded_area_m2;
+    sum_occ_all += r.occluded_area_all_m2;
+    if (csv) {
+      char line[512];
+      std::snprintf(line, sizeof line, "%d,%.3f,%.4f,%.4f,%.5f,%.4f,%.3f,%.3f,%.3f,%d,%.1f,%.3f\n", t, t * sc.dt_s,
+                    e.position.x(), e.position.y(), e.orientation_rad, e.velocity_mps, r.visible_area_m2,
+                    r.occluded_area_m2, r.occluded_area_all_m2, r.visible_obstacles, r.step_us,
+                    r.memoryless_occluded_area_m2);
+      csv << line;
+    }
+#ifdef UMBRA_HAVE_RENDER
+    if (o.frames) write_step_frame(o.out, sc, net, eng, ego, k, r);
+#endif
+    if (tty) std::fprintf(stderr, "\r[%-40s] %d/%d", std::string(static_cast<std::size_t>(40 * (k + 1) / steps), '#').c_str(), k + 1, steps);
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  const double p50 = percentile(times, 0.5), p99 = percentile(times, 0.99),
+               pmax = times.empty() ? 0 : *std::max_element(times.begin(), times.end());
+  std::printf("%s: %d steps, %zu lanelets, %zu cells at %.3g m; summed occluded area %.1f m2 in range (%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
+              o.scenario.c_str(), steps, net.size(), eng.cell_count(), o.cfg.resolution_m, sum_occ, sum_occ_all, p50, p99, pmax);
+  if (!o.out.empty()) {
+    std::ofstream js(fs::path(o.out) / "summary.json");
+    js << "{\n"
+       << "  \"scenario\": \"" << json_escape(o.scenario) << "\",\n"
+       << "  \"variant\": \"grid\",\n"
+       << "  \"tracking\": " << (o.cfg.tracking ? "true" : "false") << ",\n"
+       << "  \"update_every\": " << o.cfg.update_every << ",\n"
+       << "  \"resolution_m\": " << o.cfg.resolution_m << ",\n"
+       << "  \"sensor_range_m\": " << o.cfg.sensor_range_m << ",\n"
+       << "  \"steps\": " << steps << ",\n"
+       << "  \"cells\": " << eng.cell_count() << ",\n"
+       << "  \"road_area_m2\": " << eng.road_area_m2() << ",\n"
+       << "  \"sum_occluded_area_m2\": " << sum_occ << ",\n"
+       << "  \"sum_occluded_area_all_m2\": " << sum_occ_all << ",\n"
+       << "  \"step_us_p50\": " << p50 << ",\n"
+       << "  \"step_us_p99\": " << p99 << ",\n"
+       << "  \"step_us_max\": " << pmax << "\n"
+       << "}\n";
+#ifdef UMBRA_HAVE_RENDER
+    if (o.frames) {
+      render::write_line_plot_png((fs::path(o.out) / "occluded_area.png").string(),
+                                  "Occluded area in sensor range", "time (s)", "occluded area (m2)", t_s,
+                                  {{o.cfg.tracking ? "with tracking" : "tracking off", occ_series},
+                                   {"without tracking (memoryless)", memoryless_series}});
+    }
+#endif
+    std::printf("wrote %s/steps.csv and summary.json%s\n", o.out.c_str(), o.frames ? ", frames/ and occluded_area.png" : "");
+  }
+  return 0;
+}
+
+int cmd_config(const Args& args) {
+  for (const std::string& a : args)
+    if (a == "-h" || a == "--help") {
+      std::puts("usage: umbra config [--config FILE.yaml]\nPrints every engine parameter with its default (or the file's value) and unit, as YAML.");
+      return 0;
+    }
+  EngineConfig c;
+  for (std::size_t i = 0; i + 1 < args.size(); ++i)
+    if (args[i] == "--config") c = config_from_yaml_file(args[i + 1]);
+  std::fputs(config_to_yaml(c).c_str(), stdout);
+  return 0;
+}
+
+}  // namespace umbra::cli

@@ -1,0 +1,111 @@
+#include "run_io.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "umbra/error.hpp"
+
+namespace umbra::cli {
+namespace {
+// The ego drives at least this fast along the route, so a run with a
+// standing initial state still moves.
+constexpr double kMinRouteSpeedMps = 1.0;
+// Rows beyond this many are rejected: the ego CSV is read whole.
+constexpr std::size_t kMaxCsvRows = 10'000'000;
+}  // namespace
+
+EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net) {
+  if (sc.planning_problems.empty())
+    throw InputError(sc.file, 0, "no planning problem to take the ego from; give --ego FILE.csv");
+  const PlanningProblem& pp = sc.planning_problems.front();
+  Route r = plan_route(net, pp, sc.file);
+  auto start = r.reference.project(*pp.initial_state.position);
+  if (!start) throw InputError(sc.file, pp.initial_state.line, "initial state is off the route");
+  const double v = std::max(kMinRouteSpeedMps, pp.initial_state.velocity_mps ? pp.initial_state.velocity_mps->mid() : 0.0);
+  const int t0 = pp.initial_state.time_step ? static_cast<int>(pp.initial_state.time_step->lo) : 0;
+  const int n = std::max(1, sc.last_step() - t0 + 1);
+  EgoPath e;
+  e.route = r.reference.vertices();
+  for (int k = 0; k < n; ++k) {
+    const double s = start->s + v * sc.dt_s * k;
+    if (s > r.reference.length()) break;
+    e.steps.push_back(t0 + k);
+    e.states.push_back({r.reference.point(s), r.reference.heading(s), v});
+  }
+  return e;
+}
+
+EgoPath read_ego_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "cannot open ego CSV");
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(path, 1, "empty ego CSV (needs a header step,x,y,orientation,velocity)");
+  auto split = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    std::string c;
+    while (std::getline(ss, c, ',')) {
+      while (!c.empty() && (c.back() == '\r' || c.back() == ' ')) c.pop_back();
+      while (!c.empty() && c.front() == ' ') c.erase(0, 1);
+      out.push_back(c);
+    }
+    return out;
+  };
+  std::map<std::string, std::size_t> col;
+  auto head = split(line);
+  for (std::size_t i = 0; i < head.size(); ++i) col[head[i]] = i;
+  for (const char* k : {"step", "x", "y", "orientation", "velocity"})
+    if (!col.count(k)) throw InputError(path, 1, std::string("ego CSV header lacks the column '") + k + "'");
+  EgoPath e;
+  int ln = 1, last = -1;
+  while (std::getline(in, line)) {
+    ++ln;
+    if (line.empty() || line == "\r") continue;
+    if (e.states.size() >= kMaxCsvRows) throw InputError(path, ln, "more than 10,000,000 rows");
+    auto f = split(line);
+    auto num = [&](const char* k) {
+      const std::size_t i = col[k];
+      if (i >= f.size()) throw InputError(path, ln, std::string("missing value for '") + k + "'");
+      try {
+        std::size_t pos = 0;
+        double v = std::stod(f[i], &pos);
+        if (pos != f[i].size()) throw std::invalid_argument("");
+        if (!std::isfinite(v)) throw InputError(path, ln, std::string("'") + k + "' is not a finite number");
+        return v;
+      } catch (const InputError&) {
+        throw;
+      } catch (const std::exception&) {
+        throw InputError(path, ln, std::string("'") + k + "' value '" + f[i] + "' is not a number");
+      }
+    };
+    const double st = num("step");
+    if (st != std::floor(st) || st < 0 || st > 1e7) throw InputError(path, ln, "step must be a whole number >= 0");
+    if (static_cast<int>(st) <= last) throw InputError(path, ln, "steps must increase");
+    last = static_cast<int>(st);
+    const double x = num("x"), y = num("y");
+    if (std::abs(x) > 1e8 || std::abs(y) > 1e8) throw InputError(path, ln, "absurd ego position");
+    e.steps.push_back(last);
+    e.states.push_back({Vec2(x, y), num("orientation"), num("velocity")});
+  }
+  if (e.states.empty()) throw InputError(path, ln, "ego CSV has no rows");
+  return e;
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+      continue;
+    }
+    o += c;
+  }
+  return o;
+}
+
+}  // namespace umbra::cli

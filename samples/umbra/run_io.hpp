@@ -1,0 +1,39 @@
+// Inputs and outputs of `umbra run`: ego motion (route or CSV), JSON strings.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "umbra/grid_engine.hpp"
+#include "umbra/road_network.hpp"
+#include "umbra/scenario.hpp"
+
+namespace umbra::cli {
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+struct HelpRequested {};
+
+struct EgoPath {
+  std::vector<int> steps;        // scenario time step of each state
+  std::vector<EgoState> states;
+  std::vector<Vec2> route;       // reference path, for drawing
+};
+
+// Along the first planning problem's route at its initial speed (>= 1 m/s),
+// for the scenario's duration or until the route ends. Throws InputError.
+EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net);
+// CSV with a header naming step,x,y,orientation,velocity (any order, more
+// columns allowed). Throws InputError with file and line.
+EgoPath read_ego_csv(const std::string& path);
+
+std::string json_escape(const std::string& s);
+
+#ifdef UMBRA_HAVE_RENDER
+void write_step_frame(const std::string& out_dir, const Scenario& sc, const RoadNetwork& net,
+                      const GridEngine& eng, const EgoPath& ego, int k, const StepResult& r);
+#endif
+
+}  // namespace umbra::cli
