@@ -5,3 +5,9 @@ target_compile_definitions(umbra PRIVATE UMBRA_VERSION="${PROJECT_VERSION}" UMBR
   UMBRA_DEFAULT_SCENARIO="${CMAKE_CURRENT_SOURCE_DIR}/scenarios/umbra_t_junction.xml")
 # The executable lives at build/umbra, as the README says.
 set_target_properties(umbra PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# Pictures of what the engine saw (Cairo).
+add_library(umbra_render STATIC umbra/render.cpp)
+target_include_directories(umbra_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(umbra_render PUBLIC umbra_engine PRIVATE umbra_options PkgConfig::CAIRO)
+target_link_libraries(umbra PRIVATE umbra_render)
+target_compile_definitions(umbra PRIVATE UMBRA_HAVE_RENDER)

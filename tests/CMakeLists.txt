@@ -5,8 +5,10 @@ add_executable(umbra_tests
   test_reader.cpp
   test_bad_input.cpp
   test_frames.cpp
+  test_render.cpp
+  test_grid_engine.cpp
 )
-target_link_libraries(umbra_tests PRIVATE umbra_engine umbra_options GTest::gtest pugixml::pugixml)
+target_link_libraries(umbra_tests PRIVATE umbra_engine umbra_options GTest::gtest pugixml::pugixml umbra_render PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
 target_compile_definitions(umbra_tests PRIVATE
   UMBRA_SHARED_DIR="${UMBRA_SHARED_DIR}"
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -57,7 +57,9 @@ TEST(BadInput, EveryCorpusFileIsRejectedWithFileLineAndReason) {
       EXPECT_EQ(msg.rfind(path, 0), 0u) << msg;  // starts with the file
       EXPECT_NE(lower(msg).find(r[2]), std::string::npos) << msg;
       const int want = std::stoi(r[1]);
-      if (want > 0) EXPECT_EQ(e.line(), want) << msg;
+      if (want > 0) {
+        EXPECT_EQ(e.line(), want) << msg;
+      }
     }
   }
 }
