@@ -1,0 +1,81 @@
+// Whole engine steps on the paper's scenarios (T-junction and the seven
+// evaluation scenarios), along each planning problem's route, with 1 and 2
+// threads. Reports the time per step; p50/p99/max come from `umbra run`.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "umbra/commonroad.hpp"
+#include "umbra/grid_engine.hpp"
+
+namespace {
+using namespace umbra;
+
+struct Replay {
+  Scenario sc;
+  std::unique_ptr<RoadNetwork> net;
+  std::unique_ptr<GridEngine> eng;
+  std::vector<EgoState> ego;
+  Occluders occ, targets;
+};
+
+std::unique_ptr<Replay> load(const std::string& file, int threads, double res) {
+  auto r = std::make_unique<Replay>();
+  r->sc = read_commonroad_file(file);
+  r->net = std::make_unique<RoadNetwork>(r->sc);
+  EngineConfig cfg;
+  cfg.threads = threads;
+  cfg.resolution_m = res;
+  r->eng = std::make_unique<GridEngine>(*r->net, cfg, r->sc.dt_s);
+  r->eng->set_obstacle_capacity(r->sc.obstacles.size());
+  reserve_for(r->sc, r->occ);
+  reserve_for(r->sc, r->targets);
+  const PlanningProblem& pp = r->sc.planning_problems.at(0);
+  Route route = plan_route(*r->net, pp, file);
+  auto s0 = route.reference.project(*pp.initial_state.position);
+  const double v = std::max(1.0, pp.initial_state.velocity_mps->mid());
+  for (int t = 0; t <= r->sc.last_step(); ++t) {
+    const double s = s0->s + v * r->sc.dt_s * t;
+    if (s > route.reference.length()) break;
+    r->ego.push_back({route.reference.point(s), route.reference.heading(s), v});
+  }
+  return r;
+}
+
+void BM_EngineStep(benchmark::State& st, std::string file, int threads, double res) {
+  if (!std::filesystem::exists(file)) {
+    st.SkipWithError("shared scenario not found");
+    return;
+  }
+  auto r = load(file, threads, res);
+  std::size_t k = 0;
+  for (auto _ : st) {
+    const int t = static_cast<int>(k % r->ego.size());
+    if (t == 0) r->eng->reset();
+    scenario_occluders(r->sc, t, *r->eng, false, r->occ, r->targets);
+    benchmark::DoNotOptimize(r->eng->step(t, r->ego[static_cast<std::size_t>(t)], r->occ, r->targets));
+    ++k;
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<long>(r->eng->cell_count()));
+  st.counters["cells"] = static_cast<double>(r->eng->cell_count());
+}
+
+const int registered = [] {
+  const std::string dir = std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/";
+  std::vector<std::string> files = {dir + "T-Junction-left-turn.xml"};
+  if (std::filesystem::exists(dir + "evaluation_occlusion_tracking"))
+    for (const auto& e : std::filesystem::directory_iterator(dir + "evaluation_occlusion_tracking"))
+      files.push_back(e.path().string());
+  std::sort(files.begin() + 1, files.end());
+  for (const std::string& f : files)
+    for (int threads : {1, 2}) {
+      const std::string name = "BM_EngineStep/" + std::filesystem::path(f).stem().string() + "/threads:" + std::to_string(threads);
+      benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, threads, 0.25)->Unit(benchmark::kMicrosecond);
+    }
+  return 0;
+}();
+
+}  // namespace

@@ -1,0 +1,79 @@
+// Kernel throughput in cells per second (items/s), one core.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "umbra/kernels/bitgrid.hpp"
+#include "umbra/kernels/visibility.hpp"
+
+namespace {
+using umbra::kernels::PolarView;
+
+// Visibility test of cells against a depth buffer holding 50 box occluders.
+void BM_VisibilityCells(benchmark::State& st) {
+  const int rows = 4000, cols = 16;  // a 1 km lane at 0.25 m, 4 m wide
+  std::vector<float> cx(static_cast<std::size_t>(rows) * cols), cy(cx.size());
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      cx[static_cast<std::size_t>(r) * cols + c] = -50.0f + 0.025f * r;
+      cy[static_cast<std::size_t>(r) * cols + c] = -2.0f + 0.25f * c + 0.01f * r;
+    }
+  PolarView v;
+  v.bins = umbra::kernels::bins_for(60.0f, 0.125f);
+  std::vector<float> depth(static_cast<std::size_t>(v.bins));
+  umbra::kernels::depth_clear(depth, v);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(-40, 40);
+  for (int i = 0; i < 50; ++i) {
+    const float x = u(rng), y = u(rng);
+    umbra::kernels::depth_add_segment(depth, {}, v, x, y, x + 2, y, i);
+    umbra::kernels::depth_add_segment(depth, {}, v, x + 2, y, x + 2, y + 4, i);
+  }
+  std::vector<std::uint64_t> vis(static_cast<std::size_t>(rows)), inr(vis.size());
+  for (auto _ : st) {
+    umbra::kernels::visibility_cells(v, depth, cx.data(), cy.data(), rows, cols, 1, vis.data(), inr.data());
+    benchmark::DoNotOptimize(vis.data());
+  }
+  st.SetItemsProcessed(st.iterations() * rows * cols);
+}
+BENCHMARK(BM_VisibilityCells);
+
+// Depth buffer fill: segments per second.
+void BM_DepthAddSegment(benchmark::State& st) {
+  PolarView v;
+  v.bins = umbra::kernels::bins_for(60.0f, 0.125f);
+  std::vector<float> depth(static_cast<std::size_t>(v.bins));
+  std::vector<float> seg;
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<float> u(-50, 50);
+  for (int i = 0; i < 1000; ++i) {
+    const float x = u(rng), y = u(rng);
+    seg.insert(seg.end(), {x, y, x + 4.5f, y + 1.0f});
+  }
+  for (auto _ : st) {
+    umbra::kernels::depth_clear(depth, v);
+    for (std::size_t k = 0; k < seg.size(); k += 4)
+      umbra::kernels::depth_add_segment(depth, {}, v, seg[k], seg[k + 1], seg[k + 2], seg[k + 3], 0);
+    benchmark::DoNotOptimize(depth.data());
+  }
+  st.SetItemsProcessed(st.iterations() * 1000);
+}
+BENCHMARK(BM_DepthAddSegment);
+
+// Dilation along s by k rows: cells per second (cols valid bits per row).
+void BM_DilateForward(benchmark::State& st) {
+  const int rows = 4000, cols = 16, words = 1, k = static_cast<int>(st.range(0));
+  std::vector<std::uint64_t> in(rows), out(rows), ov(static_cast<std::size_t>(k));
+  std::mt19937_64 rng(3);
+  for (auto& w : in) w = rng() & ((1u << cols) - 1);
+  for (auto _ : st) {
+    umbra::kernels::dilate_forward(in.data(), rows, words, k, out.data(), ov.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  st.SetItemsProcessed(st.iterations() * rows * cols);
+}
+BENCHMARK(BM_DilateForward)->Arg(4)->Arg(12)->Arg(40);
+
+}  // namespace
