@@ -15,4 +15,31 @@ if [ -d "$shared/scenarios" ]; then
   grep -q "lanelets 15: sidewalk 3, urban 12" /tmp/umbra_cli_out || { echo "FAIL: validate summary"; cat /tmp/umbra_cli_out; fail=1; }
 fi
 "$umbra" validate /nonexistent/file.xml 2>&1 | grep -q "^error: /nonexistent/file.xml: cannot open" || { echo "FAIL: error format"; fail=1; }
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+# umbra run on the bundled default, its files and their columns.
+check 0 "$umbra" run --steps 5 --out "$tmp/run" --frames
+head -1 "$tmp/run/steps.csv" | grep -q "^step,time_s,ego_x,ego_y,ego_orientation,ego_velocity,visible_area_m2,occluded_area_m2,occluded_area_all_m2,visible_obstacles,step_us" || { echo "FAIL: steps.csv header"; fail=1; }
+[ "$(wc -l < "$tmp/run/steps.csv")" = 6 ] || { echo "FAIL: --steps 5 rows"; fail=1; }
+for k in scenario variant tracking resolution_m steps sum_occluded_area_m2 sum_occluded_area_all_m2 step_us_p50 step_us_p99 step_us_max; do
+  grep -q "\"$k\"" "$tmp/run/summary.json" || { echo "FAIL: summary.json lacks $k"; fail=1; }
+done
+[ "$(ls "$tmp/run/frames" | wc -l)" = 5 ] && [ -s "$tmp/run/occluded_area.png" ] || { echo "FAIL: frames"; fail=1; }
+# The ego path of one run, fed back as a CSV, gives the same areas.
+cut -d, -f1,3,4,5,6 "$tmp/run/steps.csv" | sed '1s/.*/step,x,y,orientation,velocity/' > "$tmp/ego.csv"
+check 0 "$umbra" run --ego "$tmp/ego.csv" --out "$tmp/run2"
+[ "$(cut -d, -f7-9 "$tmp/run/steps.csv")" = "$(cut -d, -f7-9 "$tmp/run2/steps.csv")" ] || { echo "FAIL: --ego csv differs"; fail=1; }
+check 0 "$umbra" run --steps 3 --tracking off --update-every 3 --threads 1 --resolution 0.5 --sensor-fov 120
+check 0 "$umbra" run --help
+check 0 "$umbra" config
+"$umbra" config > "$tmp/c.yaml" && check 0 "$umbra" run --steps 2 --config "$tmp/c.yaml"
+echo "resolution_mm: 3" > "$tmp/bad.yaml"; check 2 "$umbra" run --config "$tmp/bad.yaml"
+grep -q "bad.yaml:1: unknown parameter" /tmp/umbra_cli_out || { echo "FAIL: yaml error message"; cat /tmp/umbra_cli_out; fail=1; }
+printf 'step,x,y,orientation,velocity\n0,1,2,nan,3\n' > "$tmp/bad.csv"; check 2 "$umbra" run --ego "$tmp/bad.csv"
+grep -q "bad.csv:2:" /tmp/umbra_cli_out || { echo "FAIL: csv error line"; fail=1; }
+check 1 "$umbra" run --resolution -1
+check 1 "$umbra" run --frames
+check 1 "$umbra" run --bogus
+check 2 "$umbra" run /nonexistent.xml
+check 2 "$umbra" run --occluder-map /nonexistent.bt
+check 2 "$umbra" run "$src/tests/data/bad/truncated.xml"
 exit $fail
