@@ -416,3 +416,57 @@ TEST(GridEngine, OctoMapWallOccludes) {
 
 }  // namespace
 }  // namespace umbra
+
+namespace umbra {
+namespace {
+
+TEST(GridEngine, LateralSpreadWidensASeedAcrossTheLane) {
+  EngineConfig narrow, wide;
+  narrow.sensor_range_m = wide.sensor_range_m = 1000;
+  wide.lateral_speed_mps = 1.0;
+  // A seed in a few columns: the shadow of a small box in the lane, seen
+  // from straight behind it.
+  const std::string xml = straight_scenario({{-100, 20, -4, 4, "urban", 0}}, {{10, -3, 1, 1}});
+  Rig a(xml, narrow), b(xml, wide);
+  a.step(0, {0, -3});
+  b.step(0, {0, -3});
+  for (int n = 1; n <= 10; ++n) {
+    a.step(n, {0, -5000}, false);
+    b.step(n, {0, -5000}, false);
+  }
+  StepResult ra = a.step(11, {0, -5000}, false), rb = b.step(11, {0, -5000}, false);
+  EXPECT_GT(rb.occluded_area_all_m2, 1.5 * ra.occluded_area_all_m2);
+  // Lateral spread cannot leave the lane: at most the whole lane width.
+  const LaneGrid& g = b.eng->grids()[0];
+  int cols_a = 0, cols_b = 0;
+  for (int c = 0; c < g.cols; ++c) {
+    bool ia = false, ib = false;
+    for (int r = 0; r < g.rows; ++r) {
+      ia |= a.eng->occluded(g, r, c);
+      ib |= b.eng->occluded(g, r, c);
+    }
+    cols_a += ia;
+    cols_b += ib;
+  }
+  EXPECT_LT(cols_a, g.cols / 2);  // without spread the seed keeps its columns
+  // ceil(1 m/s * 0.1 s / 0.25 m) = 1 column per update, 11 updates; the seed
+  // touches the right bound, so it can only spread to the left.
+  EXPECT_EQ(cols_b, std::min(g.cols, cols_a + 11));
+}
+
+TEST(GridEngine, SpeedFromLimitUsesTheLaneletsLimit) {
+  EngineConfig cfg;
+  cfg.sensor_range_m = 1000;
+  cfg.speed_from_limit = true;
+  std::string xml = straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}});
+  // A 2018b-style speed limit of 30 m/s on the lanelet.
+  xml.replace(xml.find("<laneletType>"), 0, "<speedLimit>30</speedLimit>");
+  Rig rig(xml, cfg);
+  rig.step(0, {0, -30});
+  const double h0 = rig.occluded_extent(0).second;
+  for (int n = 1; n <= 10; ++n) rig.step(n, {0, -5000}, false);
+  EXPECT_NEAR(rig.occluded_extent(0).second - h0, 10 * 0.1 * 30, 0.26);
+}
+
+}  // namespace
+}  // namespace umbra

@@ -24,6 +24,7 @@ Field field(const char* key, const char* doc, T EngineConfig::*m) {
   return {key, doc,
           [m](const EngineConfig& c) {
             std::ostringstream os;
+            os.precision(17);  // round-trips through --config exactly
             if constexpr (std::is_same_v<T, bool>) os << (c.*m ? "true" : "false");
             else os << c.*m;
             return os.str();

@@ -84,11 +84,13 @@ CurvilinearFrame::CurvilinearFrame(std::vector<Vec2> vertices) {
   }
 }
 
-std::size_t CurvilinearFrame::segment_at(double s) const {
-  auto it = std::upper_bound(s_.begin(), s_.end(), s);
-  std::size_t i = it == s_.begin() ? 0 : static_cast<std::size_t>(it - s_.begin()) - 1;
-  return std::min(i, v_.size() - 2);
+std::size_t segment_index(const std::vector<double>& arc, double s) {
+  auto it = std::upper_bound(arc.begin(), arc.end(), s);
+  const std::size_t i = it == arc.begin() ? 0 : static_cast<std::size_t>(it - arc.begin()) - 1;
+  return std::min(i, arc.size() - 2);
 }
+
+std::size_t CurvilinearFrame::segment_at(double s) const { return segment_index(s_, s); }
 
 Vec2 CurvilinearFrame::point(double s, double d) const {
   const std::size_t i = segment_at(s);

@@ -45,11 +45,7 @@ LaneFrame::LaneFrame(const std::vector<Vec2>& left_in, const std::vector<Vec2>& 
   }
 }
 
-std::size_t LaneFrame::segment_at(double s) const {
-  auto it = std::upper_bound(s_.begin(), s_.end(), s);
-  std::size_t i = it == s_.begin() ? 0 : static_cast<std::size_t>(it - s_.begin()) - 1;
-  return std::min(i, c_.size() - 2);
-}
+std::size_t LaneFrame::segment_at(double s) const { return segment_index(s_, s); }
 
 Vec2 LaneFrame::point(double s, double d) const {
   const std::size_t i = segment_at(s);

@@ -58,8 +58,8 @@ RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>())
     lane.types = l.types;
     lane.walkable = l.walkable();
     lane.speed_limit_mps = l.speed_limit_mps;
-    // Centre line: point-wise mean of the bounds (bounds with different point
-    // counts are first resampled to a common count by arc length).
+    // The frame joins points at equal arc-length fractions of both bounds
+    // (see LaneFrame).
     try {
       lane.frame = LaneFrame(l.left_bound, l.right_bound);
     } catch (const std::invalid_argument&) {

@@ -57,5 +57,8 @@ std::vector<Vec2> densify(const std::vector<Vec2>& pts, double max_step_m);
 // Resample a polyline to n points equally spaced in arc length.
 std::vector<Vec2> resample(const std::vector<Vec2>& pts, std::size_t n);
 double polyline_length(const std::vector<Vec2>& pts);
+// Index i of the segment [arc[i], arc[i+1]] holding s (clamped to the first
+// and last segment); arc ascending with at least 2 entries.
+std::size_t segment_index(const std::vector<double>& arc, double s);
 
 }  // namespace umbra

@@ -3,9 +3,10 @@
 //
 // One step: occluders at t -> polar depth buffer -> visible cells per lane
 // grid -> tracking (dilate along s, exchange between lanes, subtract visible)
-// -> union areas. Worst case per step: O(cells + occluder edges * bins spanned
-// + lanes * k * words), bounded by EngineConfig::max_cells and the occluder
-// capacity fixed at construction.
+// -> union areas. Worst case per step: O(cells + bins + occluder edges * bins
+// spanned + links * k * columns + overlap aliases * log lanes), bounded by
+// EngineConfig::max_cells / max_columns, the bin count (from range and
+// resolution) and the occluder capacity reserved from the scenario.
 #pragma once
 
 #include <array>
