@@ -3,6 +3,7 @@
 // threads. Reports the time per step; p50/p99/max come from `umbra run`.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -52,15 +53,26 @@ void BM_EngineStep(benchmark::State& st, std::string file, int threads, double r
   }
   auto r = load(file, threads, res);
   std::size_t k = 0;
+  std::vector<double> step_us;
+  step_us.reserve(1 << 20);
   for (auto _ : st) {
     const int t = static_cast<int>(k % r->ego.size());
     if (t == 0) r->eng->reset();
     scenario_occluders(r->sc, t, *r->eng, false, r->occ, r->targets);
-    benchmark::DoNotOptimize(r->eng->step(t, r->ego[static_cast<std::size_t>(t)], r->occ, r->targets));
+    const StepResult res_t = r->eng->step(t, r->ego[static_cast<std::size_t>(t)], r->occ, r->targets);
+    if (step_us.size() < step_us.capacity()) step_us.push_back(res_t.step_us);
     ++k;
   }
   st.SetItemsProcessed(st.iterations() * static_cast<long>(r->eng->cell_count()));
   st.counters["cells"] = static_cast<double>(r->eng->cell_count());
+  // The engine's own per-step time (steady clock inside step()).
+  std::sort(step_us.begin(), step_us.end());
+  auto pct = [&](double q) {
+    return step_us.empty() ? 0.0 : step_us[std::min(step_us.size() - 1, static_cast<std::size_t>(q * step_us.size()))];
+  };
+  st.counters["p50_us"] = pct(0.50);
+  st.counters["p99_us"] = pct(0.99);
+  st.counters["max_us"] = step_us.empty() ? 0.0 : step_us.back();
 }
 
 const int registered = [] {
