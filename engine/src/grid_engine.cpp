@@ -118,27 +118,34 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
       if (A.lo.x() <= B.hi.x() && B.lo.x() <= A.hi.x() && A.lo.y() <= B.hi.y() && B.lo.y() <= A.hi.y())
         cand[a].push_back(static_cast<int>(bb));
     }
-  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> pairs(grids_.size());
+  // Aliases as bit positions in the flat bitsets (word * 64 + bit), so a step
+  // reads them without any lookup.
+  auto bit_index = [&](const LaneGrid& g, int r, int c) {
+    return static_cast<std::uint64_t>(g.word0 + static_cast<std::size_t>(r) * g.words + c / 64) * 64 +
+           static_cast<std::uint64_t>(c % 64);
+  };
+  std::vector<std::vector<std::pair<std::uint64_t, std::uint64_t>>> pairs(grids_.size());
   tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
     const LaneGrid& g = grids_[gi];
-    for (std::size_t i = g.cell0; i < g.cell0 + g.cells(); ++i) {
-      const Vec2 p = Vec2(cx_[i], cy_[i]) + origin_;
-      int m = 1;
-      for (int o : cand[gi]) {
-        const Lane& ol = net_.lane(o);
-        if (!ol.contains(p)) continue;
-        auto fp = ol.frame.project(p);
-        if (!fp) continue;
-        const LaneGrid& og = grids_[static_cast<std::size_t>(o)];
-        const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);
-        const double w = ol.frame.width(fp->s);
-        const int c = std::clamp(static_cast<int>((fp->d / w + 1.0) * 0.5 * og.cols), 0, og.cols - 1);
-        pairs[gi].push_back({static_cast<std::uint32_t>(i),
-                             static_cast<std::uint32_t>(og.cell0 + static_cast<std::size_t>(r) * og.cols + c)});
-        ++m;
+    for (int gr = 0; gr < g.rows; ++gr)
+      for (int gc = 0; gc < g.cols; ++gc) {
+        const std::size_t i = g.cell0 + static_cast<std::size_t>(gr) * g.cols + gc;
+        const Vec2 p = Vec2(cx_[i], cy_[i]) + origin_;
+        int m = 1;
+        for (int o : cand[gi]) {
+          const Lane& ol = net_.lane(o);
+          if (!ol.contains(p)) continue;
+          auto fp = ol.frame.project(p);
+          if (!fp) continue;
+          const LaneGrid& og = grids_[static_cast<std::size_t>(o)];
+          const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);
+          const double w = ol.frame.width(fp->s);
+          const int c = std::clamp(static_cast<int>((fp->d / w + 1.0) * 0.5 * og.cols), 0, og.cols - 1);
+          pairs[gi].push_back({bit_index(g, gr, gc), bit_index(og, r, c)});
+          ++m;
+        }
+        weight_[i] = area_[i] / static_cast<float>(m);
       }
-      weight_[i] = area_[i] / static_cast<float>(m);
-    }
   });
   alias_begin_.push_back(0);
   for (auto& v : pairs) {
@@ -194,6 +201,7 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
   remainder_.assign(grids_.size(), 0.0);
   shift_rows_.assign(grids_.size(), 0);
   lane_sums_.assign(grids_.size(), 0.0);
+  lane_sums_all_.assign(grids_.size(), 0.0);
   depth2_.assign(static_cast<std::size_t>(kernels::bins_for(static_cast<float>(cfg.sensor_range_m),
                                                             static_cast<float>(0.5 * res))),
                  0.0f);
@@ -305,32 +313,28 @@ void GridEngine::propagate(double dt_s) {
   });
 }
 
-double GridEngine::effective_sum(const std::vector<std::uint64_t>& bits, bool in_range_only) {
+GridEngine::AreaPair GridEngine::effective_sums(const std::vector<std::uint64_t>& bits) {
   const bool par = cx_.size() >= kParallelCellThreshold;
   for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
     const LaneGrid& g = grids_[i];
     u64* e = effective_.data() + g.word0;
     const u64* o = bits.data() + g.word0;
     for (std::size_t w = 0; w < g.nwords(); ++w) e[w] = o[w];
+    // Each alias writes only into this lane's words: lanes stay independent.
     for (std::size_t k = alias_begin_[i]; k < alias_begin_[i + 1]; ++k) {
-      const std::uint32_t to = alias_to_[k];
-      // Find the bit of `to` in its own lane's bitset.
-      const auto& tg = *std::prev(std::upper_bound(grids_.begin(), grids_.end(), static_cast<std::size_t>(to),
-                                                   [](std::size_t v, const LaneGrid& gg) { return v < gg.cell0; }));
-      const std::size_t local = to - tg.cell0;
-      const int r = static_cast<int>(local / tg.cols), c = static_cast<int>(local % tg.cols);
-      if (!bit(bits, tg, r, c)) continue;
-      const std::size_t fl = alias_from_[k] - g.cell0;
-      const int fr = static_cast<int>(fl / g.cols), fc = static_cast<int>(fl % g.cols);
-      e[static_cast<std::size_t>(fr) * g.words + fc / 64] |= u64{1} << (fc % 64);
+      const std::uint64_t to = alias_to_[k], from = alias_from_[k];
+      if ((bits[to / 64] >> (to % 64)) & 1u) effective_[from / 64] |= u64{1} << (from % 64);
     }
     const float* w = weight_.data() + g.cell0;
-    lane_sums_[i] = in_range_only ? kernels::weighted_sum_and(e, in_range_.data() + g.word0, w, g.rows, g.cols, g.words)
-                                  : kernels::weighted_sum(e, w, g.rows, g.cols, g.words);
+    lane_sums_[i] = kernels::weighted_sum_and(e, in_range_.data() + g.word0, w, g.rows, g.cols, g.words);
+    lane_sums_all_[i] = kernels::weighted_sum(e, w, g.rows, g.cols, g.words);
   });
-  double sum = 0;
-  for (double v : lane_sums_) sum += v;  // fixed order: same result for any thread count
-  return sum;
+  AreaPair a;
+  for (std::size_t i = 0; i < grids_.size(); ++i) {  // fixed order: same result for any thread count
+    a.in_range_m2 += lane_sums_[i];
+    a.all_m2 += lane_sums_all_[i];
+  }
+  return a;
 }
 
 StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ, const Occluders& targets) {
@@ -398,9 +402,10 @@ StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ,
   for (double x : lane_sums_) res.visible_area_m2 += x;
   // The memoryless baseline (not visible now), counted like the tracked set.
   for (std::size_t w = 0; w < occluded_.size(); ++w) scratch_[w] = valid_[w] & ~visible_[w];
-  res.memoryless_occluded_area_m2 = effective_sum(scratch_, true);
-  res.occluded_area_m2 = effective_sum(occluded_, true);
-  res.occluded_area_all_m2 = effective_sum(occluded_, false);
+  res.memoryless_occluded_area_m2 = effective_sums(scratch_).in_range_m2;
+  const AreaPair occluded = effective_sums(occluded_);
+  res.occluded_area_m2 = occluded.in_range_m2;
+  res.occluded_area_all_m2 = occluded.all_m2;
   // Visible obstacles: some part of the outline is not behind the depth.
   std::fill(visible_obstacle_.begin(), visible_obstacle_.end(), 0);
   auto mark = [&](std::int32_t id) {

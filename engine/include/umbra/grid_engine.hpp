@@ -114,7 +114,12 @@ class GridEngine {
     return (b[w] >> (c % 64)) & 1u;
   }
   void propagate(double dt_s);
-  double effective_sum(const std::vector<std::uint64_t>& bits, bool in_range_only);
+  struct AreaPair {
+    double in_range_m2 = 0, all_m2 = 0;
+  };
+  // Area of `bits` (a cell counts when it or a cell overlapping it is set),
+  // inside the sensor range and on the whole road.
+  AreaPair effective_sums(const std::vector<std::uint64_t>& bits);
 
   const RoadNetwork& net_;
   EngineConfig cfg_;
@@ -123,9 +128,10 @@ class GridEngine {
   std::vector<LaneGrid> grids_;
   std::vector<float> cx_, cy_, area_, weight_;
   std::vector<std::uint64_t> valid_, visible_, in_range_, occluded_, scratch_, effective_;
-  // Overlaps: cell i (global) is also covered by cell alias_to_[k] for k in
-  // [alias_begin_[lane], alias_begin_[lane+1]) with alias_from_[k] == i.
-  std::vector<std::uint32_t> alias_from_, alias_to_;
+  // Overlaps, as bit positions (word * 64 + bit) in the flat bitsets: for k in
+  // [alias_begin_[lane], alias_begin_[lane+1]), cell alias_from_[k] of that
+  // lane is also covered by cell alias_to_[k] of another lane.
+  std::vector<std::uint64_t> alias_from_, alias_to_;
   std::vector<std::size_t> alias_begin_;
   // Tracking state per lane: front remainder (m, in (-ds, 0]) and overflow rows.
   std::vector<double> remainder_;
@@ -143,7 +149,7 @@ class GridEngine {
   std::vector<Link> links_;
   std::vector<std::size_t> links_in_begin_;  // per receiving lane, into links_ (sorted by to)
   std::vector<std::uint64_t> link_masks_;
-  std::vector<double> lane_sums_;
+  std::vector<double> lane_sums_, lane_sums_all_;
   std::vector<float> depth2_;
   std::vector<std::int32_t> owner_;
   std::vector<float> static_seg_;
