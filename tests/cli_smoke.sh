@@ -42,4 +42,9 @@ check 1 "$umbra" run --bogus
 check 2 "$umbra" run /nonexistent.xml
 check 2 "$umbra" run --occluder-map /nonexistent.bt
 check 2 "$umbra" run "$src/tests/data/bad/truncated.xml"
+# Warnings of a lenient read reach the user of run too.
+if [ -d "$shared/scenarios" ]; then
+  check 0 "$umbra" run "$shared/scenarios/extra/ZAM_Urban-3_3_Repair.xml" --steps 2
+  grep -q "^warning: .*repeats time step" /tmp/umbra_cli_out || { echo "FAIL: run shows reader warnings"; cat /tmp/umbra_cli_out; fail=1; }
+fi
 exit $fail

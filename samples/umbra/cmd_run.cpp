@@ -48,6 +48,9 @@ const char* kRunHelp =
     "  --frames               also write DIR/frames/step_NNNN.png and DIR/occluded_area.png\n"
     "  -h, --help             this help\n";
 
+// More warnings than this are summarised in one line.
+constexpr std::size_t kMaxWarningsShown = 5;
+
 struct Options {
   std::string scenario = UMBRA_DEFAULT_SCENARIO;
   std::string ego = "route";
@@ -134,6 +137,14 @@ int cmd_run(const Args& args) {
   }
   Scenario sc = read_commonroad_file(o.scenario);
   RoadNetwork net(sc);
+  // Lenient reads and suspect geometry are worth knowing before the numbers.
+  std::vector<std::string> warnings = sc.warnings;
+  warnings.insert(warnings.end(), net.warnings().begin(), net.warnings().end());
+  for (std::size_t i = 0; i < warnings.size() && i < kMaxWarningsShown; ++i)
+    std::fprintf(stderr, "warning: %s\n", warnings[i].c_str());
+  if (warnings.size() > kMaxWarningsShown)
+    std::fprintf(stderr, "warning: ... and %zu more (umbra validate lists them all)\n",
+                 warnings.size() - kMaxWarningsShown);
   GridEngine eng(net, o.cfg, sc.dt_s, o.scenario);
   if (!o.occluder_map.empty())
     eng.set_static_segments(octomap_segments(o.occluder_map, o.cfg.sensor_height_m, o.cfg.occluder_band_m));
