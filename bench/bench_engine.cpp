@@ -1,6 +1,8 @@
 // Whole engine steps on the paper's scenarios (T-junction and the seven
 // evaluation scenarios), along each planning problem's route, with 1 and 2
-// threads. Reports the time per step; p50/p99/max come from `umbra run`.
+// threads, and the polygon variant's step (BM_PolygonStep, one thread) on
+// the same replays. Reports the time per step and the engines' own
+// per-step p50/p99/max.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -11,6 +13,7 @@
 
 #include "umbra/commonroad.hpp"
 #include "umbra/grid_engine.hpp"
+#include "umbra/polygon_engine.hpp"
 
 namespace {
 using namespace umbra;
@@ -19,19 +22,25 @@ struct Replay {
   Scenario sc;
   std::unique_ptr<RoadNetwork> net;
   std::unique_ptr<GridEngine> eng;
+  std::unique_ptr<PolygonEngine> poly;
   std::vector<EgoState> ego;
   Occluders occ, targets;
 };
 
-std::unique_ptr<Replay> load(const std::string& file, int threads, double res) {
+std::unique_ptr<Replay> load(const std::string& file, int threads, double res, bool polygon = false) {
   auto r = std::make_unique<Replay>();
   r->sc = read_commonroad_file(file);
   r->net = std::make_unique<RoadNetwork>(r->sc);
   EngineConfig cfg;
   cfg.threads = threads;
   cfg.resolution_m = res;
-  r->eng = std::make_unique<GridEngine>(*r->net, cfg, r->sc.dt_s);
-  r->eng->set_obstacle_capacity(r->sc.obstacles.size());
+  if (polygon) {
+    r->poly = std::make_unique<PolygonEngine>(*r->net, cfg, r->sc.dt_s);
+    r->poly->set_obstacle_capacity(r->sc.obstacles.size());
+  } else {
+    r->eng = std::make_unique<GridEngine>(*r->net, cfg, r->sc.dt_s);
+    r->eng->set_obstacle_capacity(r->sc.obstacles.size());
+  }
   reserve_for(r->sc, r->occ);
   reserve_for(r->sc, r->targets);
   const PlanningProblem& pp = r->sc.planning_problems.at(0);
@@ -75,6 +84,34 @@ void BM_EngineStep(benchmark::State& st, std::string file, int threads, double r
   st.counters["max_us"] = step_us.empty() ? 0.0 : step_us.back();
 }
 
+// The polygon variant on the same replay (one thread, GEOS), so one run of
+// this program gives the speed ratio polygon / grid. One iteration is a whole
+// lap of the scenario (a step costs milliseconds, and the first steps, with
+// no history, are not typical); the counters are per step.
+void BM_PolygonStep(benchmark::State& st, std::string file) {
+  if (!std::filesystem::exists(file)) {
+    st.SkipWithError("shared scenario not found");
+    return;
+  }
+  auto r = load(file, 1, 0.25, true);
+  std::vector<double> step_us;
+  for (auto _ : st) {
+    r->poly->reset();
+    for (std::size_t t = 0; t < r->ego.size(); ++t) {
+      scenario_occluders(r->sc, static_cast<int>(t), *r->poly, false, r->occ, r->targets);
+      step_us.push_back(r->poly->step(static_cast<int>(t), r->ego[t], r->occ, r->targets).step_us);
+    }
+  }
+  st.SetItemsProcessed(st.iterations() * static_cast<long>(r->ego.size()));
+  std::sort(step_us.begin(), step_us.end());
+  auto pct = [&](double q) {
+    return step_us.empty() ? 0.0 : step_us[std::min(step_us.size() - 1, static_cast<std::size_t>(q * step_us.size()))];
+  };
+  st.counters["p50_us"] = pct(0.50);
+  st.counters["p99_us"] = pct(0.99);
+  st.counters["max_us"] = step_us.empty() ? 0.0 : step_us.back();
+}
+
 const int registered = [] {
   const std::string dir = std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/";
   std::vector<std::string> files = {dir + "T-Junction-left-turn.xml"};
@@ -87,6 +124,10 @@ const int registered = [] {
       const std::string name = "BM_EngineStep/" + std::filesystem::path(f).stem().string() + "/threads:" + std::to_string(threads);
       benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, threads, 0.25)->Unit(benchmark::kMicrosecond);
     }
+  for (const std::string& f : files) {
+    const std::string name = "BM_PolygonStep/" + std::filesystem::path(f).stem().string();
+    benchmark::RegisterBenchmark(name.c_str(), BM_PolygonStep, f)->Unit(benchmark::kMicrosecond);
+  }
   return 0;
 }();
 

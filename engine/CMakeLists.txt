@@ -8,8 +8,11 @@ add_library(umbra_engine
   src/road_network.cpp
   src/route.cpp
   src/grid_engine.cpp
+  src/polygon_engine.cpp
   src/occluders.cpp
   src/config.cpp
+  src/safety.cpp
+  src/risk.cpp
 )
 add_library(umbra::engine ALIAS umbra_engine)
 target_include_directories(umbra_engine PUBLIC
@@ -17,4 +20,4 @@ target_include_directories(umbra_engine PUBLIC
   $<INSTALL_INTERFACE:include>)
 target_link_libraries(umbra_engine
   PUBLIC Eigen3::Eigen umbra_kernels
-  PRIVATE umbra_options pugixml::pugixml nanoflann::nanoflann TBB::tbb yaml-cpp umbra_octomap)
+  PRIVATE umbra_options pugixml::pugixml nanoflann::nanoflann TBB::tbb yaml-cpp umbra_octomap GEOS::geos_c)

@@ -2,7 +2,11 @@
 add_library(umbra_kernels
   src/visibility.cpp
   src/bitgrid.cpp
+  src/risk.cpp
 )
+# `#pragma omp simd` in the risk kernel: vectorisation only, no OpenMP runtime.
+# -fno-math-errno: sqrt must not set errno, or the loop cannot vectorise (no kernel reads errno).
+target_compile_options(umbra_kernels PRIVATE -fopenmp-simd -fno-math-errno)
 target_include_directories(umbra_kernels PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)

@@ -1,5 +1,5 @@
 # samples/: the programs users run.
-add_executable(umbra umbra/main.cpp umbra/cmd_validate.cpp umbra/cmd_run.cpp umbra/run_io.cpp)
+add_executable(umbra umbra/main.cpp umbra/cmd_validate.cpp umbra/cmd_run.cpp umbra/run_io.cpp umbra/variant.cpp umbra/cmd_compare.cpp umbra/safety_view.cpp)
 target_link_libraries(umbra PRIVATE umbra_engine umbra_options)
 target_compile_definitions(umbra PRIVATE UMBRA_VERSION="${PROJECT_VERSION}" UMBRA_HAVE_RUN
   UMBRA_DEFAULT_SCENARIO="${CMAKE_CURRENT_SOURCE_DIR}/scenarios/umbra_t_junction.xml")

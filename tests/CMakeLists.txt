@@ -7,7 +7,14 @@ add_executable(umbra_tests
   test_frames.cpp
   test_render.cpp
   test_grid_engine.cpp
+  test_polygon_engine.cpp
+  test_risk.cpp
+  test_safety.cpp
+  test_faults.cpp
+  # The ego CSV reader lives with the program; test_faults.cpp tests it.
+  ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp
 )
+target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
 target_link_libraries(umbra_tests PRIVATE umbra_engine umbra_options GTest::gtest pugixml::pugixml umbra_render PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
 target_compile_definitions(umbra_tests PRIVATE
   UMBRA_SHARED_DIR="${UMBRA_SHARED_DIR}"
@@ -19,3 +26,15 @@ gtest_discover_tests(umbra_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:umbra>
          ${PROJECT_SOURCE_DIR} ${UMBRA_SHARED_DIR})
 set_tests_properties(cli_smoke PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
+# Fault tests of the program: exit codes and messages for unusable input.
+add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_faults.sh $<TARGET_FILE:umbra>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_faults PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
+# Soak (docs/reliability.md): the full run is 100,000 steps by hand; ctest
+# runs 5,000 steps of the same scenario. Skips (77) without the shared folder.
+add_executable(umbra_soak soak.cpp ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp)
+target_include_directories(umbra_soak PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
+target_link_libraries(umbra_soak PRIVATE umbra_engine umbra_options)
+add_test(NAME soak_5000 COMMAND umbra_soak
+         ${UMBRA_SHARED_DIR}/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml 5000)
+set_tests_properties(soak_5000 PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")

@@ -29,6 +29,23 @@ cut -d, -f1,3,4,5,6 "$tmp/run/steps.csv" | sed '1s/.*/step,x,y,orientation,veloc
 check 0 "$umbra" run --ego "$tmp/ego.csv" --out "$tmp/run2"
 [ "$(cut -d, -f7-9 "$tmp/run/steps.csv")" = "$(cut -d, -f7-9 "$tmp/run2/steps.csv")" ] || { echo "FAIL: --ego csv differs"; fail=1; }
 check 0 "$umbra" run --steps 3 --tracking off --update-every 3 --threads 1 --resolution 0.5 --sensor-fov 120
+# The polygon variant writes the same files; compare runs both.
+check 0 "$umbra" run --variant polygon --steps 4 --out "$tmp/poly" --frames
+[ "$(head -1 "$tmp/poly/steps.csv")" = "$(head -1 "$tmp/run/steps.csv")" ] || { echo "FAIL: polygon steps.csv header"; fail=1; }
+[ "$(wc -l < "$tmp/poly/steps.csv")" = 5 ] || { echo "FAIL: polygon --steps 4 rows"; fail=1; }
+grep -q '"variant": "polygon"' "$tmp/poly/summary.json" || { echo "FAIL: summary.json variant polygon"; fail=1; }
+[ "$(ls "$tmp/poly/frames" | wc -l)" = 4 ] || { echo "FAIL: polygon frames"; fail=1; }
+check 0 "$umbra" run --variant polygon --steps 2 --sensor-fov 120 --tracking off
+check 1 "$umbra" run --variant hexagon
+check 0 "$umbra" compare --help
+check 1 "$umbra" compare
+check 1 "$umbra" compare "$src/samples/scenarios/umbra_t_junction.xml" --resolution 0.5 --sweep 1,0.5
+check 2 "$umbra" compare /nonexistent.xml
+check 0 "$umbra" compare "$src/samples/scenarios/umbra_t_junction.xml" --steps 3 --sweep 1,0.5 --out "$tmp/cmp"
+head -1 "$tmp/cmp/compare.csv" | grep -q "^scenario,resolution_m,steps,grid_sum_occluded_m2,polygon_sum_occluded_m2,occluded_rel_diff,grid_sum_visible_m2,polygon_sum_visible_m2,visible_rel_diff,iou_mean,iou_min,grid_step_us_p50,grid_step_us_p99,polygon_step_us_p50,polygon_step_us_p99,speed_ratio" || { echo "FAIL: compare.csv header"; fail=1; }
+[ "$(wc -l < "$tmp/cmp/compare.csv")" = 3 ] && [ -s "$tmp/cmp/sweep_accuracy.png" ] && [ -s "$tmp/cmp/sweep_speed.png" ] || { echo "FAIL: compare outputs"; fail=1; }
+# At 0.5 m the visible cells cover the exact visible road closely (IoU column 10).
+awk -F, 'NR == 3 && !($10 > 0.97) { exit 1 }' "$tmp/cmp/compare.csv" || { echo "FAIL: compare IoU at 0.5 m"; cat "$tmp/cmp/compare.csv"; fail=1; }
 check 0 "$umbra" run --help
 check 0 "$umbra" config
 "$umbra" config > "$tmp/c.yaml" && check 0 "$umbra" run --steps 2 --config "$tmp/c.yaml"

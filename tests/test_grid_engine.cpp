@@ -18,7 +18,7 @@
 // Counting allocator: every operator new in this test binary passes here.
 // (GCC cannot see that these new/delete pairs match.)
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-static std::atomic<long> g_allocations{0};
+std::atomic<long> g_allocations{0};  // also read by test_safety.cpp
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -598,18 +599,26 @@ Scenario read_commonroad_string(std::string_view xml, const std::string& name,
 }
 
 Scenario read_commonroad_file(const std::string& path, const ReaderLimits& limits) {
+  // Only regular files: a FIFO would block in open() until a writer comes,
+  // and a directory or device has no meaningful size.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw InputError(path, 0, "not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, std::string("cannot open file: ") + std::strerror(errno));
-  in.seekg(0, std::ios::end);
-  std::streamoff size = in.tellg();
-  if (size < 0) throw InputError(path, 0, "cannot read file size");
-  if (static_cast<std::uintmax_t>(size) > limits.max_file_bytes)
-    throw InputError(path, 0, "file is " + std::to_string(size) + " bytes, beyond the limit of " +
-                                  std::to_string(limits.max_file_bytes));
-  in.seekg(0);
-  std::string buf(static_cast<std::size_t>(size), '\0');
-  in.read(buf.data(), size);
-  if (in.gcount() != size) throw InputError(path, 0, "file was truncated while reading");
+  // Read to the end instead of trusting the size from one moment: a file that
+  // grows or shrinks while it is read is parsed as what was read (a shortened
+  // file then fails as malformed XML), and never past the size limit.
+  std::string buf;
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    buf.append(chunk, static_cast<std::size_t>(in.gcount()));
+    if (buf.size() > limits.max_file_bytes)
+      throw InputError(path, 0, "file is more than " + std::to_string(limits.max_file_bytes) +
+                                    " bytes, beyond the limit");
+  }
+  if (in.bad()) throw InputError(path, 0, "read error");
   return read_commonroad_string(buf, path, limits);
 }
 

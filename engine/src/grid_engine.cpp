@@ -1,6 +1,7 @@
 #include "umbra/grid_engine.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -20,6 +21,13 @@ constexpr int kBitsPerWord = 64;
 // Below this total of cells a step runs on the calling thread: spawning tasks
 // costs more than it saves.
 constexpr std::size_t kParallelCellThreshold = 20'000;
+// Most angular bins of the depth buffer (8 bytes each with the owner ids):
+// range / resolution beyond this is a configuration error, not a scenario.
+constexpr double kMaxBins = 1 << 24;
+// Ego positions and occluder coordinates in the local frame beyond this are
+// not meaningful (float precision) and would overflow the squared distances.
+constexpr double kMaxLocalCoordinateM = 1e9;
+bool usable(float v) { return std::abs(v) <= static_cast<float>(kMaxLocalCoordinateM); }  // false for NaN
 }  // namespace
 
 struct GridEngine::Threads {
@@ -37,12 +45,18 @@ static double lane_speed(const Lane& l, const EngineConfig& c) {
 }
 
 GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
-    : net_(net), cfg_(cfg), dt_s_(dt_s), threads_(std::make_unique<Threads>(cfg.threads)) {
-  if (!(cfg.resolution_m > 0.0) || !std::isfinite(cfg.resolution_m))
-    throw InputError(file, 0, "resolution must be a positive number of metres");
-  if (!(cfg.sensor_range_m > 0.0) || !std::isfinite(cfg.sensor_range_m))
-    throw InputError(file, 0, "sensor range must be a positive number of metres");
-  if (cfg.update_every < 1) throw InputError(file, 0, "update_every must be at least 1");
+    : net_(net), cfg_(cfg), dt_s_(dt_s), file_(file) {
+  check_config(cfg, file);
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) throw InputError(file, 0, "the time step must be a positive number of seconds");
+  threads_ = std::make_unique<Threads>(cfg.threads);
+  // The depth buffer's size follows from range and resolution (see design.md):
+  // check it, in double, before it is converted or allocated.
+  const double bins = std::max(64.0, std::ceil(8.0 * cfg.sensor_range_m / (0.5 * cfg.resolution_m)));
+  if (bins > kMaxBins)
+    throw InputError(file, 0, "sensor range " + std::to_string(cfg.sensor_range_m) + " m at resolution " +
+                                  std::to_string(cfg.resolution_m) + " m needs " +
+                                  std::to_string(static_cast<long long>(bins)) + " angular bins, beyond the limit of " +
+                                  std::to_string(static_cast<long long>(kMaxBins)));
   const Box2 bounds = net.bounds();
   origin_ = 0.5 * (bounds.lo + bounds.hi);
   const double res = cfg.resolution_m;
@@ -51,7 +65,14 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
   for (const Lane& l : net.lanes()) {
     LaneGrid g;
     g.lane = l.index;
-    g.rows = std::max(1, static_cast<int>(std::ceil(l.length() / res)));
+    // In double first: a long lane at a fine resolution must reach the budget
+    // check below, not overflow an int.
+    const double rows = std::ceil(l.length() / res);
+    if (!(rows <= std::min(static_cast<double>(cfg.max_cells), 1e9)))
+      throw InputError(file, 0, "lanelet " + std::to_string(l.id) + " alone needs more than " +
+                                    std::to_string(cfg.max_cells) + " cells at " + std::to_string(res) +
+                                    " m (the max_cells budget); use a coarser resolution or raise the budget");
+    g.rows = std::max(1, static_cast<int>(rows));
     g.ds_m = l.length() / g.rows;
     double max_w = 0;
     for (int r = 0; r <= g.rows; ++r) max_w = std::max(max_w, 2.0 * l.frame.width(r * g.ds_m));
@@ -110,14 +131,24 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
   // Overlaps: where lanes overlap (intersections), a cell's area counts 1/m
   // times when m lanes cover its centre, and it counts as occluded when any of
   // the covering cells is occluded.
+  // Overlap candidates and links count against max_cells too: many lanelets
+  // stacked on one spot would otherwise need (lanes x cells) of them.
+  const auto over_budget = [&](const char* what) {
+    return InputError(file, 0, std::string("the overlapping lanelets need more than ") + std::to_string(cfg.max_cells) +
+                                   " " + what + " (the max_cells budget)");
+  };
   std::vector<std::vector<int>> cand(grids_.size());
+  std::size_t ncand = 0;
   for (std::size_t a = 0; a < grids_.size(); ++a)
     for (std::size_t bb = 0; bb < grids_.size(); ++bb) {
       if (a == bb) continue;
       const Box2 &A = net.lane(static_cast<int>(a)).box, &B = net.lane(static_cast<int>(bb)).box;
-      if (A.lo.x() <= B.hi.x() && B.lo.x() <= A.hi.x() && A.lo.y() <= B.hi.y() && B.lo.y() <= A.hi.y())
+      if (A.lo.x() <= B.hi.x() && B.lo.x() <= A.hi.x() && A.lo.y() <= B.hi.y() && B.lo.y() <= A.hi.y()) {
         cand[a].push_back(static_cast<int>(bb));
+        if (++ncand > cfg.max_cells) throw over_budget("candidate pairs");
+      }
     }
+  std::atomic<std::size_t> nalias{0};
   // Aliases as bit positions in the flat bitsets (word * 64 + bit), so a step
   // reads them without any lookup.
   auto bit_index = [&](const LaneGrid& g, int r, int c) {
@@ -129,6 +160,7 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
     const LaneGrid& g = grids_[gi];
     for (int gr = 0; gr < g.rows; ++gr)
       for (int gc = 0; gc < g.cols; ++gc) {
+        if (nalias.load(std::memory_order_relaxed) > cfg_.max_cells) return;  // over budget: the error follows
         const std::size_t i = g.cell0 + static_cast<std::size_t>(gr) * g.cols + gc;
         const Vec2 p = Vec2(cx_[i], cy_[i]) + origin_;
         int m = 1;
@@ -141,12 +173,15 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
           const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);
           const double w = ol.frame.width(fp->s);
           const int c = std::clamp(static_cast<int>((fp->d / w + 1.0) * 0.5 * og.cols), 0, og.cols - 1);
+          // Past the budget, stop collecting (the error follows the loop).
+          if (nalias.fetch_add(1, std::memory_order_relaxed) >= cfg_.max_cells) break;
           pairs[gi].push_back({bit_index(g, gr, gc), bit_index(og, r, c)});
           ++m;
         }
         weight_[i] = area_[i] / static_cast<float>(m);
       }
   });
+  if (nalias.load() > cfg.max_cells) throw over_budget("overlap links");
   alias_begin_.push_back(0);
   for (auto& v : pairs) {
     for (auto [f, t] : v) {
@@ -189,13 +224,23 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
     vmax = std::max(vmax, g.speed_mps);
     dsmin = std::min(dsmin, g.ds_m);
   }
-  max_shift_ = grids_.empty() ? 0 : static_cast<int>(std::ceil(vmax * dt_s_ * cfg.update_every / dsmin)) + 1;
+  // A shift of 2 * (longest lane) rows fills every row downstream of an
+  // occluded one and every row of a successor's entry, exactly as any longer
+  // shift would: cap there (a huge dt or speed limit must not size buffers).
+  int max_rows = 0;
+  for (const LaneGrid& g : grids_) max_rows = std::max(max_rows, g.rows);
+  const double shift = grids_.empty() ? 0.0 : std::ceil(vmax * dt_s_ * cfg.update_every / dsmin) + 1.0;
+  max_shift_ = static_cast<int>(std::min(shift, 2.0 * max_rows + 1.0));
   overflow0_.resize(grids_.size());
   std::size_t ow = 0;
   for (std::size_t i = 0; i < grids_.size(); ++i) {
     overflow0_[i] = ow;
     ow += static_cast<std::size_t>(max_shift_) * grids_[i].words;
   }
+  // 64 cells per word: the tracking buffers get the same budget as the cells.
+  if (ow > cfg.max_cells / 64 + words)
+    throw InputError(file, 0, "tracking buffers for a shift of " + std::to_string(max_shift_) +
+                                  " rows per update exceed the max_cells budget; lower update_every or the speeds");
   overflow_fwd_.assign(ow, 0);
   overflow_bwd_.assign(ow, 0);
   remainder_.assign(grids_.size(), 0.0);
@@ -209,6 +254,12 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
 }
 
 GridEngine::~GridEngine() = default;
+
+bool GridEngine::point_visible(const Vec2& world) const {
+  if (view_.bins == 0) return false;
+  const Vec2 p = world - origin_;
+  return kernels::point_visible(depth2_, view_, static_cast<float>(p.x()), static_cast<float>(p.y()));
+}
 
 std::array<Vec2, 4> GridEngine::cell_corners(const LaneGrid& g, int r, int c) const {
   const Lane& l = net_.lane(g.lane);
@@ -261,9 +312,11 @@ void GridEngine::propagate(double dt_s) {
     // (non-positive) remainder: never behind the continuous front, never more
     // than one row ahead, and no drift over any number of steps.
     const double travel = remainder_[i] + g.speed_mps * dt_s;
-    int k = static_cast<int>(std::ceil(travel / g.ds_m - 1e-9));
-    k = std::clamp(k, 0, max_shift_);
-    remainder_[i] = travel - k * g.ds_m;
+    // Clamped in double, before the conversion to int.
+    const double kd = std::ceil(travel / g.ds_m - 1e-9);
+    const int k = static_cast<int>(std::clamp(kd, 0.0, static_cast<double>(max_shift_)));
+    // At the cap the lane saturates (see the constructor): no remainder to keep.
+    remainder_[i] = kd > max_shift_ ? 0.0 : travel - k * g.ds_m;
     shift_rows_[i] = k;
     const u64* occ = occluded_.data() + g.word0;
     u64* out = scratch_.data() + g.word0;
@@ -300,8 +353,10 @@ void GridEngine::propagate(double dt_s) {
     }
   });
   // Phase 3: lateral spread, then what is seen now is not occluded.
+  // At most max_columns: a wider spread fills every row anyway.
   const int k_lat = cfg_.lateral_speed_mps > 0
-                        ? static_cast<int>(std::ceil(cfg_.lateral_speed_mps * dt_s / cfg_.resolution_m))
+                        ? static_cast<int>(std::min(std::ceil(cfg_.lateral_speed_mps * dt_s / cfg_.resolution_m),
+                                                    static_cast<double>(cfg_.max_columns)))
                         : 0;
   for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
     const LaneGrid& g = grids_[i];
@@ -339,10 +394,19 @@ GridEngine::AreaPair GridEngine::effective_sums(const std::vector<std::uint64_t>
 
 StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ, const Occluders& targets) {
   const auto t0 = std::chrono::steady_clock::now();
+  // An ego state that is not finite (or absurdly far away) has no meaningful
+  // view, and NaN would index the depth buffer out of bounds: reject it.
+  const Vec2 s = ego.position - origin_;
+  if (!(std::abs(s.x()) <= kMaxLocalCoordinateM && std::abs(s.y()) <= kMaxLocalCoordinateM) ||
+      !std::isfinite(ego.orientation_rad) || !std::isfinite(ego.velocity_mps))
+    throw InputError(file_, 0, "step " + std::to_string(step) + ": ego state (" + std::to_string(ego.position.x()) +
+                                   ", " + std::to_string(ego.position.y()) + ", " +
+                                   std::to_string(ego.orientation_rad) + " rad, " +
+                                   std::to_string(ego.velocity_mps) +
+                                   " m/s) is not finite or more than 1e9 m from the map");
   StepResult res;
   res.step = step;
   kernels::PolarView v;
-  const Vec2 s = ego.position - origin_;
   v.sx = static_cast<float>(s.x());
   v.sy = static_cast<float>(s.y());
   v.bins = static_cast<int>(depth2_.size());
@@ -352,15 +416,30 @@ StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ,
   v.cos_half_fov = cfg_.sensor_fov_deg >= 360.0 ? -2.0f
                                                  : static_cast<float>(std::cos(0.5 * cfg_.sensor_fov_deg * M_PI / 180.0));
   kernels::depth_clear(depth2_, v);
+  view_ = v;
   for (std::size_t k = 0; k + 3 < static_seg_.size(); k += 4)
     kernels::depth_add_segment(depth2_, owner_, v, static_seg_[k], static_seg_[k + 1], static_seg_[k + 2],
                                static_seg_[k + 3], -1);
+  // Occluders with a coordinate that is not finite (or beyond 1e9 m), and
+  // circles whose radius is not positive, are ignored: they bound no region.
+  // Scenario files cannot produce them (the reader rejects such numbers);
+  // this guards callers that fill Occluders themselves.
+  const auto seg_ok = [](const Occluders& o, std::size_t k) {
+    return 4 * k + 3 < o.seg.size() && usable(o.seg[4 * k]) && usable(o.seg[4 * k + 1]) && usable(o.seg[4 * k + 2]) &&
+           usable(o.seg[4 * k + 3]);
+  };
+  const auto circ_ok = [](const Occluders& o, std::size_t k) {
+    return 3 * k + 2 < o.circ.size() && usable(o.circ[3 * k]) && usable(o.circ[3 * k + 1]) && o.circ[3 * k + 2] > 0 &&
+           usable(o.circ[3 * k + 2]);
+  };
   for (std::size_t k = 0; k < occ.seg_owner.size(); ++k)
-    kernels::depth_add_segment(depth2_, owner_, v, occ.seg[4 * k], occ.seg[4 * k + 1], occ.seg[4 * k + 2],
-                               occ.seg[4 * k + 3], occ.seg_owner[k]);
+    if (seg_ok(occ, k))
+      kernels::depth_add_segment(depth2_, owner_, v, occ.seg[4 * k], occ.seg[4 * k + 1], occ.seg[4 * k + 2],
+                                 occ.seg[4 * k + 3], occ.seg_owner[k]);
   for (std::size_t k = 0; k < occ.circ_owner.size(); ++k)
-    kernels::depth_add_circle(depth2_, owner_, v, occ.circ[3 * k], occ.circ[3 * k + 1], occ.circ[3 * k + 2],
-                              occ.circ_owner[k]);
+    if (circ_ok(occ, k))
+      kernels::depth_add_circle(depth2_, owner_, v, occ.circ[3 * k], occ.circ[3 * k + 1], occ.circ[3 * k + 2],
+                                occ.circ_owner[k]);
   const bool par = cx_.size() >= kParallelCellThreshold;
   const double range = cfg_.sensor_range_m;
   for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
@@ -414,12 +493,12 @@ StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ,
   for (std::size_t k = 0; k < targets.seg_owner.size(); ++k) {
     const std::int32_t id = targets.seg_owner[k];
     if (id >= 0 && static_cast<std::size_t>(id) < visible_obstacle_.size() && visible_obstacle_[static_cast<std::size_t>(id)]) continue;
-    if (kernels::segment_visible(depth2_, v, targets.seg[4 * k], targets.seg[4 * k + 1], targets.seg[4 * k + 2],
+    if (seg_ok(targets, k) && kernels::segment_visible(depth2_, v, targets.seg[4 * k], targets.seg[4 * k + 1], targets.seg[4 * k + 2],
                                  targets.seg[4 * k + 3]))
       mark(id);
   }
   for (std::size_t k = 0; k < targets.circ_owner.size(); ++k)
-    if (kernels::circle_visible(depth2_, v, targets.circ[3 * k], targets.circ[3 * k + 1], targets.circ[3 * k + 2]))
+    if (circ_ok(targets, k) && kernels::circle_visible(depth2_, v, targets.circ[3 * k], targets.circ[3 * k + 1], targets.circ[3 * k + 2]))
       mark(targets.circ_owner[k]);
   for (char c : visible_obstacle_) res.visible_obstacles += c;
   res.step_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();

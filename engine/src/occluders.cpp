@@ -7,11 +7,12 @@
 
 #include "umbra/error.hpp"
 #include "umbra/grid_engine.hpp"
+#include "umbra/polygon_engine.hpp"
 
 namespace umbra {
 namespace {
 
-void add_primitive(const ShapePrimitive& p, bool relative, const Obstacle::Pose* pose, const GridEngine& eng,
+void add_primitive(const ShapePrimitive& p, bool relative, const Obstacle::Pose* pose, const Vec2& origin,
                    std::int32_t id, Occluders& out) {
   double c = 1, s = 0;
   Vec2 t(0, 0);
@@ -20,7 +21,7 @@ void add_primitive(const ShapePrimitive& p, bool relative, const Obstacle::Pose*
     s = std::sin(pose->orientation_rad);
     t = pose->position;
   }
-  auto world = [&](const Vec2& q) { return eng.to_local(Vec2(t.x() + c * q.x() - s * q.y(), t.y() + s * q.x() + c * q.y())); };
+  auto world = [&](const Vec2& q) -> Vec2 { return Vec2(t.x() + c * q.x() - s * q.y(), t.y() + s * q.x() + c * q.y()) - origin; };
   auto seg = [&](const Vec2& a, const Vec2& b) {
     out.seg.insert(out.seg.end(), {static_cast<float>(a.x()), static_cast<float>(a.y()), static_cast<float>(b.x()),
                                    static_cast<float>(b.y())});
@@ -79,6 +80,16 @@ void reserve_for(const Scenario& sc, Occluders& o) {
 
 void scenario_occluders(const Scenario& sc, int step, const GridEngine& eng, bool bicycles_occlude, Occluders& out,
                         Occluders& targets) {
+  scenario_occluders(sc, step, eng.origin(), bicycles_occlude, out, targets);
+}
+
+void scenario_occluders(const Scenario& sc, int step, const PolygonEngine& eng, bool bicycles_occlude, Occluders& out,
+                        Occluders& targets) {
+  scenario_occluders(sc, step, eng.origin(), bicycles_occlude, out, targets);
+}
+
+void scenario_occluders(const Scenario& sc, int step, const Vec2& origin, bool bicycles_occlude, Occluders& out,
+                        Occluders& targets) {
   out.clear();
   targets.clear();
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
@@ -87,8 +98,8 @@ void scenario_occluders(const Scenario& sc, int step, const GridEngine& eng, boo
     const bool occludes = bicycles_occlude || o.type != ObstacleType::Bicycle;
     if (auto pose = o.pose_at(step)) {
       for (const ShapePrimitive& p : o.shape) {
-        if (occludes) add_primitive(p, true, &*pose, eng, id, out);
-        add_primitive(p, true, &*pose, eng, id, targets);
+        if (occludes) add_primitive(p, true, &*pose, origin, id, out);
+        add_primitive(p, true, &*pose, origin, id, targets);
       }
       continue;
     }
@@ -96,8 +107,8 @@ void scenario_occluders(const Scenario& sc, int step, const GridEngine& eng, boo
     for (const Occupancy& oc : o.occupancy_set) {
       if (!oc.time_step.contains(step)) continue;
       for (const ShapePrimitive& p : oc.shape) {
-        if (occludes) add_primitive(p, false, nullptr, eng, id, out);
-        add_primitive(p, false, nullptr, eng, id, targets);
+        if (occludes) add_primitive(p, false, nullptr, origin, id, out);
+        add_primitive(p, false, nullptr, origin, id, targets);
       }
       break;
     }

@@ -17,6 +17,11 @@ namespace umbra {
 namespace {
 // Spacing of the centre-line samples that the spatial index holds, and of
 constexpr double kSampleStepM = 0.5;
+// Frames and the index hold a point every 0.5 m, so lengths bound memory and
+// time: a two-point lanelet 1e8 m long (fuzzing found it) would need 2e8 of
+// them. Real lanelets are below 1 km and real maps below a few hundred km.
+constexpr double kMaxLaneletLengthM = 10'000.0;
+constexpr double kMaxTotalLengthM = 2'000'000.0;
 }  // namespace
 
 // nanoflann adaptor over centre-line samples: the points live here, no copies
@@ -48,6 +53,17 @@ RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>())
   lanes_.reserve(sc.lanelets.size());
   for (std::size_t i = 0; i < sc.lanelets.size(); ++i)
     index_->by_id.emplace(sc.lanelets[i].id, static_cast<int>(i));
+  double total_m = 0;
+  for (const Lanelet& l : sc.lanelets) {
+    const double len = std::max(polyline_length(l.left_bound), polyline_length(l.right_bound));
+    if (len > kMaxLaneletLengthM)
+      throw InputError(sc.file, l.line, "lanelet " + std::to_string(l.id) + " is " + std::to_string(len) +
+                                            " m long, beyond the limit of " + std::to_string(kMaxLaneletLengthM) + " m");
+    total_m += len;
+    if (total_m > kMaxTotalLengthM)
+      throw InputError(sc.file, l.line, "the lanelets are more than " + std::to_string(kMaxTotalLengthM) +
+                                            " m long in all, beyond the limit");
+  }
   bounds_.lo = Vec2::Constant(std::numeric_limits<double>::infinity());
   bounds_.hi = -bounds_.lo;
   for (std::size_t i = 0; i < sc.lanelets.size(); ++i) {

@@ -168,7 +168,10 @@ Route plan_route(const RoadNetwork& net, const PlanningProblem& pp, const std::s
   q.push({0.0, *start});
   int reached = -1;
   while (!q.empty()) {
-    auto [d, u] = q.top();
+    // Plain variables, not a structured binding: clang 14 (the fuzz build)
+    // cannot capture bindings in the lambda below.
+    const double d = q.top().first;
+    const int u = q.top().second;
     q.pop();
     if (d > dist[static_cast<std::size_t>(u)]) continue;
     if (goal[static_cast<std::size_t>(u)]) {

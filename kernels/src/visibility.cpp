@@ -192,6 +192,17 @@ bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx,
   return vis;
 }
 
+bool point_visible(std::span<const float> depth2, const PolarView& v, float x, float y) {
+  if (v.bins <= 0 || depth2.size() < static_cast<std::size_t>(v.bins)) return false;
+  const float dx = x - v.sx, dy = y - v.sy;
+  const float r2 = dx * dx + dy * dy;
+  if (!(r2 < v.range_m * v.range_m)) return false;
+  const float per = static_cast<float>(v.bins) / kDiamondTurn;
+  const int bin = std::min(static_cast<int>(diamond_angle(dx, dy) * per), v.bins - 1);
+  if (!(r2 < depth2[static_cast<std::size_t>(bin)])) return false;
+  return v.cos_half_fov < -1.0f || (dx * v.hx + dy * v.hy) >= v.cos_half_fov * std::sqrt(r2);
+}
+
 void visibility_cells(const PolarView& v, std::span<const float> depth2, const float* cx, const float* cy,
                       int rows, int cols, int words, std::uint64_t* visible, std::uint64_t* in_range) {
   const float per = static_cast<float>(v.bins) / kDiamondTurn;

@@ -13,6 +13,9 @@
 
 #include "commands.hpp"
 #include "run_io.hpp"
+#include "variant.hpp"
+#include "safety_view.hpp"
+#include "umbra/safety.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_engine.hpp"
@@ -36,11 +39,15 @@ const char* kRunHelp =
     "                         initial speed (>= 1 m/s; default), or a CSV with columns\n"
     "                         step,x,y,orientation,velocity (vehicle centre, radians)\n"
     "  --steps N              at most N steps\n"
+    "  --variant grid|polygon the grid engine (default) or the exact-polygon variant\n"
     "  --resolution M         cell size in metres (default 0.25)\n"
     "  --sensor-range M       sensor range in metres (default 60)\n"
     "  --sensor-fov DEG       field of view in degrees (default 360)\n"
     "  --tracking on|off      occlusion tracking (default on)\n"
     "  --update-every K       tracking update every K steps (default 1; the reference uses 3)\n"
+    "  --safety on|off        tracked obstacles, phantoms and the risk of the ego's path\n"
+    "                         (default on; grid variant only)\n"
+    "  --rmax R               risk threshold R_max (default 0.10)\n"
     "  --occluder-map FILE.bt static occluders from an OctoMap\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --config FILE.yaml     every parameter (see umbra config); options override it\n"
@@ -54,10 +61,13 @@ constexpr std::size_t kMaxWarningsShown = 5;
 struct Options {
   std::string scenario = UMBRA_DEFAULT_SCENARIO;
   std::string ego = "route";
+  std::string variant = "grid";
   int steps = -1;
   std::string out;
   bool frames = false;
   std::string occluder_map;
+  bool safety = true;
+  std::string config_file;
   EngineConfig cfg;
 };
 
@@ -76,7 +86,10 @@ Options parse(const Args& args) {
   Options o;
   // --config first, so that other options override it.
   for (std::size_t i = 0; i + 1 < args.size(); ++i)
-    if (args[i] == "--config") o.cfg = config_from_yaml_file(args[i + 1]);
+    if (args[i] == "--config") {
+      o.cfg = config_from_yaml_file(args[i + 1]);
+      o.config_file = args[i + 1];
+    }
   bool have_scenario = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -87,6 +100,10 @@ Options parse(const Args& args) {
     if (a == "-h" || a == "--help") throw HelpRequested();
     else if (a == "--ego") o.ego = value();
     else if (a == "--steps") o.steps = static_cast<int>(to_double(a, value()));
+    else if (a == "--variant") {
+      o.variant = value();
+      check_variant(o.variant);
+    }
     else if (a == "--resolution") o.cfg.resolution_m = to_double(a, value());
     else if (a == "--sensor-range") o.cfg.sensor_range_m = to_double(a, value());
     else if (a == "--sensor-fov") o.cfg.sensor_fov_deg = to_double(a, value());
@@ -96,6 +113,11 @@ Options parse(const Args& args) {
       o.cfg.tracking = v == "on";
     } else if (a == "--update-every") o.cfg.update_every = static_cast<int>(to_double(a, value()));
     else if (a == "--occluder-map") o.occluder_map = value();
+    else if (a == "--safety") {
+      std::string v = value();
+      if (v != "on" && v != "off") throw UsageError("--safety takes on or off");
+      o.safety = v == "on";
+    } else if (a == "--rmax") o.cfg.safety.r_max = to_double(a, value());
     else if (a == "--threads") o.cfg.threads = static_cast<int>(to_double(a, value()));
     else if (a == "--config") value();
     else if (a == "--out") o.out = value();
@@ -145,7 +167,7 @@ int cmd_run(const Args& args) {
   if (warnings.size() > kMaxWarningsShown)
     std::fprintf(stderr, "warning: ... and %zu more (umbra validate lists them all)\n",
                  warnings.size() - kMaxWarningsShown);
-  GridEngine eng(net, o.cfg, sc.dt_s, o.scenario);
+  VariantEngine eng(o.variant, net, o.cfg, sc.dt_s, o.scenario);
   if (!o.occluder_map.empty())
     eng.set_static_segments(octomap_segments(o.occluder_map, o.cfg.sensor_height_m, o.cfg.occluder_band_m));
   eng.set_obstacle_capacity(sc.obstacles.size());
@@ -155,6 +177,22 @@ int cmd_run(const Args& args) {
   Occluders occ, targets;
   reserve_for(sc, occ);
   reserve_for(sc, targets);
+  // The safety assessment reads the grid's occluded cells.
+  std::unique_ptr<SafetyModule> safety;
+  if (o.safety && eng.grid()) {
+    try {
+      safety = std::make_unique<SafetyModule>(*eng.grid(), o.cfg.safety, sc.dt_s, sc.obstacles.size());
+    } catch (const std::invalid_argument& e) {
+      throw InputError(o.config_file.empty() ? o.scenario : o.config_file, 0, e.what());
+    }
+    const ReferencePath ref = ego_reference(sc, net, ego, o.ego == "route");
+    safety->set_reference(ref.frame, ref.lanes);
+  }
+  std::vector<Observation> observations;
+  TrajectoryBatch own_path;
+  std::vector<TrajectoryRisk> own_risk(1);
+  double max_risk_all = 0;
+  int phantoms_max = 0;
   std::ofstream csv;
   namespace fs = std::filesystem;
   if (!o.out.empty()) {
@@ -163,7 +201,8 @@ int cmd_run(const Args& args) {
     csv.open(fs::path(o.out) / "steps.csv");
     if (!csv) throw InputError(o.out, 0, "cannot write steps.csv there");
     csv << "step,time_s,ego_x,ego_y,ego_orientation,ego_velocity,visible_area_m2,occluded_area_m2,"
-           "occluded_area_all_m2,visible_obstacles,step_us,memoryless_occluded_area_m2\n";
+           "occluded_area_all_m2,visible_obstacles,step_us,memoryless_occluded_area_m2,tracked_obstacles,phantoms,"
+           "max_risk,safety_us\n";
   }
   const bool tty = isatty(STDERR_FILENO);
   std::vector<double> times, t_s, occ_series, memoryless_series;
@@ -173,6 +212,18 @@ int cmd_run(const Args& args) {
     const int t = ego.steps[static_cast<std::size_t>(k)];
     scenario_occluders(sc, t, eng, o.cfg.bicycles_occlude, occ, targets);
     StepResult r = eng.step(t, e, occ, targets);
+    // Safety: tracked obstacles, phantoms, and the risk of the ego's own next horizon.
+    double safety_us = 0;
+    if (safety) {
+      const auto s0 = std::chrono::steady_clock::now();
+      scenario_observations(sc, t, *eng.grid(), observations);
+      safety->update(t, e, observations);
+      ego_path_batch(ego, k, safety->horizon_steps(), own_path);
+      safety->assess(own_path, own_risk);
+      safety_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - s0).count();
+      max_risk_all = std::max(max_risk_all, own_risk[0].max_risk);
+      phantoms_max = std::max(phantoms_max, safety->phantom_count());
+    }
     times.push_back(r.step_us);
     t_s.push_back(t * sc.dt_s);
     occ_series.push_back(r.occluded_area_m2);
@@ -181,27 +232,38 @@ int cmd_run(const Args& args) {
     sum_occ_all += r.occluded_area_all_m2;
     if (csv) {
       char line[512];
-      std::snprintf(line, sizeof line, "%d,%.3f,%.4f,%.4f,%.5f,%.4f,%.3f,%.3f,%.3f,%d,%.1f,%.3f\n", t, t * sc.dt_s,
-                    e.position.x(), e.position.y(), e.orientation_rad, e.velocity_mps, r.visible_area_m2,
+      std::snprintf(line, sizeof line, "%d,%.3f,%.4f,%.4f,%.5f,%.4f,%.3f,%.3f,%.3f,%d,%.1f,%.3f,%d,%d,%.6f,%.1f\n", t,
+                    t * sc.dt_s, e.position.x(), e.position.y(), e.orientation_rad, e.velocity_mps, r.visible_area_m2,
                     r.occluded_area_m2, r.occluded_area_all_m2, r.visible_obstacles, r.step_us,
-                    r.memoryless_occluded_area_m2);
+                    r.memoryless_occluded_area_m2, safety ? safety->tracked_count() : 0,
+                    safety ? safety->phantom_count() : 0, safety ? own_risk[0].max_risk : 0.0, safety_us);
       csv << line;
     }
 #ifdef UMBRA_HAVE_RENDER
-    if (o.frames) write_step_frame(o.out, sc, net, eng, ego, k, r);
+    if (o.frames && safety) {
+      render::FrameScene f = grid_frame_scene(sc, net, *eng.grid(), ego, k, r);
+      add_safety_layers(f, *safety);
+      char extra[96];
+      std::snprintf(extra, sizeof extra, "  phantoms %d  tracked %d  risk %.3f", safety->phantom_count(),
+                    safety->tracked_count(), own_risk[0].max_risk);
+      f.title += extra;
+      write_scene_frame(o.out, t, f);
+    } else if (o.frames) {
+      write_step_frame(o.out, sc, net, eng, ego, k, r);
+    }
 #endif
     if (tty) std::fprintf(stderr, "\r[%-40s] %d/%d", std::string(static_cast<std::size_t>(40 * (k + 1) / steps), '#').c_str(), k + 1, steps);
   }
   if (tty) std::fprintf(stderr, "\n");
   const double p50 = percentile(times, 0.5), p99 = percentile(times, 0.99),
                pmax = times.empty() ? 0 : *std::max_element(times.begin(), times.end());
-  std::printf("%s: %d steps, %zu lanelets, %zu cells at %.3g m; summed occluded area %.1f m2 in range (%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
-              o.scenario.c_str(), steps, net.size(), eng.cell_count(), o.cfg.resolution_m, sum_occ, sum_occ_all, p50, p99, pmax);
+  std::printf("%s: %s variant, %d steps, %zu lanelets, %zu cells at %.3g m; summed occluded area %.1f m2 in range (%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
+              o.scenario.c_str(), o.variant.c_str(), steps, net.size(), eng.cell_count(), o.cfg.resolution_m, sum_occ, sum_occ_all, p50, p99, pmax);
   if (!o.out.empty()) {
     std::ofstream js(fs::path(o.out) / "summary.json");
     js << "{\n"
        << "  \"scenario\": \"" << json_escape(o.scenario) << "\",\n"
-       << "  \"variant\": \"grid\",\n"
+       << "  \"variant\": \"" << o.variant << "\",\n"
        << "  \"tracking\": " << (o.cfg.tracking ? "true" : "false") << ",\n"
        << "  \"update_every\": " << o.cfg.update_every << ",\n"
        << "  \"resolution_m\": " << o.cfg.resolution_m << ",\n"
@@ -213,7 +275,11 @@ int cmd_run(const Args& args) {
        << "  \"sum_occluded_area_all_m2\": " << sum_occ_all << ",\n"
        << "  \"step_us_p50\": " << p50 << ",\n"
        << "  \"step_us_p99\": " << p99 << ",\n"
-       << "  \"step_us_max\": " << pmax << "\n"
+       << "  \"step_us_max\": " << pmax << ",\n"
+       << "  \"safety\": " << (safety ? "true" : "false") << ",\n"
+       << "  \"rmax\": " << o.cfg.safety.r_max << ",\n"
+       << "  \"max_risk\": " << max_risk_all << ",\n"
+       << "  \"phantoms_max\": " << phantoms_max << "\n"
        << "}\n";
 #ifdef UMBRA_HAVE_RENDER
     if (o.frames) {

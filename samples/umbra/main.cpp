@@ -14,6 +14,7 @@ const char* kUsage =
     "commands:\n"
     "  validate FILE...     read CommonRoad files, print what they hold and every warning\n"
     "  run [SCENARIO]       replay a scenario: visibility and occlusion tracking per step\n"
+    "  compare SCENARIO...  grid against polygon variant: areas, IoU, step times\n"
     "  config               print every parameter with its default and unit (YAML)\n"
     "\n"
     "options:\n"
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
 #ifdef UMBRA_HAVE_RUN
     if (cmd == "run") return umbra::cli::cmd_run(rest);
     if (cmd == "config") return umbra::cli::cmd_config(rest);
+    if (cmd == "compare") return umbra::cli::cmd_compare(rest);
 #endif
   } catch (const std::exception& e) {
     umbra::cli::print_error(e.what());

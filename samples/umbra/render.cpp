@@ -42,6 +42,14 @@ constexpr Rgba kSensorCircle{0.20, 0.20, 0.35, 0.80};
 constexpr Rgba kPanel{1, 1, 1, 0.85};  // behind title and legend, so they read over anything
 constexpr Rgba kPanelOutline{0.55, 0.55, 0.55};
 constexpr Rgba kGrid{0.88, 0.88, 0.88};
+constexpr Rgba kPhantom{0.85, 0.10, 0.75};
+constexpr Rgba kTracked{0.45, 0.20, 0.70};
+constexpr Rgba kRejected{0.35, 0.35, 0.35, 0.45};
+constexpr Rgba kChosen{0.0, 0.45, 0.15};
+constexpr double kPredictionWidthPx = 1.2;
+constexpr double kRejectedWidthPx = 0.8;
+constexpr double kChosenWidthPx = 3.0;
+constexpr double kAgentOutlineWidthPx = 2.0;
 
 // Line plot colours, in the order series get them.
 constexpr std::array<Rgba, 8> kSeriesPalette{{
@@ -333,6 +341,17 @@ void draw_cells(cairo_t* cr, const WorldToImage& map, const std::vector<Quad>& c
   cairo_restore(cr);
 }
 
+// Shells and holes in one path, filled even-odd, so holes stay empty.
+void draw_rings(cairo_t* cr, const WorldToImage& map, const std::vector<std::vector<Vec2>>& rings, const Rgba& colour) {
+  if (rings.empty()) return;
+  cairo_save(cr);
+  for (const auto& r : rings) add_polygon(cr, map, r);
+  cairo_set_fill_rule(cr, CAIRO_FILL_RULE_EVEN_ODD);
+  set_colour(cr, colour);
+  cairo_fill(cr);
+  cairo_restore(cr);
+}
+
 void draw_route(cairo_t* cr, const WorldToImage& map, const std::vector<Vec2>& route) {
   bool started = false;
   for (const Vec2& p : route) {
@@ -423,6 +442,33 @@ void draw_title(cairo_t* cr, const std::string& title) {
 }
 
 // Top right: one swatch per kind of thing drawn.
+void stroke_polyline(cairo_t* cr, const WorldToImage& map, const std::vector<Vec2>& pts, Rgba colour, double width_px,
+                     bool close = false) {
+  if (pts.size() < 2) return;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const Px q = map(pts[i]);
+    if (i == 0) cairo_move_to(cr, q.x, q.y);
+    else cairo_line_to(cr, q.x, q.y);
+  }
+  if (close) cairo_close_path(cr);
+  set_colour(cr, colour);
+  cairo_set_line_width(cr, width_px);
+  cairo_stroke(cr);
+}
+
+void draw_trajectories(cairo_t* cr, const WorldToImage& map, const FrameScene& scene) {
+  for (const auto& p : scene.rejected_paths) stroke_polyline(cr, map, p, kRejected, kRejectedWidthPx);
+  stroke_polyline(cr, map, scene.chosen_path, kChosen, kChosenWidthPx);
+}
+
+void draw_agents(cairo_t* cr, const WorldToImage& map, const FrameScene& scene) {
+  for (const FrameScene::Agent& a : scene.agents) {
+    const Rgba c = a.phantom ? kPhantom : kTracked;
+    for (const auto& p : a.predictions) stroke_polyline(cr, map, p, c, kPredictionWidthPx);
+    stroke_polyline(cr, map, a.outline, c, kAgentOutlineWidthPx, true);
+  }
+}
+
 void draw_frame_legend(cairo_t* cr, int width_px) {
   enum class Swatch { Fill, Outlined, Dashed };
   struct Entry {
@@ -437,6 +483,9 @@ void draw_frame_legend(cairo_t* cr, int width_px) {
       {"ego", kEgoFill, kEgoOutline, Swatch::Outlined},
       {"obstacle", kObstacleFill, kObstacleOutline, Swatch::Outlined},
       {"hidden obstacle", kHiddenObstacle, kHiddenObstacle, Swatch::Dashed},
+      {"phantom", kPhantom, kPhantom, Swatch::Dashed},
+      {"tracked (unseen)", kTracked, kTracked, Swatch::Dashed},
+      {"chosen trajectory", kChosen, kChosen, Swatch::Fill},
   };
   set_font(cr, kLegendFontPx);
   double label_w = 0;
@@ -736,8 +785,12 @@ void write_frame_png(const std::string& path, const FrameScene& scene, const Vie
   draw_roads(cr, map, scene);
   draw_cells(cr, map, scene.visible_cells, kVisibleCell);
   draw_cells(cr, map, scene.occluded_cells, kOccludedCell);
+  draw_rings(cr, map, scene.visible_rings, kVisibleCell);
+  draw_rings(cr, map, scene.occluded_rings, kOccludedCell);
   draw_route(cr, map, scene.route);
+  draw_trajectories(cr, map, scene);
   draw_obstacles(cr, map, scene);
+  draw_agents(cr, map, scene);
   draw_ego(cr, map, scene);
   draw_sensor_circle(cr, map, scene);
   draw_title(cr, scene.title);

@@ -25,7 +25,21 @@ struct FrameScene {
   std::vector<bool> obstacle_visible;            // same size: visible ones drawn solid blue, hidden ones dashed grey outline
   std::vector<Quad> visible_cells;               // drawn translucent green
   std::vector<Quad> occluded_cells;              // drawn translucent red
+  // Areas as rings (shells and holes, filled even-odd), e.g. the polygon
+  // variant's visible and occluded areas: same colours as the cells.
+  std::vector<std::vector<Vec2>> visible_rings;
+  std::vector<std::vector<Vec2>> occluded_rings;
   std::vector<Vec2> route;                       // reference path polyline, thin dashed black
+  // Phantoms (magenta) and obstacles tracked out of sight (purple): outline
+  // and the mean paths of their predictions (thin lines).
+  struct Agent {
+    std::vector<Vec2> outline;
+    std::vector<std::vector<Vec2>> predictions;
+    bool phantom = true;
+  };
+  std::vector<Agent> agents;
+  std::vector<std::vector<Vec2>> rejected_paths;  // candidate trajectories rejected by the risk check: thin grey
+  std::vector<Vec2> chosen_path;                   // the trajectory driven: thick dark green
   Vec2 ego_position{0, 0};                       // centre of the ego box
   double ego_heading_rad = 0;                    // CCW from +x
   double ego_length_m = 4.5;

@@ -1,6 +1,7 @@
 #include "run_io.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -38,8 +39,17 @@ EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net) {
 }
 
 EgoPath read_ego_csv(const std::string& path) {
+  // Only regular files: a FIFO would block in open() until a writer comes.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw InputError(path, 0, "cannot open ego CSV: not a regular file");
   std::ifstream in(path);
   if (!in) throw InputError(path, 0, "cannot open ego CSV");
+  return read_ego_csv(in, path);
+}
+
+EgoPath read_ego_csv(std::istream& in, const std::string& path) {
   std::string line;
   if (!std::getline(in, line)) throw InputError(path, 1, "empty ego CSV (needs a header step,x,y,orientation,velocity)");
   auto split = [](const std::string& s) {
@@ -89,6 +99,7 @@ EgoPath read_ego_csv(const std::string& path) {
     e.steps.push_back(last);
     e.states.push_back({Vec2(x, y), num("orientation"), num("velocity")});
   }
+  if (in.bad()) throw InputError(path, ln, "read error");
   if (e.states.empty()) throw InputError(path, ln, "ego CSV has no rows");
   return e;
 }
@@ -127,6 +138,18 @@ constexpr double kFrameMarginM = 10.0;
 
 void write_step_frame(const std::string& out_dir, const Scenario& sc, const RoadNetwork& net, const GridEngine& eng,
                       const EgoPath& ego, int k, const StepResult& r) {
+  write_scene_frame(out_dir, ego.steps[static_cast<std::size_t>(k)], grid_frame_scene(sc, net, eng, ego, k, r));
+}
+
+void write_scene_frame(const std::string& out_dir, int step, const render::FrameScene& f) {
+  char name[64];
+  std::snprintf(name, sizeof name, "step_%04d.png", step);
+  render::write_frame_png((std::filesystem::path(out_dir) / "frames" / name).string(), f,
+                          render::view_around(f, kFrameMarginM));
+}
+
+render::FrameScene grid_frame_scene(const Scenario& sc, const RoadNetwork& net, const GridEngine& eng,
+                                    const EgoPath& ego, int k, const StepResult& r) {
   render::FrameScene f;
   for (const Lane& l : net.lanes()) {
     f.road_polygons.push_back(l.polygon);
@@ -172,10 +195,7 @@ void write_step_frame(const std::string& out_dir, const Scenario& sc, const Road
   std::snprintf(title, sizeof title, "step %d  t=%.1f s  visible %.0f m2  occluded %.0f m2  obstacles seen %d", t,
                 t * sc.dt_s, r.visible_area_m2, r.occluded_area_m2, r.visible_obstacles);
   f.title = title;
-  char name[64];
-  std::snprintf(name, sizeof name, "step_%04d.png", t);
-  render::write_frame_png((std::filesystem::path(out_dir) / "frames" / name).string(), f,
-                          render::view_around(f, kFrameMarginM));
+  return f;
 }
 
 }  // namespace umbra::cli

@@ -1,11 +1,15 @@
 // Inputs and outputs of `umbra run`: ego motion (route or CSV), JSON strings.
 #pragma once
 
+#include <istream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "umbra/grid_engine.hpp"
+#ifdef UMBRA_HAVE_RENDER
+#include "render.hpp"
+#endif
 #include "umbra/road_network.hpp"
 #include "umbra/scenario.hpp"
 
@@ -28,12 +32,19 @@ EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net);
 // CSV with a header naming step,x,y,orientation,velocity (any order, more
 // columns allowed). Throws InputError with file and line.
 EgoPath read_ego_csv(const std::string& path);
+// The same from a stream; `name` is used in messages in place of a path.
+EgoPath read_ego_csv(std::istream& in, const std::string& name);
 
 std::string json_escape(const std::string& s);
 
 #ifdef UMBRA_HAVE_RENDER
 void write_step_frame(const std::string& out_dir, const Scenario& sc, const RoadNetwork& net,
                       const GridEngine& eng, const EgoPath& ego, int k, const StepResult& r);
+// The same in two parts, so callers can add layers (phantoms, trajectories)
+// before writing: the scene of step k, and DIR/frames/step_NNNN.png of it.
+render::FrameScene grid_frame_scene(const Scenario& sc, const RoadNetwork& net, const GridEngine& eng,
+                                    const EgoPath& ego, int k, const StepResult& r);
+void write_scene_frame(const std::string& out_dir, int step, const render::FrameScene& f);
 #endif
 
 }  // namespace umbra::cli

@@ -4,8 +4,66 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 namespace umbra {
+
+// One kind of vehicle phantom: its body, speed and the space it needs.
+struct PhantomClass {
+  double length_m, width_m;        // body, for the prediction and the drawing
+  double speed_mps;                // initial speed of every profile
+  double fit_length_m, fit_width_m;  // this rectangle must lie in occluded cells
+  double min_area_m2;              // the occluded region must be at least this large
+};
+
+// Every parameter of the safety assessment, with its default and unit. The
+// defaults are the reference implementation's (docs/safety.md).
+struct SafetyConfig {
+  // Area of interest: along the reference path from the ego to
+  // max(aoi_time_s * v_ego, aoi_min_length_m) ahead, within aoi_half_width_m.
+  double aoi_time_s = 3.0;
+  double aoi_min_length_m = 25.0;
+  double aoi_half_width_m = 20.0;
+  double min_occluded_area_m2 = 2.0;  // smaller occluded regions are ignored
+  int route_depth = 2;                // successors followed from a phantom's lanelet
+  // Caps: at most this many phantoms of each group (phantoms are ranked by the
+  // time they need to reach the reference path; the first ones are kept).
+  int max_pedestrians = 3;
+  int max_vehicles = 4;               // cars, bicycles and trucks together
+  bool spawn_cars = true, spawn_bicycles = true, spawn_trucks = false;
+  PhantomClass car{4.8, 2.0, 10.0, 5.5, 2.5, 9.0};
+  PhantomClass bicycle{2.0, 0.9, 5.0, 2.0, 1.0, 1.7};
+  PhantomClass truck{9.0, 2.5, 10.0, 9.5, 3.0, 28.0};
+  // Pedestrians: walk straight toward the reference path.
+  double pedestrian_speed_mps = 1.4;
+  double pedestrian_length_m = 0.36, pedestrian_width_m = 0.65;
+  double pedestrian_obstacle_range_m = 30.0;  // behind visible static obstacles this close to the ego
+  double pedestrian_offset_m = 0.6;           // spawn point this far past the obstacle's silhouette corner, along the sight line
+  // Predictions over horizon_s at the scenario dt: vehicle phantoms get one
+  // per (path, end-speed factor), at most max_predictions_per_agent; the
+  // speed changes linearly from v to factor * v over the horizon.
+  double horizon_s = 3.0;
+  std::vector<double> end_speed_factors{0.6, 1.0, 1.3};
+  int max_predictions_per_agent = 6;
+  // Position covariance at prediction step k: variance0_m2 * growth^k * I.
+  double variance0_m2 = 0.1;
+  double variance_growth_per_step = 1.05;
+  // Obstacles out of sight: predicted for at most this long, with the same
+  // covariance law counted from the last step they were seen.
+  double track_timeout_s = 2.0;
+  int max_tracked = 64;
+  // Risk: the ego footprint enlarged by the margins; masses; thresholds.
+  double ego_length_m = 4.508, ego_width_m = 1.61;
+  double margin_length_m = 1.0, margin_width_m = 1.0;  // added to the full length and width
+  double ego_mass_kg = 1093.0;
+  double max_distance_m = 10.0;        // centres farther apart: probability 0
+  double r_max = 0.10;                 // reject when max risk > r_max
+  double harm_max = 0.20;              // or harm at the most probable collision > harm_max
+  double harm_probability_min = 0.01;  // ... when that probability exceeds this
+  double pedestrian_mass_kg = 75, bicycle_mass_kg = 90, motorcycle_mass_kg = 250;
+  double bus_mass_kg = 13000, truck_mass_kg = 25000;
+  int max_trajectories = 2000;         // budget of one assess() call
+};
 
 struct EngineConfig {
   double resolution_m = 0.25;        // lane grid cell size along s and across d
@@ -27,11 +85,27 @@ struct EngineConfig {
   std::size_t max_cells = 50'000'000;  // budget: scenarios needing more are rejected
   int max_columns = 512;             // budget: widest lane in cells
   int threads = 0;                   // 0: all cores
+  SafetyConfig safety;               // tracked obstacles, phantoms, risk (SafetyModule)
+  // Polygon variant (PolygonEngine, docs/polygon-variant.md).
+  double polygon_road_buffer_m = 5.0;       // obstacles count as visible within this of the road (the reference's 5 m)
+  double polygon_min_area_m2 = 1.0;         // tracked occluded pieces of at most this area are dropped
+  double polygon_chain_length_m = 500.0;    // lane chains merge successors until at least this long
+  int polygon_sensor_vertices = 256;        // sensor disc as an inscribed polygon (radius error R * (1 - cos(pi / n)))
+  int polygon_circle_vertices = 64;         // obstacle circles as inscribed polygons
+  int polygon_buffer_quadrant_segments = 8; // segments per quarter circle of the tracking growth's round buffer
+  std::size_t polygon_max_chains = 100'000; // budget: road networks with more lane chains are rejected
 };
 
 // YAML with one commented line per parameter.
 std::string config_to_yaml(const EngineConfig& c);
 // Throws InputError (file, line) for unknown keys or bad values.
 EngineConfig config_from_yaml_file(const std::string& path);
+// The same for YAML text; `name` is used in messages in place of a file path.
+EngineConfig config_from_yaml_string(const std::string& yaml, const std::string& name);
+// Throws InputError (naming `file`) when a value is out of its range: not
+// finite, resolution or range not positive, field of view outside (0, 360],
+// update_every < 1, negative speeds, threads outside [0, 1024], budgets < 1.
+// config_from_yaml_* and GridEngine call it.
+void check_config(const EngineConfig& c, const std::string& file);
 
 }  // namespace umbra

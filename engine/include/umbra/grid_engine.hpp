@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "umbra/config.hpp"
+#include "umbra/kernels/visibility.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/scenario.hpp"
 
@@ -68,7 +69,9 @@ struct StepResult {
 
 class GridEngine {
  public:
-  // Throws InputError when the grids would exceed the configured budget.
+  // Throws InputError when the configuration is out of range (check_config),
+  // or the grids, overlap links, tracking buffers or depth buffer would
+  // exceed their budgets (max_cells, max_columns, 2^24 angular bins).
   // dt_s: the scenario's time step (tracking moves fronts by v * dt_s *
   // update_every per update).
   GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file = "");
@@ -82,6 +85,9 @@ class GridEngine {
   // One engine step. `occ` holds this step's obstacle occluders (local frame,
   // see to_local()); `targets` the obstacles to test for visibility (may
   // include non-occluding ones), owner ids index `visible_obstacle`.
+  // Throws InputError when the ego state is not finite or more than 1e9 m
+  // from the map; occluders and targets with a coordinate that is not finite
+  // (or beyond 1e9 m) or a circle radius <= 0 are ignored.
   StepResult step(int step, const EgoState& ego, const Occluders& occ, const Occluders& targets);
 
   void reset();  // forget tracking history
@@ -106,6 +112,10 @@ class GridEngine {
   // Road area as the union of lanelets (overlaps counted once).
   double road_area_m2() const;
   const EngineConfig& config() const { return cfg_; }
+  const RoadNetwork& network() const { return net_; }
+  // After step(): whether the sensor saw a world point (same test as a cell
+  // centre). False before the first step.
+  bool point_visible(const Vec2& world) const;
 
  private:
   static bool bit(const std::vector<std::uint64_t>& b, const LaneGrid& g, int r, int c) {
@@ -124,6 +134,7 @@ class GridEngine {
   const RoadNetwork& net_;
   EngineConfig cfg_;
   double dt_s_ = 0.1;
+  std::string file_;  // for messages
   Vec2 origin_{0, 0};
   std::vector<LaneGrid> grids_;
   std::vector<float> cx_, cy_, area_, weight_;
@@ -151,6 +162,7 @@ class GridEngine {
   std::vector<std::uint64_t> link_masks_;
   std::vector<double> lane_sums_, lane_sums_all_;
   std::vector<float> depth2_;
+  kernels::PolarView view_;  // of the last step
   std::vector<std::int32_t> owner_;
   std::vector<float> static_seg_;
   std::vector<char> visible_obstacle_;

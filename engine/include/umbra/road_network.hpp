@@ -46,7 +46,8 @@ struct Lane {
 class RoadNetwork {
  public:
   // Throws InputError (scenario file and the lanelet's line) for lanelets whose
-  // geometry cannot form a frame (zero length, zero width everywhere).
+  // geometry cannot form a frame (zero length, zero width everywhere), and
+  // for lanelets longer than 10 km or 2,000 km of lanelets in all (memory).
   explicit RoadNetwork(const Scenario& scenario);
   ~RoadNetwork();
   RoadNetwork(RoadNetwork&&) noexcept;

@@ -52,6 +52,10 @@ bool segment_visible(std::span<const float> depth2, const PolarView& v, float ax
                      float by);
 bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx, float cy, float r);
 
+// The cell test of visibility_cells() for one point: in range, in the field
+// of view and nearer than its bin's depth.
+bool point_visible(std::span<const float> depth2, const PolarView& v, float x, float y);
+
 // Per cell centre (cx, cy), rows x cols row-major: visible bit (in range, in
 // field of view, nearer than the bin's depth) and in-range bit, written into
 // row-major bitsets with `words` 64-bit words per row (bits past cols zero).

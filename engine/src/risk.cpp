@@ -1,0 +1,171 @@
+#include "umbra/risk.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "umbra/kernels/risk.hpp"
+
+namespace umbra {
+namespace {
+// Below this many (trajectory, prediction) pairs assess() runs on the calling
+// thread: spawning tasks costs more than it saves.
+constexpr std::size_t kParallelPairs = 2'000;
+}  // namespace
+
+void TrajectoryBatch::resize(int n, int t) {
+  count = n;
+  steps = t;
+  const std::size_t sz = static_cast<std::size_t>(std::max(0, n)) * static_cast<std::size_t>(std::max(0, t));
+  x.assign(sz, 0.0);
+  y.assign(sz, 0.0);
+  orientation_rad.assign(sz, 0.0);
+  velocity_mps.assign(sz, 0.0);
+}
+
+struct RiskAssessor::Scratch {
+  std::vector<double> tcos, tsin, tbox;  // trajectory heading cos/sin; bounding box per trajectory (grown by the reach)
+  std::vector<double> pbox;              // bounding box per prediction (grows to the largest count seen, then stays)
+  tbb::task_arena arena;
+  explicit Scratch(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
+};
+
+RiskAssessor::RiskAssessor(const SafetyConfig& cfg, int threads)
+    : cfg_(cfg), scratch_(std::make_unique<Scratch>(threads)) {
+  if (cfg.max_trajectories < 1) throw std::invalid_argument("max_trajectories must be at least 1");
+  const std::size_t ts = static_cast<std::size_t>(cfg.max_trajectories) * static_cast<std::size_t>(kernels::kMaxRiskSteps);
+  scratch_->tcos.assign(ts, 0.0);
+  scratch_->tsin.assign(ts, 0.0);
+  scratch_->tbox.assign(static_cast<std::size_t>(cfg.max_trajectories) * 4, 0.0);
+  // Enough for the safety module's caps; more grows once.
+  scratch_->pbox.assign(static_cast<std::size_t>(cfg.max_pedestrians + cfg.max_vehicles + cfg.max_tracked) *
+                            static_cast<std::size_t>(std::max(1, cfg.max_predictions_per_agent)) * 4,
+                        0.0);
+}
+
+RiskAssessor::~RiskAssessor() = default;
+
+void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out) const {
+  if (batch.count > cfg_.max_trajectories)
+    throw std::length_error("assess: " + std::to_string(batch.count) + " trajectories exceed max_trajectories " +
+                            std::to_string(cfg_.max_trajectories));
+  if (batch.steps > kernels::kMaxRiskSteps)
+    throw std::length_error("assess: trajectories longer than " + std::to_string(kernels::kMaxRiskSteps) + " steps");
+  if (out.size() < static_cast<std::size_t>(std::max(0, batch.count)))
+    throw std::length_error("assess: output span shorter than the batch");
+  const std::size_t n = static_cast<std::size_t>(std::max(0, batch.count)) * static_cast<std::size_t>(std::max(0, batch.steps));
+  if (batch.x.size() < n || batch.y.size() < n || batch.orientation_rad.size() < n || batch.velocity_mps.size() < n)
+    throw std::length_error("assess: batch arrays shorter than count * steps");
+  Scratch& m = *scratch_;
+  for (std::size_t k = 0; k < n; ++k) {
+    m.tcos[k] = std::cos(batch.orientation_rad[k]);
+    m.tsin[k] = std::sin(batch.orientation_rad[k]);
+  }
+  if (pred.count > 0 && (pred.x.size() < static_cast<std::size_t>(pred.count) * pred.steps ||
+                          pred.agent.size() < static_cast<std::size_t>(pred.count)))
+    throw std::length_error("assess: prediction arrays shorter than count * steps");
+  if (static_cast<std::size_t>(pred.count) * 4 > m.pbox.size()) m.pbox.resize(static_cast<std::size_t>(pred.count) * 4);
+  for (int j = 0; j < pred.count; ++j) {
+    double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+    for (int t = 0; t < pred.steps; ++t) {
+      const std::size_t k = static_cast<std::size_t>(j) * pred.steps + t;
+      lo_x = std::min(lo_x, pred.x[k]);
+      lo_y = std::min(lo_y, pred.y[k]);
+      hi_x = std::max(hi_x, pred.x[k]);
+      hi_y = std::max(hi_y, pred.y[k]);
+    }
+    double* b = m.pbox.data() + 4 * static_cast<std::size_t>(j);
+    b[0] = lo_x;
+    b[1] = lo_y;
+    b[2] = hi_x;
+    b[3] = hi_y;
+  }
+  const double reach = cfg_.max_distance_m;
+  for (int i = 0; i < batch.count; ++i) {
+    double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+    for (int t = 0; t < batch.steps; ++t) {
+      const std::size_t k = static_cast<std::size_t>(i) * batch.steps + t;
+      lo_x = std::min(lo_x, batch.x[k]);
+      lo_y = std::min(lo_y, batch.y[k]);
+      hi_x = std::max(hi_x, batch.x[k]);
+      hi_y = std::max(hi_y, batch.y[k]);
+    }
+    double* b = m.tbox.data() + 4 * static_cast<std::size_t>(i);
+    b[0] = lo_x - reach;
+    b[1] = lo_y - reach;
+    b[2] = hi_x + reach;
+    b[3] = hi_y + reach;
+  }
+  kernels::TrajectoryView tv{batch.count, batch.steps, batch.x.data(), batch.y.data(), m.tcos.data(), m.tsin.data(),
+                             batch.velocity_mps.data()};
+  kernels::PredictionView pv{pred.count, pred.steps, pred.x.data(), pred.y.data(), pred.cos_h.data(),
+                             pred.sin_h.data(), pred.v.data(), pred.var_xx.data(), pred.var_xy.data(),
+                             pred.var_yy.data(), pred.mass_kg.data(), pred.is_protected.data(),
+                             pred.isotropic.data()};
+  kernels::RiskParams rp;
+  rp.half_length_m = 0.5 * (cfg_.ego_length_m + cfg_.margin_length_m);
+  rp.half_width_m = 0.5 * (cfg_.ego_width_m + cfg_.margin_width_m);
+  rp.ego_mass_kg = cfg_.ego_mass_kg;
+  rp.max_distance_m = cfg_.max_distance_m;
+  rp.harm_probability_min = cfg_.harm_probability_min;
+  auto one = [&](int i) {
+    TrajectoryRisk r;
+    const double* tb = m.tbox.data() + 4 * static_cast<std::size_t>(i);
+    for (int j = 0; j < pred.count; ++j) {
+      const double* pb = m.pbox.data() + 4 * static_cast<std::size_t>(j);
+      if (pb[0] > tb[2] || pb[2] < tb[0] || pb[1] > tb[3] || pb[3] < tb[1]) continue;  // never within reach
+      const kernels::PairRisk p = kernels::pair_risk(tv, i, pv, j, rp);
+      if (p.max_risk > r.max_risk) {
+        r.max_risk = p.max_risk;
+        r.worst_agent = pred.agent[static_cast<std::size_t>(j)];
+        r.worst_step = p.risk_step;
+      }
+      if (p.max_probability > r.max_probability) {
+        r.max_probability = p.max_probability;
+        r.max_harm = p.harm_at_max_probability;
+      }
+    }
+    r.passes = r.max_risk <= cfg_.r_max && r.max_harm <= cfg_.harm_max;
+    out[static_cast<std::size_t>(i)] = r;
+  };
+  const std::size_t pairs = static_cast<std::size_t>(std::max(0, batch.count)) * static_cast<std::size_t>(pred.count);
+  if (pairs < kParallelPairs) {
+    for (int i = 0; i < batch.count; ++i) one(i);
+    return;
+  }
+  m.arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, batch.count), [&](const tbb::blocked_range<int>& r) {
+      for (int i = r.begin(); i != r.end(); ++i) one(i);
+    });
+  });
+}
+
+Selection select_trajectory(const TrajectoryBatch& batch, std::span<const TrajectoryRisk> risks, double r_max,
+                            double harm_max) {
+  Selection s;
+  const int n = std::min(batch.count, static_cast<int>(risks.size()));
+  for (int i = 0; i < n; ++i)
+    if (risks[static_cast<std::size_t>(i)].max_risk <= r_max && risks[static_cast<std::size_t>(i)].max_harm <= harm_max) {
+      s.index = i;
+      return s;
+    }
+  if (n == 0 || batch.steps == 0) return s;
+  s.fallback = true;
+  double best = 1e300;
+  for (int i = 0; i < n; ++i) {
+    const double v = batch.velocity_mps[static_cast<std::size_t>(i) * batch.steps + batch.steps - 1];
+    if (v < best) {
+      best = v;
+      s.index = i;
+    }
+  }
+  return s;
+}
+
+
+}  // namespace umbra

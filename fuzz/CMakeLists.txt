@@ -1,0 +1,18 @@
+# fuzz/: libFuzzer targets for every input entry point (UMBRA_FUZZ=ON, clang).
+# Each target is a program: `fuzz_X CORPUS_DIR... -max_total_time=N` fuzzes,
+# `fuzz_X FILE...` replays inputs (a crash reproducer, or a whole corpus).
+set(UMBRA_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+function(umbra_fuzz_target name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE umbra_engine umbra_options)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
+  target_compile_options(${name} PRIVATE ${UMBRA_FUZZ_FLAGS})
+  target_link_options(${name} PRIVATE ${UMBRA_FUZZ_FLAGS})
+  target_compile_definitions(${name} PRIVATE
+    UMBRA_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/samples/scenarios/umbra_t_junction.xml")
+endfunction()
+umbra_fuzz_target(fuzz_commonroad fuzz_commonroad.cpp)
+# The ego CSV reader lives with the program (samples/umbra/run_io.cpp).
+umbra_fuzz_target(fuzz_ego_csv fuzz_ego_csv.cpp ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp)
+umbra_fuzz_target(fuzz_config fuzz_config.cpp)
+umbra_fuzz_target(fuzz_engine_step fuzz_engine_step.cpp)

@@ -1,0 +1,55 @@
+// Fuzzes the YAML configuration (umbra run --config FILE.yaml). A
+// configuration that is accepted must also build an engine on a small network
+// (or fail there with InputError, e.g. a budget) and run a step with finite
+// results.
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <memory>
+#include <string>
+
+#include "umbra/commonroad.hpp"
+#include "umbra/config.hpp"
+#include "umbra/error.hpp"
+#include "umbra/grid_engine.hpp"
+#include "umbra/road_network.hpp"
+
+namespace {
+// Two short lanes in a row; small enough that any resolution the budget
+// allows builds quickly.
+const char* kNetwork = R"(<?xml version="1.0"?>
+<commonRoad timeStepSize="0.1" commonRoadVersion="2020a">
+<lanelet id="1"><leftBound><point><x>0</x><y>2</y></point><point><x>20</x><y>2</y></point></leftBound>
+<rightBound><point><x>0</x><y>-2</y></point><point><x>20</x><y>-2</y></point></rightBound><successor ref="2"/><laneletType>urban</laneletType></lanelet>
+<lanelet id="2"><leftBound><point><x>20</x><y>2</y></point><point><x>40</x><y>2</y></point></leftBound>
+<rightBound><point><x>20</x><y>-2</y></point><point><x>40</x><y>-2</y></point></rightBound><predecessor ref="1"/><laneletType>sidewalk</laneletType></lanelet>
+</commonRoad>)";
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace umbra;
+  static const Scenario sc = read_commonroad_string(kNetwork, "net.xml");
+  static const RoadNetwork net(sc);
+  EngineConfig cfg;
+  try {
+    cfg = config_from_yaml_string(std::string(reinterpret_cast<const char*>(data), size), "fuzz.yaml");
+  } catch (const InputError&) {
+    return 0;
+  }
+  // The fuzzer's memory limit is 2 GB: keep the budget in what the machine
+  // running it can hold; the budget check itself is what is exercised.
+  cfg.max_cells = std::min<std::size_t>(cfg.max_cells, 2'000'000);
+  cfg.threads = 1;
+  try {
+    GridEngine eng(net, cfg, sc.dt_s, "fuzz.yaml");
+    Occluders occ, targets;
+    for (int t = 0; t < 3; ++t) {
+      StepResult r = eng.step(t, EgoState{Vec2(10, 0), 0.0, 1.0}, occ, targets);
+      if (!std::isfinite(r.visible_area_m2) || !std::isfinite(r.occluded_area_m2) || r.occluded_area_m2 < 0 ||
+          !std::isfinite(r.occluded_area_all_m2))
+        std::abort();
+    }
+  } catch (const InputError&) {
+  }
+  return 0;
+}

@@ -1,0 +1,247 @@
+// umbra compare SCENARIO...: the grid and the polygon variant on the same ego
+// path and the same occluders, step by step: occluded and visible areas, the
+// IoU of the visible areas, and the time per step of each. With --sweep, one
+// grid per resolution against the one polygon run.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "run_io.hpp"
+#include "umbra/commonroad.hpp"
+#include "umbra/error.hpp"
+#include "variant.hpp"
+#ifdef UMBRA_HAVE_RENDER
+#include "render.hpp"
+#endif
+
+namespace umbra::cli {
+namespace {
+
+const char* kCompareHelp =
+    "usage: umbra compare SCENARIO... [options]\n"
+    "\n"
+    "Runs the grid and the polygon variant on the same ego path and prints per\n"
+    "scenario: steps; summed occluded area in range of each and their relative\n"
+    "difference; the same for the visible area; per-step IoU of the visible areas\n"
+    "(mean, min); p50/p99 step time of each and the speed ratio polygon/grid.\n"
+    "\n"
+    "options:\n"
+    "  --resolution M         grid cell size in metres (default 0.25)\n"
+    "  --sweep M1,M2,...      one grid per resolution instead (e.g. 1,0.5,0.25,0.1)\n"
+    "  --ego route|FILE.csv   ego motion, as for umbra run (default route)\n"
+    "  --steps N              at most N steps per scenario\n"
+    "  --threads N            grid worker threads (default: all cores; the polygon\n"
+    "                         variant runs on one)\n"
+    "  --config FILE.yaml     every parameter (see umbra config); options override it\n"
+    "  --out DIR              write DIR/compare.csv (one row per scenario and\n"
+    "                         resolution); with --sweep also DIR/sweep_accuracy.png\n"
+    "                         and DIR/sweep_speed.png\n"
+    "  -h, --help             this help\n";
+
+struct Options {
+  std::vector<std::string> scenarios;
+  std::vector<double> resolutions;
+  std::string ego = "route";
+  int steps = -1;
+  std::string out;
+  EngineConfig cfg;
+};
+
+double number(const std::string& opt, const std::string& v) {
+  try {
+    std::size_t pos = 0;
+    const double d = std::stod(v, &pos);
+    if (pos != v.size() || !std::isfinite(d)) throw std::invalid_argument("");
+    return d;
+  } catch (const std::exception&) {
+    throw UsageError(opt + " needs a number, got '" + v + "'");
+  }
+}
+
+Options parse(const Args& args) {
+  Options o;
+  for (std::size_t i = 0; i + 1 < args.size(); ++i)
+    if (args[i] == "--config") o.cfg = config_from_yaml_file(args[i + 1]);
+  bool resolution_given = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "-h" || a == "--help") throw HelpRequested();
+    else if (a == "--resolution") {
+      o.cfg.resolution_m = number(a, value());
+      resolution_given = true;
+    } else if (a == "--sweep") {
+      std::stringstream ss(value());
+      std::string item;
+      while (std::getline(ss, item, ',')) o.resolutions.push_back(number(a, item));
+      if (o.resolutions.empty()) throw UsageError("--sweep needs resolutions, e.g. 1,0.5,0.25,0.1");
+    } else if (a == "--ego") o.ego = value();
+    else if (a == "--steps") o.steps = static_cast<int>(number(a, value()));
+    else if (a == "--threads") o.cfg.threads = static_cast<int>(number(a, value()));
+    else if (a == "--config") value();
+    else if (a == "--out") o.out = value();
+    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra compare --help");
+    else o.scenarios.push_back(a);
+  }
+  if (o.scenarios.empty()) throw UsageError("compare needs at least one SCENARIO");
+  if (resolution_given && !o.resolutions.empty()) throw UsageError("give --resolution or --sweep, not both");
+  if (o.resolutions.empty()) o.resolutions.push_back(o.cfg.resolution_m);
+  for (double r : o.resolutions)
+    if (!(r > 0)) throw UsageError("resolutions must be positive");
+  if (o.cfg.threads < 0) throw UsageError("--threads must be at least 0");
+  return o;
+}
+
+// The q-quantile (nearest rank) of v.
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
+}
+
+double rel_diff(double a, double ref) { return ref != 0 ? (a - ref) / ref : (a == 0 ? 0.0 : INFINITY); }
+
+// One grid resolution against the polygon run of one scenario.
+struct Row {
+  std::string scenario;
+  double resolution_m = 0;
+  int steps = 0;
+  double grid_occ = 0, poly_occ = 0, grid_vis = 0, poly_vis = 0;
+  double iou_sum = 0, iou_min = 1;
+  std::vector<double> grid_us, poly_us;
+};
+
+std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
+  Scenario sc = read_commonroad_file(file);
+  RoadNetwork net(sc);
+  EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
+  int steps = static_cast<int>(ego.states.size());
+  if (o.steps >= 0) steps = std::min(steps, o.steps);
+  PolygonEngine poly(net, o.cfg, sc.dt_s, file);
+  poly.set_obstacle_capacity(sc.obstacles.size());
+  std::vector<std::unique_ptr<GridEngine>> grids;
+  std::vector<Row> rows;
+  for (double res : o.resolutions) {
+    EngineConfig c = o.cfg;
+    c.resolution_m = res;
+    grids.push_back(std::make_unique<GridEngine>(net, c, sc.dt_s, file));
+    grids.back()->set_obstacle_capacity(sc.obstacles.size());
+    // Both variants use the centre of the network's bounds as local origin,
+    // so one set of occluders feeds both.
+    if (grids.back()->origin() != poly.origin()) throw InputError(file, 0, "grid and polygon variants disagree on the local frame");
+    Row r;
+    r.scenario = file;
+    r.resolution_m = res;
+    r.steps = steps;
+    rows.push_back(r);
+  }
+  Occluders occ, targets;
+  reserve_for(sc, occ);
+  reserve_for(sc, targets);
+  for (int k = 0; k < steps; ++k) {
+    const EgoState& e = ego.states[static_cast<std::size_t>(k)];
+    const int t = ego.steps[static_cast<std::size_t>(k)];
+    scenario_occluders(sc, t, poly.origin(), o.cfg.bicycles_occlude, occ, targets);
+    const StepResult p = poly.step(t, e, occ, targets);
+    for (std::size_t i = 0; i < grids.size(); ++i) {
+      const StepResult g = grids[i]->step(t, e, occ, targets);
+      Row& r = rows[i];
+      r.grid_occ += g.occluded_area_m2;
+      r.poly_occ += p.occluded_area_m2;
+      r.grid_vis += g.visible_area_m2;
+      r.poly_vis += p.visible_area_m2;
+      r.grid_us.push_back(g.step_us);
+      r.poly_us.push_back(p.step_us);
+      // IoU of the grid's visible cells (as polygons) and the polygon
+      // variant's visible road; both empty counts as agreement.
+      const VisibleOverlap ov = poly.visible_overlap(visible_cell_polygons(*grids[i]));
+      const double uni = ov.set_m2 + p.visible_area_m2 - ov.intersection_m2;
+      const double iou = uni > 0 ? ov.intersection_m2 / uni : 1.0;
+      r.iou_sum += iou;
+      r.iou_min = std::min(r.iou_min, iou);
+    }
+  }
+  return rows;
+}
+
+}  // namespace
+
+int cmd_compare(const Args& args) {
+  Options o;
+  try {
+    o = parse(args);
+  } catch (const HelpRequested&) {
+    std::fputs(kCompareHelp, stdout);
+    return 0;
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    return 1;
+  }
+  namespace fs = std::filesystem;
+  std::ofstream csv;
+  if (!o.out.empty()) {
+    fs::create_directories(o.out);
+    csv.open(fs::path(o.out) / "compare.csv");
+    if (!csv) throw InputError(o.out, 0, "cannot write compare.csv there");
+    csv << "scenario,resolution_m,steps,grid_sum_occluded_m2,polygon_sum_occluded_m2,occluded_rel_diff,"
+           "grid_sum_visible_m2,polygon_sum_visible_m2,visible_rel_diff,iou_mean,iou_min,grid_step_us_p50,"
+           "grid_step_us_p99,polygon_step_us_p50,polygon_step_us_p99,speed_ratio\n";
+  }
+  std::vector<std::vector<double>> vis_err(o.scenarios.size()), ratio(o.scenarios.size());
+  for (std::size_t si = 0; si < o.scenarios.size(); ++si) {
+    for (const Row& r : compare_scenario(o.scenarios[si], o)) {
+      const double gp50 = quantile(r.grid_us, 0.5), gp99 = quantile(r.grid_us, 0.99);
+      const double pp50 = quantile(r.poly_us, 0.5), pp99 = quantile(r.poly_us, 0.99);
+      const double sp = gp50 > 0 ? pp50 / gp50 : 0;
+      const double iou_mean = r.steps > 0 ? r.iou_sum / r.steps : 1.0;
+      const double iou_min = r.steps > 0 ? r.iou_min : 1.0;
+      const double docc = rel_diff(r.grid_occ, r.poly_occ), dvis = rel_diff(r.grid_vis, r.poly_vis);
+      std::printf("%s at %.3g m: %d steps; occluded in range (summed) grid %.1f m2, polygon %.1f m2 (%+.2f%%); "
+                  "visible grid %.1f m2, polygon %.1f m2 (%+.2f%%); IoU mean %.4f, min %.4f; step p50/p99 grid "
+                  "%.0f/%.0f us, polygon %.0f/%.0f us; polygon/grid %.1fx\n",
+                  r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, 100 * docc, r.grid_vis,
+                  r.poly_vis, 100 * dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
+      std::fflush(stdout);
+      vis_err[si].push_back(100 * std::abs(dvis));
+      ratio[si].push_back(sp);
+      if (csv) {
+        char line[1024];
+        std::snprintf(line, sizeof line,
+                      "%s,%g,%d,%.3f,%.3f,%.6f,%.3f,%.3f,%.6f,%.6f,%.6f,%.1f,%.1f,%.1f,%.1f,%.2f\n",
+                      r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, docc, r.grid_vis,
+                      r.poly_vis, dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
+        csv << line;
+      }
+    }
+  }
+#ifdef UMBRA_HAVE_RENDER
+  if (!o.out.empty() && o.resolutions.size() > 1) {
+    std::vector<render::Series> acc, spd;
+    for (std::size_t si = 0; si < o.scenarios.size(); ++si) {
+      const std::string name = fs::path(o.scenarios[si]).stem().string();
+      acc.push_back({name, vis_err[si]});
+      spd.push_back({name, ratio[si]});
+    }
+    render::write_line_plot_png((fs::path(o.out) / "sweep_accuracy.png").string(),
+                                "Grid visible area vs polygon variant (summed over each scenario)", "resolution (m)",
+                                "|relative difference| (%)", o.resolutions, acc);
+    render::write_line_plot_png((fs::path(o.out) / "sweep_speed.png").string(),
+                                "Median step time, polygon / grid", "resolution (m)", "speed ratio", o.resolutions,
+                                spd);
+  }
+#endif
+  if (!o.out.empty())
+    std::printf("wrote %s/compare.csv%s\n", o.out.c_str(),
+                o.resolutions.size() > 1 ? ", sweep_accuracy.png and sweep_speed.png" : "");
+  return 0;
+}
+
+}  // namespace umbra::cli
