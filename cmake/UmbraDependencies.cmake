@@ -19,5 +19,11 @@ endif()
 # octomap's package exports plain targets without include directories on some
 # versions; wrap it in one target that carries them.
 add_library(umbra_octomap INTERFACE)
-target_include_directories(umbra_octomap SYSTEM INTERFACE ${OCTOMAP_INCLUDE_DIRS})
-target_link_libraries(umbra_octomap INTERFACE ${OCTOMAP_LIBRARIES})
+# Installed too (as umbra::octomap, cmake/UmbraInstall.cmake): the static
+# umbra_engine links it privately, so its users link octomap's own target.
+target_include_directories(umbra_octomap SYSTEM INTERFACE $<BUILD_INTERFACE:${OCTOMAP_INCLUDE_DIRS}>)
+foreach(lib IN LISTS OCTOMAP_LIBRARIES)
+  target_link_libraries(umbra_octomap INTERFACE $<BUILD_INTERFACE:${lib}>)
+endforeach()
+target_link_libraries(umbra_octomap INTERFACE $<INSTALL_INTERFACE:octomap>)
+set_target_properties(umbra_octomap PROPERTIES EXPORT_NAME octomap)

@@ -10,4 +10,8 @@ target_compile_options(umbra_kernels PRIVATE -fopenmp-simd -fno-math-errno)
 target_include_directories(umbra_kernels PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(umbra_kernels PRIVATE umbra_options)
+# umbra_options (warnings, -march, sanitizers) applies to building umbra only,
+# not to the installed package's users.
+target_link_libraries(umbra_kernels PRIVATE $<BUILD_INTERFACE:umbra_options>)
+add_library(umbra::kernels ALIAS umbra_kernels)
+set_target_properties(umbra_kernels PROPERTIES EXPORT_NAME kernels)

@@ -36,5 +36,5 @@ add_executable(umbra_soak soak.cpp ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cp
 target_include_directories(umbra_soak PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
 target_link_libraries(umbra_soak PRIVATE umbra_engine umbra_options)
 add_test(NAME soak_5000 COMMAND umbra_soak
-         ${UMBRA_SHARED_DIR}/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml 5000)
+         ${UMBRA_SHARED_DIR}/scenarios/extra/ZAM_Tjunction-1_97_P-48837.xml 5000)
 set_tests_properties(soak_5000 PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")

@@ -45,4 +45,16 @@ double wrap_angle(double a) {
   return a;
 }
 
+bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2) {
+  const Vec2 ax[4] = {{std::cos(h1), std::sin(h1)}, {-std::sin(h1), std::cos(h1)},
+                      {std::cos(h2), std::sin(h2)}, {-std::sin(h2), std::cos(h2)}};
+  const Vec2 d = c2 - c1;
+  for (const Vec2& n : ax) {
+    const double r1 = 0.5 * l1 * std::fabs(n.dot(ax[0])) + 0.5 * w1 * std::fabs(n.dot(ax[1]));
+    const double r2 = 0.5 * l2 * std::fabs(n.dot(ax[2])) + 0.5 * w2 * std::fabs(n.dot(ax[3]));
+    if (std::fabs(n.dot(d)) > r1 + r2) return false;
+  }
+  return true;
+}
+
 }  // namespace umbra

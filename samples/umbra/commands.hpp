@@ -12,6 +12,8 @@ using Args = std::vector<std::string>;
 int cmd_validate(const Args& args);
 int cmd_run(const Args& args);
 int cmd_config(const Args& args);
+int cmd_drive(const Args& args);
+int cmd_reproduce(const Args& args);
 int cmd_compare(const Args& args);
 
 // Prints "error: <what>" to stderr.

@@ -15,6 +15,8 @@ const char* kUsage =
     "  validate FILE...     read CommonRoad files, print what they hold and every warning\n"
     "  run [SCENARIO]       replay a scenario: visibility and occlusion tracking per step\n"
     "  compare SCENARIO...  grid against polygon variant: areas, IoU, step times\n"
+    "  drive [SCENARIO]     closed loop: a Frenet planner with the occlusion module\n"
+    "  reproduce [SCENARIO] the paper's T-junction experiments (modes, R_max sweep), with plots\n"
     "  config               print every parameter with its default and unit (YAML)\n"
     "\n"
     "options:\n"
@@ -48,6 +50,8 @@ int main(int argc, char** argv) {
     if (cmd == "run") return umbra::cli::cmd_run(rest);
     if (cmd == "config") return umbra::cli::cmd_config(rest);
     if (cmd == "compare") return umbra::cli::cmd_compare(rest);
+    if (cmd == "drive") return umbra::cli::cmd_drive(rest);
+    if (cmd == "reproduce") return umbra::cli::cmd_reproduce(rest);
 #endif
   } catch (const std::exception& e) {
     umbra::cli::print_error(e.what());

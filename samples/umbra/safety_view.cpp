@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "umbra/error.hpp"
 
 namespace umbra::cli {
 
@@ -40,10 +39,14 @@ ReferencePath ego_reference(const Scenario& sc, const RoadNetwork& net, const Eg
       if (std::find(r.lanes.begin(), r.lanes.end(), l) == r.lanes.end()) r.lanes.push_back(l);
     }
   }
-  try {
-    r.frame = CurvilinearFrame(pts);
-  } catch (const std::invalid_argument&) {
-    throw InputError(sc.file, 0, "the ego path has no length: no reference path for the safety assessment");
+  // A standing ego has no path: then there is no area of interest and no
+  // phantom, but obstacles out of sight are still tracked.
+  if (pts.size() >= 2) {
+    try {
+      r.frame = CurvilinearFrame(pts);
+    } catch (const std::invalid_argument&) {
+      r.lanes.clear();
+    }
   }
   return r;
 }

@@ -14,7 +14,7 @@ void ego_path_batch(const EgoPath& ego, int k, int steps, TrajectoryBatch& batch
 
 // The reference path Γ and the lanes the ego follows: the planning problem's
 // route (from_route), or the ego path itself with the lanelets it drives on
-// in its direction. Throws InputError when the path has no length.
+// in its direction. A path without length gives an empty frame (no phantoms).
 struct ReferencePath {
   CurvilinearFrame frame;
   std::vector<int> lanes;

@@ -15,5 +15,8 @@ double signed_area(const std::vector<Vec2>& poly);
 // polygons: as given; circles: not applicable, returns the centre only).
 std::vector<Vec2> primitive_outline(const ShapePrimitive& p);
 double wrap_angle(double a);  // to (-pi, pi]
+// Whether two rectangles (centre, heading, length, width) overlap: separating
+// axes, O(1).
+bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2);
 
 }  // namespace umbra

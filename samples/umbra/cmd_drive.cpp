@@ -1,0 +1,360 @@
+// umbra drive SCENARIO: the closed loop (Frenet planner + occlusion module),
+// and umbra reproduce: the paper's T-junction experiments in one command.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "commands.hpp"
+#include "drive.hpp"
+#include "run_io.hpp"
+#include "safety_view.hpp"
+#include "umbra/error.hpp"
+#ifdef UMBRA_HAVE_RENDER
+#include "render.hpp"
+#endif
+
+namespace umbra::cli {
+namespace {
+
+const char* kDriveHelp =
+    "usage: umbra drive [SCENARIO] [options]\n"
+    "\n"
+    "Drives the planning problem's ego with a sampling-based Frenet planner. Every\n"
+    "step the occlusion module rates the candidates in cost order and the first one\n"
+    "whose risk passes R_max is driven. Without SCENARIO: the bundled T-junction.\n"
+    "\n"
+    "options:\n"
+    "  --mode M               ours (tracking, phantoms, risk; default), notrack\n"
+    "                         (phantoms from the memoryless occlusion), baseline (no\n"
+    "                         occlusion module), omniscient (sees everything, no phantoms)\n"
+    "  --rmax R               risk threshold R_max (default 0.10; inf: no threshold)\n"
+    "  --add-agent SPEC       TYPE,x,y,velocity,step[,orientation]: an agent that appears\n"
+    "                         at that step and follows the lanelet it stands on\n"
+    "                         (repeatable), e.g. bicycle,16.2,9.5,5.5,15\n"
+    "  --steps N              at most N steps\n"
+    "  --replan-every K       replanning interval in steps (default 1)\n"
+    "  --desired-speed V      highest target speed (m/s, default 10)\n"
+    "  --resolution M         cell size (m, default 0.25)\n"
+    "  --threads N            worker threads (default: all cores)\n"
+    "  --config FILE.yaml     every engine and safety parameter (see umbra config)\n"
+    "  --out DIR              write DIR/steps.csv and DIR/summary.json\n"
+    "  --frames               also DIR/frames/step_NNNN.png with the chosen trajectory\n"
+    "                         and the rejected candidates\n"
+    "  -h, --help             this help\n";
+
+const char* kReproduceHelp =
+    "usage: umbra reproduce [SCENARIO] [--out DIR] [--steps N]\n"
+    "\n"
+    "The paper's T-junction experiments (default scenario: the shared\n"
+    "OcclusionAwareMotionPlanning/T-Junction-left-turn.xml when present, else the bundled\n"
+    "one) with the hidden cyclist bicycle,16.2,9.5,5.5,15: the four modes, and the R_max\n"
+    "sweep 0.05, 0.10, 0.20, inf for ours. Writes DIR/modes.csv, DIR/rmax.csv, the plots\n"
+    "DIR/modes_velocity.png, DIR/modes_risk.png, DIR/rmax_velocity.png, DIR/rmax_risk.png\n"
+    "(over s) and each run's steps.csv and summary.json under DIR/<run>/.\n";
+
+double number(const std::string& opt, const std::string& v) {
+  if (v == "inf" || v == "infinity") return std::numeric_limits<double>::infinity();
+  try {
+    std::size_t pos = 0;
+    const double d = std::stod(v, &pos);
+    if (pos != v.size() || std::isnan(d)) throw std::invalid_argument("");
+    return d;
+  } catch (const std::exception&) {
+    throw UsageError(opt + " needs a number, got '" + v + "'");
+  }
+}
+
+struct Cli {
+  DriveOptions d;
+  std::string out;
+  bool frames = false;
+};
+
+Cli parse(const Args& args) {
+  Cli c;
+  c.d.scenario = UMBRA_DEFAULT_SCENARIO;
+  for (std::size_t i = 0; i + 1 < args.size(); ++i)
+    if (args[i] == "--config") c.d.cfg = config_from_yaml_file(args[i + 1]);
+  bool have = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+      return args[++i];
+    };
+    if (a == "-h" || a == "--help") throw HelpRequested();
+    else if (a == "--mode") c.d.mode = parse_mode(value());
+    else if (a == "--rmax") c.d.cfg.safety.r_max = number(a, value());
+    else if (a == "--add-agent") c.d.agents.push_back(parse_added_agent(value()));
+    else if (a == "--steps") c.d.steps = static_cast<int>(number(a, value()));
+    else if (a == "--replan-every") c.d.replan_every = static_cast<int>(number(a, value()));
+    else if (a == "--desired-speed") c.d.planner.desired_speed_mps = number(a, value());
+    else if (a == "--resolution") c.d.cfg.resolution_m = number(a, value());
+    else if (a == "--threads") c.d.cfg.threads = static_cast<int>(number(a, value()));
+    else if (a == "--config") value();
+    else if (a == "--out") c.out = value();
+    else if (a == "--frames") c.frames = true;
+    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra drive --help");
+    else if (have) throw UsageError("more than one scenario given");
+    else {
+      c.d.scenario = a;
+      have = true;
+    }
+  }
+  if (!(c.d.cfg.safety.r_max >= 0)) throw UsageError("--rmax must be >= 0");
+  if (c.d.replan_every < 1) throw UsageError("--replan-every must be at least 1");
+  if (!(c.d.planner.desired_speed_mps > 0) || !std::isfinite(c.d.planner.desired_speed_mps))
+    throw UsageError("--desired-speed must be a positive number");
+  if (!(c.d.cfg.resolution_m > 0) || !std::isfinite(c.d.cfg.resolution_m)) throw UsageError("--resolution must be positive");
+  if (c.frames && c.out.empty()) throw UsageError("--frames needs --out DIR");
+  return c;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
+}
+
+std::string json_number(double v) {
+  if (std::isinf(v)) return "\"inf\"";
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+void write_outputs(const std::string& out, const DriveOptions& d, const DriveResult& r) {
+  namespace fs = std::filesystem;
+  fs::create_directories(out);
+  std::ofstream csv(fs::path(out) / "steps.csv");
+  if (!csv) throw InputError(out, 0, "cannot write steps.csv there");
+  csv << "step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,collision,"
+         "candidates,feasible,fallback,step_us\n";
+  std::vector<double> us;
+  for (const DriveStep& s : r.steps) {
+    char line[400];
+    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f\n", s.step, s.time_s,
+                  s.s_m, s.x, s.y, s.orientation_rad, s.velocity_mps, s.acceleration_mps2, s.max_risk, s.phantoms,
+                  s.tracked, s.collision ? 1 : 0, s.candidates, s.feasible, s.fallback ? 1 : 0, s.step_us);
+    csv << line;
+    us.push_back(s.step_us);
+  }
+  std::ofstream js(fs::path(out) / "summary.json");
+  js << "{\n"
+     << "  \"scenario\": \"" << json_escape(d.scenario) << "\",\n"
+     << "  \"mode\": \"" << to_string(d.mode) << "\",\n"
+     << "  \"rmax\": " << json_number(d.cfg.safety.r_max) << ",\n"
+     << "  \"steps\": " << r.steps.size() << ",\n"
+     << "  \"collision\": " << (r.collision ? "true" : "false") << ",\n"
+     << "  \"collision_step\": " << r.collision_step << ",\n"
+     << "  \"min_velocity\": " << r.min_velocity_mps << ",\n"
+     << "  \"goal_reached\": " << (r.goal_reached ? "true" : "false") << ",\n"
+     << "  \"step_us_p50\": " << percentile(us, 0.5) << ",\n"
+     << "  \"step_us_p99\": " << percentile(us, 0.99) << ",\n"
+     << "  \"agents_visible_step\": [";
+  for (std::size_t i = 0; i < r.agent_visible_step.size(); ++i) js << (i ? ", " : "") << r.agent_visible_step[i];
+  js << "],\n  \"agents_visible_s_m\": [";
+  for (std::size_t i = 0; i < r.agent_visible_s_m.size(); ++i) js << (i ? ", " : "") << r.agent_visible_s_m[i];
+  js << "]\n}\n";
+}
+
+void print_summary(const DriveOptions& d, const DriveResult& r) {
+  std::vector<double> us;
+  for (const DriveStep& s : r.steps) us.push_back(s.step_us);
+  std::printf("%s: mode %s, R_max %g, %zu steps, %s, min velocity %.2f m/s, goal %s, step p50 %.0f us, p99 %.0f us",
+              d.scenario.c_str(), to_string(d.mode), d.cfg.safety.r_max, r.steps.size(),
+              r.collision ? ("COLLISION at step " + std::to_string(r.collision_step)).c_str() : "no collision",
+              r.min_velocity_mps, r.goal_reached ? "reached" : "not reached", percentile(us, 0.5), percentile(us, 0.99));
+  for (std::size_t i = 0; i < r.agent_visible_step.size(); ++i)
+    std::printf("; agent %zu visible at step %d (s = %.1f m)", i + 1, r.agent_visible_step[i], r.agent_visible_s_m[i]);
+  std::printf("\n");
+}
+
+DriveResult run_one(const DriveOptions& d, const std::string& out, bool frames) {
+  std::function<void(const DriveView&)> on_step;
+#ifdef UMBRA_HAVE_RENDER
+  if (frames) {
+    std::filesystem::create_directories(std::filesystem::path(out) / "frames");
+    on_step = [&](const DriveView& v) {
+      EgoPath ego;
+      ego.steps = {v.step.step};
+      ego.states = {EgoState{Vec2(v.step.x, v.step.y), v.step.orientation_rad, v.step.velocity_mps}};
+      ego.route = v.route;
+      StepResult sr;  // the frame's title numbers come from the engine's cells
+      render::FrameScene f = grid_frame_scene(v.sc, v.net, v.eng, ego, 0, sr);
+      if (v.safety) add_safety_layers(f, *v.safety);
+      const TrajectoryBatch& rj = v.planner.rejected();
+      for (int i = 0; i < rj.count; ++i) {
+        std::vector<Vec2> p;
+        for (int t = 0; t < rj.steps; ++t) p.emplace_back(rj.x[static_cast<std::size_t>(i) * rj.steps + t], rj.y[static_cast<std::size_t>(i) * rj.steps + t]);
+        f.rejected_paths.push_back(std::move(p));
+      }
+      for (int t = 0; t < v.chosen.steps; ++t) f.chosen_path.emplace_back(v.chosen.x[static_cast<std::size_t>(t)], v.chosen.y[static_cast<std::size_t>(t)]);
+      char title[200];
+      std::snprintf(title, sizeof title, "%s  step %d  t=%.1f s  v=%.1f m/s  risk %.3f  phantoms %d  feasible %d/%d%s%s",
+                    to_string(v.mode), v.step.step, v.step.time_s,
+                    v.step.velocity_mps, v.step.max_risk, v.step.phantoms, v.step.feasible, v.step.candidates,
+                    v.step.fallback ? "  FALLBACK" : "", v.step.collision ? "  COLLISION" : "");
+      f.title = title;
+      write_scene_frame(out, v.step.step, f);
+    };
+  }
+#else
+  (void)frames;
+#endif
+  return drive(d, on_step);
+}
+
+}  // namespace
+
+int cmd_drive(const Args& args) {
+  Cli c;
+  try {
+    c = parse(args);
+  } catch (const HelpRequested&) {
+    std::fputs(kDriveHelp, stdout);
+    return 0;
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    return 1;
+  }
+  DriveResult r;
+  try {
+    r = run_one(c.d, c.out, c.frames);
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    return 1;
+  }
+  print_summary(c.d, r);
+  if (!c.out.empty()) {
+    write_outputs(c.out, c.d, r);
+    std::printf("wrote %s/steps.csv and summary.json%s\n", c.out.c_str(), c.frames ? " and frames/" : "");
+  }
+  return 0;
+}
+
+int cmd_reproduce(const Args& args) {
+  std::string scenario, out = "out/reproduce";
+  int steps = -1;
+  try {
+    for (std::size_t i = 0; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      auto value = [&]() -> std::string {
+        if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+        return args[++i];
+      };
+      if (a == "-h" || a == "--help") throw HelpRequested();
+      else if (a == "--out") out = value();
+      else if (a == "--steps") steps = static_cast<int>(number(a, value()));
+      else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra reproduce --help");
+      else scenario = a;
+    }
+  } catch (const HelpRequested&) {
+    std::fputs(kReproduceHelp, stdout);
+    return 0;
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    return 1;
+  }
+  if (scenario.empty()) {
+    const std::string shared = std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml";
+    scenario = std::filesystem::exists(shared) ? shared : UMBRA_DEFAULT_SCENARIO;
+  }
+  const AddedAgent cyclist = parse_added_agent("bicycle,16.2,9.5,5.5,15");
+  struct Run {
+    std::string name;
+    DriveOptions d;
+    DriveResult r;
+  };
+  std::vector<Run> modes, sweep;
+  for (DriveMode m : {DriveMode::Ours, DriveMode::Baseline, DriveMode::NoTrack, DriveMode::Omniscient}) {
+    Run run;
+    run.name = to_string(m);
+    run.d.scenario = scenario;
+    run.d.mode = m;
+    run.d.steps = steps;
+    run.d.agents = {cyclist};
+    modes.push_back(run);
+  }
+  for (double r : {0.05, 0.10, 0.20, std::numeric_limits<double>::infinity()}) {
+    Run run;
+    char name[32];
+    std::snprintf(name, sizeof name, std::isinf(r) ? "rmax_inf" : "rmax_%.2f", r);
+    run.name = name;
+    run.d.scenario = scenario;
+    run.d.steps = steps;
+    run.d.agents = {cyclist};
+    run.d.cfg.safety.r_max = r;
+    sweep.push_back(run);
+  }
+  namespace fs = std::filesystem;
+  fs::create_directories(out);
+  auto table = [&](std::vector<Run>& runs, const std::string& file, const std::string& prefix) {
+    std::ofstream csv(fs::path(out) / file);
+    csv << "run,mode,rmax,steps,collision,collision_step,min_velocity,goal_reached,cyclist_visible_step,cyclist_visible_s_m,max_risk\n";
+    for (Run& run : runs) {
+      run.r = drive(run.d);
+      write_outputs((fs::path(out) / (prefix + run.name)).string(), run.d, run.r);
+      print_summary(run.d, run.r);
+      double max_risk = 0;
+      for (const DriveStep& s : run.r.steps) max_risk = std::max(max_risk, s.max_risk);
+      csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.safety.r_max << "," << run.r.steps.size() << ","
+          << run.r.collision << "," << run.r.collision_step << "," << run.r.min_velocity_mps << "," << run.r.goal_reached
+          << "," << run.r.agent_visible_step[0] << "," << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
+    }
+  };
+  table(modes, "modes.csv", "");
+  table(sweep, "rmax.csv", "");
+#ifdef UMBRA_HAVE_RENDER
+  // Over s: resample every run onto one s grid (NaN where a run has no data).
+  auto plots = [&](const std::vector<Run>& runs, const std::string& stem, const std::string& what) {
+    double s0 = 1e300, s1 = -1e300;
+    for (const Run& r : runs)
+      for (const DriveStep& s : r.r.steps) {
+        s0 = std::min(s0, s.s_m);
+        s1 = std::max(s1, s.s_m);
+      }
+    if (!(s1 > s0)) return;
+    constexpr double kGridM = 0.5;
+    std::vector<double> x;
+    for (double s = s0; s <= s1 + 1e-9; s += kGridM) x.push_back(s - s0);
+    auto series = [&](const Run& r, bool risk) {
+      std::vector<double> y(x.size(), std::numeric_limits<double>::quiet_NaN());
+      const auto& st = r.r.steps;
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        const double s = x[i] + s0;
+        for (std::size_t k = 0; k + 1 < st.size(); ++k)
+          if (st[k].s_m <= s && s <= st[k + 1].s_m && st[k + 1].s_m > st[k].s_m) {
+            const double f = (s - st[k].s_m) / (st[k + 1].s_m - st[k].s_m);
+            const double a = risk ? st[k].max_risk : st[k].velocity_mps, b = risk ? st[k + 1].max_risk : st[k + 1].velocity_mps;
+            y[i] = a + f * (b - a);
+            break;
+          }
+      }
+      return y;
+    };
+    std::vector<render::Series> v, rk;
+    for (const Run& r : runs) {
+      v.push_back({r.name, series(r, false)});
+      rk.push_back({r.name, series(r, true)});
+    }
+    const double vis = runs.front().r.agent_visible_s_m[0] - s0;
+    char t[160];
+    std::snprintf(t, sizeof t, "%s: velocity over s (cyclist visible to ours at s = %.1f m)", what.c_str(), vis);
+    render::write_line_plot_png((fs::path(out) / (stem + "_velocity.png")).string(), t, "s along the path (m)", "velocity (m/s)", x, v);
+    std::snprintf(t, sizeof t, "%s: risk of the driven trajectory over s", what.c_str());
+    render::write_line_plot_png((fs::path(out) / (stem + "_risk.png")).string(), t, "s along the path (m)", "max risk", x, rk);
+  };
+  plots(modes, "modes", "Modes");
+  plots(sweep, "rmax", "R_max sweep (ours)");
+#endif
+  std::printf("wrote %s/modes.csv, rmax.csv and the plots\n", out.c_str());
+  return 0;
+}
+
+}  // namespace umbra::cli
