@@ -22,8 +22,31 @@ set(UMBRA_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
 include(cmake/UmbraDependencies.cmake)
 include(cmake/UmbraWarnings.cmake)
 
+# Python module (python/): on when pybind11 is found, except in sanitizer and
+# fuzz builds (an instrumented module cannot load into an uninstrumented
+# interpreter). Debian's /usr/bin/python3 has NumPy and pytest; a python3
+# earlier on PATH may not.
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python for the umbra module and its tests")
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python 3 COMPONENTS Interpreter Development.Module)
+if(Python_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+set(_umbra_python_default OFF)
+if(pybind11_FOUND AND NOT UMBRA_SANITIZE AND NOT UMBRA_FUZZ)
+  set(_umbra_python_default ON)
+endif()
+option(UMBRA_BUILD_PYTHON "Build the umbra Python module (pybind11)" ${_umbra_python_default})
+
 add_subdirectory(kernels)
 add_subdirectory(engine)
+if(UMBRA_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+# cmake --install: headers, libraries, the CMake package (find_package(umbra)).
+include(cmake/UmbraInstall.cmake)
 add_subdirectory(samples)
 if(UMBRA_BUILD_TESTS)
   enable_testing()

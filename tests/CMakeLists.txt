@@ -10,12 +10,13 @@ add_executable(umbra_tests
   test_polygon_engine.cpp
   test_risk.cpp
   test_safety.cpp
+  test_drive.cpp
   test_faults.cpp
   # The ego CSV reader lives with the program; test_faults.cpp tests it.
   ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp
 )
 target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
-target_link_libraries(umbra_tests PRIVATE umbra_engine umbra_options GTest::gtest pugixml::pugixml umbra_render PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
+target_link_libraries(umbra_tests PRIVATE umbra_drive umbra_engine umbra_options GTest::gtest pugixml::pugixml umbra_render PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
 target_compile_definitions(umbra_tests PRIVATE
   UMBRA_SHARED_DIR="${UMBRA_SHARED_DIR}"
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

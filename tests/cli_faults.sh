@@ -14,14 +14,17 @@ check() {
   if [ "$rc" != "$want" ]; then echo "FAIL (rc $rc, want $want): $*"; cat "$out"; fail=1; return; fi
   grep -q -- "$pat" "$out" || { echo "FAIL (no '$pat'): $*"; cat "$out"; fail=1; }
 }
+printf 'max_columns: 1000000\n' > "$tmp/cols.yaml"
 # Memory: a resolution that needs ~1e11 cells must be refused before any big
 # allocation; 2 GB of address space is far more than the refusal needs (ASan
 # and TSan builds reserve terabytes of it, so the limit is for normal builds).
 if ! ldd "$umbra" 2>/dev/null | grep -q 'libasan\|libtsan'; then
-  check 2 "max_cells" bash -c 'ulimit -v 2000000; exec "$0" run --resolution 0.0001 --steps 1' "$umbra"
+  check 2 "max_cells" bash -c 'ulimit -v 2000000; exec "$0" run --resolution 0.0001 --config "$1" --steps 1' "$umbra" "$tmp/cols.yaml"
 else
-  check 2 "max_cells" "$umbra" run --resolution 0.0001 --steps 1
+  check 2 "max_cells" "$umbra" run --resolution 0.0001 --config "$tmp/cols.yaml" --steps 1
 fi
+# (Without the wider column budget the columns budget is what refuses it.)
+check 2 "beyond the budget of 512" "$umbra" run --resolution 0.0001 --steps 1
 check 2 "angular bins" "$umbra" run --sensor-range 1e8 --steps 1
 check 2 "threads must be in" "$umbra" run --threads 100000 --steps 1
 # Not files: a directory, a FIFO (must not block), a device.
@@ -41,7 +44,7 @@ check 2 "no rows" "$umbra" run --ego "$tmp/norows.csv"
 check 2 "obstacle_position_nan.xml:37: x coordinate \"nan\" is not a finite number" \
   "$umbra" run "$src/tests/data/bad/obstacle_position_nan.xml"
 # An ego 1000 km away from the map: runs, sees nothing, finite numbers.
-printf 'step,x,y,orientation,velocity\n0,1e6,1e6,0,3\n1,1e6,1e6,0,3\n' > "$tmp/far.csv"
+printf 'step,x,y,orientation,velocity\n0,1e6,1e6,0,3\n1,1000000.3,1e6,0,3\n' > "$tmp/far.csv"
 check 0 "2 steps" "$umbra" run --ego "$tmp/far.csv" --out "$tmp/far"
 awk -F, 'NR > 1 && ($7 != "0.000" || $8 != "0.000") { bad = 1 } END { exit bad }' "$tmp/far/steps.csv" \
   || { echo "FAIL: far ego sees something"; cat "$tmp/far/steps.csv"; fail=1; }

@@ -382,7 +382,8 @@ TEST(Faults, BudgetsAreCheckedBeforeAllocating) {
     return "accepted";
   };
   EngineConfig fine;
-  fine.resolution_m = 1e-4;  // ~1e11 cells
+  fine.resolution_m = 1e-4;  // ~5e11 cells
+  fine.max_columns = 1'000'000;  // else the columns budget refuses it first
   EXPECT_NE(message(fine).find("max_cells"), std::string::npos);
   EngineConfig far;
   far.sensor_range_m = 1e7;  // 6.4e8 bins

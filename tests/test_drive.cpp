@@ -1,0 +1,118 @@
+// The closed loop on the paper's hidden-cyclist case (kept short), and the
+// planner's candidates.
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "drive.hpp"
+#include "run_io.hpp"
+#include "test_util.hpp"
+#include "umbra/commonroad.hpp"
+#include "umbra/planner.hpp"
+#include "umbra/road_network.hpp"
+
+namespace umbra {
+namespace {
+
+cli::DriveResult drive_cyclist(cli::DriveMode mode) {
+  cli::DriveOptions o;
+  o.scenario = test::tjunction();
+  o.mode = mode;
+  o.steps = 45;  // the cyclist appears at step 15 and crosses the ego's path by step 35
+  o.agents = {cli::parse_added_agent("bicycle,16.2,9.5,5.5,15")};
+  return cli::drive(o);
+}
+
+double min_acceleration(const cli::DriveResult& r) {
+  double a = 0;
+  for (const auto& s : r.steps) a = std::min(a, s.acceleration_mps2);
+  return a;
+}
+
+TEST(Drive, HiddenCyclistOursSlowsEarlyAndDoesNotCollideBaselineDoesWorse) {
+  UMBRA_REQUIRE_SHARED();
+  const cli::DriveResult ours = drive_cyclist(cli::DriveMode::Ours);
+  const cli::DriveResult base = drive_cyclist(cli::DriveMode::Baseline);
+  EXPECT_FALSE(ours.collision);
+  // The baseline collides, or at least has to brake harder.
+  EXPECT_TRUE(base.collision || min_acceleration(base) < min_acceleration(ours) - 0.5)
+      << "baseline min acceleration " << min_acceleration(base) << ", ours " << min_acceleration(ours);
+  // Before the cyclist is visible, ours is already slower than the baseline.
+  ASSERT_GE(ours.agent_visible_step[0], 0);
+  const int vis = ours.agent_visible_step[0];
+  double v_ours = 0, v_base = 0;
+  for (const auto& s : ours.steps)
+    if (s.step == vis) v_ours = s.velocity_mps;
+  for (const auto& s : base.steps)
+    if (s.step == vis) v_base = s.velocity_mps;
+  EXPECT_LT(v_ours, v_base - 0.5);
+  // Every driven trajectory of ours passed R_max unless it was the fallback.
+  for (const auto& s : ours.steps) {
+    if (!s.fallback) {
+      EXPECT_LE(s.max_risk, 0.10 + 1e-12);
+    }
+  }
+}
+
+TEST(Drive, AddedAgentFollowsItsLanelet) {
+  const Scenario sc = read_commonroad_file(test::default_scenario());
+  const RoadNetwork net(sc);
+  const Lane& l = net.lane(0);
+  const Vec2 p = l.frame.point(0.3 * l.length());
+  const Scenario out = cli::with_added_agents(sc, net, {cli::AddedAgent{ObstacleType::Car, p, 5.0, 3, std::nullopt}});
+  ASSERT_EQ(out.obstacles.size(), sc.obstacles.size() + 1);
+  const Obstacle& o = out.obstacles.back();
+  EXPECT_EQ(o.first_step(), 3);
+  EXPECT_FALSE(o.pose_at(2).has_value());
+  const auto a = o.pose_at(3), b = o.pose_at(13);
+  ASSERT_TRUE(a && b);
+  EXPECT_NEAR((b->position - a->position).norm(), 5.0, 0.05);  // 1 s at 5 m/s along a straight lanelet
+  EXPECT_NEAR(a->orientation_rad, l.frame.heading(0.3 * l.length()), 1e-6);
+  EXPECT_THROW(cli::with_added_agents(sc, net, {cli::AddedAgent{ObstacleType::Car, Vec2(1e6, 1e6), 5.0, 0, std::nullopt}}),
+               cli::UsageError);
+}
+
+TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
+  const Scenario sc = read_commonroad_file(test::default_scenario());
+  const RoadNetwork net(sc);
+  const Route route = plan_route(net, sc.planning_problems.at(0));
+  PlannerConfig cfg;
+  FrenetPlanner planner(net, route.reference, route.lanes, cfg, sc.dt_s);
+  const auto f = route.reference.project(*sc.planning_problems.at(0).initial_state.position);
+  ASSERT_TRUE(f);
+  FrenetState st;
+  st.s = f->s;
+  st.d = f->d;
+  st.s_d = 7.0;
+  planner.plan(st, {});
+  const TrajectoryBatch& b = planner.feasible();
+  ASSERT_GT(b.count, 10);
+  for (int i = 1; i < b.count; ++i) EXPECT_LE(planner.cost(i - 1), planner.cost(i));
+  for (int i = 0; i < b.count; ++i)
+    for (int t = 1; t < b.steps; ++t) {
+      const FrenetState& x = planner.frenet(i, t);
+      EXPECT_LE(x.s_dd, cfg.max_accel_mps2 + 1e-6);
+      EXPECT_GE(x.s_dd, -cfg.max_decel_mps2 - 1e-6);
+      EXPECT_GE(x.s_d, -0.1);
+    }
+  // The cheapest free candidate heads for the desired speed.
+  EXPECT_GT(b.velocity_mps[static_cast<std::size_t>(b.steps - 1)], 8.0);
+  // An obstacle standing on the path ahead removes every candidate that reaches it.
+  ObstacleForecast wall;
+  const Vec2 ahead = route.reference.point(st.s + 12.0);
+  wall.centre.assign(static_cast<std::size_t>(planner.steps()), ahead);
+  wall.heading_rad.assign(static_cast<std::size_t>(planner.steps()), route.reference.heading(st.s + 12.0));
+  wall.length_m = 4;
+  wall.width_m = 8;
+  planner.plan(st, std::vector<ObstacleForecast>{wall});
+  const TrajectoryBatch& c = planner.feasible();
+  for (int i = 0; i < c.count; ++i) {
+    const std::size_t last = static_cast<std::size_t>(i) * c.steps + c.steps - 1;
+    EXPECT_LT(route.reference.project(Vec2(c.x[last], c.y[last]))->s, st.s + 12.0);
+  }
+  EXPECT_GT(planner.rejected().count, 0);
+}
+
+}  // namespace
+}  // namespace umbra
