@@ -64,4 +64,23 @@ if [ -d "$shared/scenarios" ]; then
   check 0 "$umbra" run "$shared/scenarios/extra/ZAM_Urban-3_3_Repair.xml" --steps 2
   grep -q "^warning: .*repeats time step" /tmp/umbra_cli_out || { echo "FAIL: run shows reader warnings"; cat /tmp/umbra_cli_out; fail=1; }
 fi
+# The safety columns of run, and the closed loop.
+head -1 "$tmp/run/steps.csv" | grep -q ",tracked_obstacles,phantoms,max_risk,safety_us$" || { echo "FAIL: run safety columns"; fail=1; }
+grep -q '"max_risk": ' "$tmp/run/summary.json" || { echo "FAIL: run summary max_risk"; fail=1; }
+check 0 "$umbra" run --steps 3 --safety off --out "$tmp/nosafety"
+[ "$(tail -n +2 "$tmp/nosafety/steps.csv" | cut -d, -f14 | sort -u)" = 0 ] || { echo "FAIL: --safety off still spawns phantoms"; fail=1; }
+check 1 "$umbra" run --safety maybe
+check 0 "$umbra" drive --help
+check 0 "$umbra" reproduce --help
+check 0 "$umbra" drive --steps 12 --out "$tmp/drive" --frames
+head -1 "$tmp/drive/steps.csv" | grep -q "^step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,collision," || { echo "FAIL: drive steps.csv header"; fail=1; }
+[ "$(wc -l < "$tmp/drive/steps.csv")" = 13 ] || { echo "FAIL: drive --steps 12 rows"; fail=1; }
+for k in mode rmax steps collision collision_step min_velocity goal_reached step_us_p50 step_us_p99; do
+  grep -q "\"$k\": " "$tmp/drive/summary.json" || { echo "FAIL: drive summary key $k"; fail=1; }
+done
+[ -f "$tmp/drive/frames/step_0005.png" ] || { echo "FAIL: drive frames"; fail=1; }
+check 1 "$umbra" drive --mode fastest
+check 1 "$umbra" drive --add-agent bicycle,1e6,1e6,5,3
+check 1 "$umbra" drive --add-agent spaceship,0,0,1,1
+check 2 "$umbra" drive /nonexistent.xml
 exit $fail
