@@ -17,3 +17,5 @@ target_include_directories(umbra_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(umbra_render PUBLIC umbra_engine PRIVATE umbra_options PkgConfig::CAIRO)
 target_link_libraries(umbra PRIVATE umbra_render)
 target_compile_definitions(umbra PRIVATE UMBRA_HAVE_RENDER)
+# The embedding example: a fixed-rate loop with obstacles fed from outside.
+add_subdirectory(embed)

@@ -39,3 +39,20 @@ target_link_libraries(umbra_soak PRIVATE umbra_engine umbra_options)
 add_test(NAME soak_5000 COMMAND umbra_soak
          ${UMBRA_SHARED_DIR}/scenarios/extra/ZAM_Tjunction-1_97_P-48837.xml 5000)
 set_tests_properties(soak_5000 PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
+# Embedding (docs/api.md): the example loop runs and allocates nothing after
+# its first tick; the installed package builds it from a separate tree
+# (not in sanitizer or fuzz builds: the installed libraries' users would need
+# the same instrumentation).
+add_test(NAME embed_loop COMMAND embed_loop --steps 40 --require-no-alloc)
+set_tests_properties(embed_loop PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
+if(NOT UMBRA_SANITIZE AND NOT UMBRA_FUZZ)
+  add_test(NAME install_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_package.sh ${PROJECT_BINARY_DIR}
+           ${PROJECT_SOURCE_DIR} ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER})
+endif()
+# The Python module's tests (tests/python), with Debian's python3 (NumPy, pytest).
+if(UMBRA_BUILD_PYTHON)
+  add_test(NAME python_tests COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
+           ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_tests PROPERTIES ENVIRONMENT
+    "PYTHONPATH=$<TARGET_FILE_DIR:umbra_python>;UMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR};UMBRA_BINARY=$<TARGET_FILE:umbra>;UMBRA_SHARED_DIR=${UMBRA_SHARED_DIR};MPLBACKEND=Agg")
+endif()
