@@ -194,6 +194,12 @@ DriveResult run_one(const DriveOptions& d, const std::string& out, bool frames) 
         for (int t = 0; t < rj.steps; ++t) p.emplace_back(rj.x[static_cast<std::size_t>(i) * rj.steps + t], rj.y[static_cast<std::size_t>(i) * rj.steps + t]);
         f.rejected_paths.push_back(std::move(p));
       }
+      const TrajectoryBatch& fb = v.planner.feasible();
+      for (int i = 0; i < v.chosen_index && i < fb.count; ++i) {
+        std::vector<Vec2> p;
+        for (int t = 0; t < fb.steps; ++t) p.emplace_back(fb.x[static_cast<std::size_t>(i) * fb.steps + t], fb.y[static_cast<std::size_t>(i) * fb.steps + t]);
+        f.risky_paths.push_back(std::move(p));
+      }
       for (int t = 0; t < v.chosen.steps; ++t) f.chosen_path.emplace_back(v.chosen.x[static_cast<std::size_t>(t)], v.chosen.y[static_cast<std::size_t>(t)]);
       char title[200];
       std::snprintf(title, sizeof title, "%s  step %d  t=%.1f s  v=%.1f m/s  risk %.3f  phantoms %d  feasible %d/%d%s%s",

@@ -352,6 +352,12 @@ DriveResult drive(const DriveOptions& o, const std::function<void(const DriveVie
       }
       plan_age = 0;
     }
+    if (!replan && !res.steps.empty()) {  // following the last plan: its figures still hold
+      ds.max_risk = res.steps.back().max_risk;
+      ds.candidates = res.steps.back().candidates;
+      ds.feasible = res.steps.back().feasible;
+      ds.fallback = res.steps.back().fallback;
+    }
     if (safety) {
       ds.phantoms = safety->phantom_count();
       ds.tracked = safety->tracked_count();
@@ -359,7 +365,8 @@ DriveResult drive(const DriveOptions& o, const std::function<void(const DriveVie
     ds.step_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
     res.steps.push_back(ds);
     res.min_velocity_mps = std::min(res.min_velocity_mps, ds.velocity_mps);
-    if (on_step) on_step(DriveView{o.mode, sc, net, eng, safety.get(), planner, chosen, res.steps.back(), route.reference.vertices()});
+    if (on_step) on_step(DriveView{o.mode, sc, net, eng, safety.get(), planner, chosen, replan && from == &planner.feasible() ? pick : -1,
+                               res.steps.back(), route.reference.vertices()});
     if (ds.collision) {
       res.collision = true;
       res.collision_step = t;

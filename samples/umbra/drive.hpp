@@ -82,6 +82,7 @@ struct DriveView {
   const SafetyModule* safety;   // null in omniscient mode
   const FrenetPlanner& planner;
   const TrajectoryBatch& chosen;  // one trajectory
+  int chosen_index;               // into planner.feasible(); the ones before it failed the risk check (-1: none)
   const DriveStep& step;
   const std::vector<Vec2>& route;
 };

@@ -45,6 +45,7 @@ constexpr Rgba kGrid{0.88, 0.88, 0.88};
 constexpr Rgba kPhantom{0.85, 0.10, 0.75};
 constexpr Rgba kTracked{0.45, 0.20, 0.70};
 constexpr Rgba kRejected{0.35, 0.35, 0.35, 0.45};
+constexpr Rgba kRisky{0.85, 0.15, 0.10, 0.55};
 constexpr Rgba kChosen{0.0, 0.45, 0.15};
 constexpr double kPredictionWidthPx = 1.2;
 constexpr double kRejectedWidthPx = 0.8;
@@ -458,6 +459,7 @@ void stroke_polyline(cairo_t* cr, const WorldToImage& map, const std::vector<Vec
 
 void draw_trajectories(cairo_t* cr, const WorldToImage& map, const FrameScene& scene) {
   for (const auto& p : scene.rejected_paths) stroke_polyline(cr, map, p, kRejected, kRejectedWidthPx);
+  for (const auto& p : scene.risky_paths) stroke_polyline(cr, map, p, kRisky, kRejectedWidthPx);
   stroke_polyline(cr, map, scene.chosen_path, kChosen, kChosenWidthPx);
 }
 
@@ -486,6 +488,8 @@ void draw_frame_legend(cairo_t* cr, int width_px) {
       {"phantom", kPhantom, kPhantom, Swatch::Dashed},
       {"tracked (unseen)", kTracked, kTracked, Swatch::Dashed},
       {"chosen trajectory", kChosen, kChosen, Swatch::Fill},
+      {"too risky", kRisky, kRisky, Swatch::Fill},
+      {"infeasible", kRejected, kRejected, Swatch::Fill},
   };
   set_font(cr, kLegendFontPx);
   double label_w = 0;

@@ -38,7 +38,8 @@ struct FrameScene {
     bool phantom = true;
   };
   std::vector<Agent> agents;
-  std::vector<std::vector<Vec2>> rejected_paths;  // candidate trajectories rejected by the risk check: thin grey
+  std::vector<std::vector<Vec2>> rejected_paths;  // candidates that fail the planner's checks: thin grey
+  std::vector<std::vector<Vec2>> risky_paths;     // feasible candidates rejected by the risk check: thin red
   std::vector<Vec2> chosen_path;                   // the trajectory driven: thick dark green
   Vec2 ego_position{0, 0};                       // centre of the ego box
   double ego_heading_rad = 0;                    // CCW from +x
