@@ -12,6 +12,7 @@ add_executable(umbra_tests
   test_safety.cpp
   test_drive.cpp
   test_faults.cpp
+  test_embed.cpp
   # The ego CSV reader lives with the program; test_faults.cpp tests it.
   ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp
 )

@@ -16,6 +16,21 @@ namespace {
 // Below this many (trajectory, prediction) pairs assess() runs on the calling
 // thread: spawning tasks costs more than it saves.
 constexpr std::size_t kParallelPairs = 2'000;
+
+// Box (lo x, lo y, hi x, hi y) of points first .. first+n-1, grown by `grow`.
+void bounding_box(const double* x, const double* y, std::size_t first, int n, double grow, double* out) {
+  double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
+  for (std::size_t k = first; k < first + static_cast<std::size_t>(n); ++k) {
+    lo_x = std::min(lo_x, x[k]);
+    lo_y = std::min(lo_y, y[k]);
+    hi_x = std::max(hi_x, x[k]);
+    hi_y = std::max(hi_y, y[k]);
+  }
+  out[0] = lo_x - grow;
+  out[1] = lo_y - grow;
+  out[2] = hi_x + grow;
+  out[3] = hi_y + grow;
+}
 }  // namespace
 
 void TrajectoryBatch::resize(int n, int t) {
@@ -70,37 +85,13 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
                           pred.agent.size() < static_cast<std::size_t>(pred.count)))
     throw std::length_error("assess: prediction arrays shorter than count * steps");
   if (static_cast<std::size_t>(pred.count) * 4 > m.pbox.size()) m.pbox.resize(static_cast<std::size_t>(pred.count) * 4);
-  for (int j = 0; j < pred.count; ++j) {
-    double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
-    for (int t = 0; t < pred.steps; ++t) {
-      const std::size_t k = static_cast<std::size_t>(j) * pred.steps + t;
-      lo_x = std::min(lo_x, pred.x[k]);
-      lo_y = std::min(lo_y, pred.y[k]);
-      hi_x = std::max(hi_x, pred.x[k]);
-      hi_y = std::max(hi_y, pred.y[k]);
-    }
-    double* b = m.pbox.data() + 4 * static_cast<std::size_t>(j);
-    b[0] = lo_x;
-    b[1] = lo_y;
-    b[2] = hi_x;
-    b[3] = hi_y;
-  }
-  const double reach = cfg_.max_distance_m;
-  for (int i = 0; i < batch.count; ++i) {
-    double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300;
-    for (int t = 0; t < batch.steps; ++t) {
-      const std::size_t k = static_cast<std::size_t>(i) * batch.steps + t;
-      lo_x = std::min(lo_x, batch.x[k]);
-      lo_y = std::min(lo_y, batch.y[k]);
-      hi_x = std::max(hi_x, batch.x[k]);
-      hi_y = std::max(hi_y, batch.y[k]);
-    }
-    double* b = m.tbox.data() + 4 * static_cast<std::size_t>(i);
-    b[0] = lo_x - reach;
-    b[1] = lo_y - reach;
-    b[2] = hi_x + reach;
-    b[3] = hi_y + reach;
-  }
+  for (int j = 0; j < pred.count; ++j)
+    bounding_box(pred.x.data(), pred.y.data(), static_cast<std::size_t>(j) * pred.steps, pred.steps, 0.0,
+                 m.pbox.data() + 4 * static_cast<std::size_t>(j));
+  // Trajectory boxes grown by the reach: pairs whose boxes miss cannot collide.
+  for (int i = 0; i < batch.count; ++i)
+    bounding_box(batch.x.data(), batch.y.data(), static_cast<std::size_t>(i) * batch.steps, batch.steps,
+                 cfg_.max_distance_m, m.tbox.data() + 4 * static_cast<std::size_t>(i));
   kernels::TrajectoryView tv{batch.count, batch.steps, batch.x.data(), batch.y.data(), m.tcos.data(), m.tsin.data(),
                              batch.velocity_mps.data()};
   kernels::PredictionView pv{pred.count, pred.steps, pred.x.data(), pred.y.data(), pred.cos_h.data(),

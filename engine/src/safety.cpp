@@ -483,6 +483,14 @@ void SafetyModule::update(int step, const EgoState& ego, std::span<const Observa
       if (m.rowmask[static_cast<std::size_t>(r) * g.words + w]) return true;
     return false;
   };
+  // acc = AND of the row masks of rows [lo, hi]: cells occluded along a footprint's whole length.
+  auto and_rows = [&](const LaneGrid& g, int lo, int hi) {
+    for (int w = 0; w < g.words; ++w) {
+      u64 a = ~u64{0};
+      for (int q = lo; q <= hi; ++q) a &= m.rowmask[static_cast<std::size_t>(q) * g.words + w];
+      m.acc[static_cast<std::size_t>(w)] = a;
+    }
+  };
   auto touches_visible = [&](const Vec2& c, double h, double l, double w) {
     for (const Observation& ob : observations)
       if (ob.visible && boxes_overlap(c, h, l, w, ob.position, ob.orientation_rad, ob.length_m, ob.width_m))
@@ -495,11 +503,7 @@ void SafetyModule::update(int step, const EgoState& ego, std::span<const Observa
     const Lane& lane = net.lane(g.lane);
     const int nl = std::max(1, static_cast<int>(std::ceil(fl / g.ds_m - 1e-9)));
     for (int r = hi; r - nl + 1 >= lo; --r) {
-      for (int w = 0; w < g.words; ++w) {
-        u64 a = ~u64{0};
-        for (int q = r - nl + 1; q <= r; ++q) a &= m.rowmask[static_cast<std::size_t>(q) * g.words + w];
-        m.acc[static_cast<std::size_t>(w)] = a;
-      }
+      and_rows(g, r - nl + 1, r);
       const double sc = (r + 1 - 0.5 * nl) * g.ds_m;
       const double col_w = 2.0 * lane.frame.width(sc) / g.cols;
       const int nw = std::max(1, static_cast<int>(std::ceil(fw / col_w - 1e-9)));
@@ -616,11 +620,7 @@ void SafetyModule::update(int step, const EgoState& ego, std::span<const Observa
       Impl::Candidate best{};
       best.time_to_path_s = 1e300;
       for (int r = nl - 1; r < g.rows; ++r) {
-        for (int w = 0; w < g.words; ++w) {
-          u64 a = ~u64{0};
-          for (int q = r - nl + 1; q <= r; ++q) a &= m.rowmask[static_cast<std::size_t>(q) * g.words + w];
-          m.acc[static_cast<std::size_t>(w)] = a;
-        }
+        and_rows(g, r - nl + 1, r);
         const double sc = (r + 1 - 0.5 * nl) * g.ds_m;
         const double col_w = 2.0 * lane.frame.width(sc) / g.cols;
         const int nw = std::max(1, static_cast<int>(std::ceil(pl / col_w - 1e-9)));

@@ -247,8 +247,10 @@ int main(int argc, char** argv) {
 
     const std::size_t worst = static_cast<std::size_t>(std::max_element(t_total.begin(), t_total.end()) - t_total.begin());
     const SafetyConfig& s = cfg.safety;
-    std::printf("embed_loop: %s, %d ticks at dt %.3g s (%s), %d threads\n", o.scenario.c_str(), o.steps, dt,
-                o.rate_hz > 0 ? (std::to_string(o.rate_hz) + " Hz").c_str() : "back to back", o.threads);
+    char pace[64] = "back to back";
+    if (o.rate_hz > 0) std::snprintf(pace, sizeof pace, "%.3g Hz", o.rate_hz);
+    std::printf("embed_loop: %s, %d ticks at dt %.3g s (%s), %d threads\n", o.scenario.c_str(), o.steps, dt, pace,
+                o.threads);
     std::printf("bounds: %zu cells (max_cells %zu), widest lane <= %d columns, %d obstacles (4 edges each), "
                 "<= %d agents x %d predictions x %d steps, %d trajectories\n",
                 eng.grid().cell_count(), cfg.max_cells, cfg.max_columns, o.obstacles, eng.safety().max_agents(),

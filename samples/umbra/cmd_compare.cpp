@@ -51,17 +51,6 @@ struct Options {
   EngineConfig cfg;
 };
 
-double number(const std::string& opt, const std::string& v) {
-  try {
-    std::size_t pos = 0;
-    const double d = std::stod(v, &pos);
-    if (pos != v.size() || !std::isfinite(d)) throw std::invalid_argument("");
-    return d;
-  } catch (const std::exception&) {
-    throw UsageError(opt + " needs a number, got '" + v + "'");
-  }
-}
-
 Options parse(const Args& args) {
   Options o;
   for (std::size_t i = 0; i + 1 < args.size(); ++i)
@@ -75,16 +64,16 @@ Options parse(const Args& args) {
     };
     if (a == "-h" || a == "--help") throw HelpRequested();
     else if (a == "--resolution") {
-      o.cfg.resolution_m = number(a, value());
+      o.cfg.resolution_m = parse_number(a, value());
       resolution_given = true;
     } else if (a == "--sweep") {
       std::stringstream ss(value());
       std::string item;
-      while (std::getline(ss, item, ',')) o.resolutions.push_back(number(a, item));
+      while (std::getline(ss, item, ',')) o.resolutions.push_back(parse_number(a, item));
       if (o.resolutions.empty()) throw UsageError("--sweep needs resolutions, e.g. 1,0.5,0.25,0.1");
     } else if (a == "--ego") o.ego = value();
-    else if (a == "--steps") o.steps = static_cast<int>(number(a, value()));
-    else if (a == "--threads") o.cfg.threads = static_cast<int>(number(a, value()));
+    else if (a == "--steps") o.steps = static_cast<int>(parse_number(a, value()));
+    else if (a == "--threads") o.cfg.threads = static_cast<int>(parse_number(a, value()));
     else if (a == "--config") value();
     else if (a == "--out") o.out = value();
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra compare --help");
@@ -97,14 +86,6 @@ Options parse(const Args& args) {
     if (!(r > 0)) throw UsageError("resolutions must be positive");
   if (o.cfg.threads < 0) throw UsageError("--threads must be at least 0");
   return o;
-}
-
-// The q-quantile (nearest rank) of v.
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
 }
 
 double rel_diff(double a, double ref) { return ref != 0 ? (a - ref) / ref : (a == 0 ? 0.0 : INFINITY); }
@@ -198,8 +179,8 @@ int cmd_compare(const Args& args) {
   std::vector<std::vector<double>> vis_err(o.scenarios.size()), ratio(o.scenarios.size());
   for (std::size_t si = 0; si < o.scenarios.size(); ++si) {
     for (const Row& r : compare_scenario(o.scenarios[si], o)) {
-      const double gp50 = quantile(r.grid_us, 0.5), gp99 = quantile(r.grid_us, 0.99);
-      const double pp50 = quantile(r.poly_us, 0.5), pp99 = quantile(r.poly_us, 0.99);
+      const double gp50 = percentile(r.grid_us, 0.5), gp99 = percentile(r.grid_us, 0.99);
+      const double pp50 = percentile(r.poly_us, 0.5), pp99 = percentile(r.poly_us, 0.99);
       const double sp = gp50 > 0 ? pp50 / gp50 : 0;
       const double iou_mean = r.steps > 0 ? r.iou_sum / r.steps : 1.0;
       const double iou_min = r.steps > 0 ? r.iou_min : 1.0;

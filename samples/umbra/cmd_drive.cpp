@@ -56,18 +56,6 @@ const char* kReproduceHelp =
     "DIR/modes_velocity.png, DIR/modes_risk.png, DIR/rmax_velocity.png, DIR/rmax_risk.png\n"
     "(over s) and each run's steps.csv and summary.json under DIR/<run>/.\n";
 
-double number(const std::string& opt, const std::string& v) {
-  if (v == "inf" || v == "infinity") return std::numeric_limits<double>::infinity();
-  try {
-    std::size_t pos = 0;
-    const double d = std::stod(v, &pos);
-    if (pos != v.size() || std::isnan(d)) throw std::invalid_argument("");
-    return d;
-  } catch (const std::exception&) {
-    throw UsageError(opt + " needs a number, got '" + v + "'");
-  }
-}
-
 struct Cli {
   DriveOptions d;
   std::string out;
@@ -88,13 +76,13 @@ Cli parse(const Args& args) {
     };
     if (a == "-h" || a == "--help") throw HelpRequested();
     else if (a == "--mode") c.d.mode = parse_mode(value());
-    else if (a == "--rmax") c.d.cfg.safety.r_max = number(a, value());
+    else if (a == "--rmax") c.d.cfg.safety.r_max = parse_number(a, value(), true);
     else if (a == "--add-agent") c.d.agents.push_back(parse_added_agent(value()));
-    else if (a == "--steps") c.d.steps = static_cast<int>(number(a, value()));
-    else if (a == "--replan-every") c.d.replan_every = static_cast<int>(number(a, value()));
-    else if (a == "--desired-speed") c.d.planner.desired_speed_mps = number(a, value());
-    else if (a == "--resolution") c.d.cfg.resolution_m = number(a, value());
-    else if (a == "--threads") c.d.cfg.threads = static_cast<int>(number(a, value()));
+    else if (a == "--steps") c.d.steps = static_cast<int>(parse_number(a, value(), true));
+    else if (a == "--replan-every") c.d.replan_every = static_cast<int>(parse_number(a, value(), true));
+    else if (a == "--desired-speed") c.d.planner.desired_speed_mps = parse_number(a, value(), true);
+    else if (a == "--resolution") c.d.cfg.resolution_m = parse_number(a, value(), true);
+    else if (a == "--threads") c.d.cfg.threads = static_cast<int>(parse_number(a, value(), true));
     else if (a == "--config") value();
     else if (a == "--out") c.out = value();
     else if (a == "--frames") c.frames = true;
@@ -112,13 +100,6 @@ Cli parse(const Args& args) {
   if (!(c.d.cfg.resolution_m > 0) || !std::isfinite(c.d.cfg.resolution_m)) throw UsageError("--resolution must be positive");
   if (c.frames && c.out.empty()) throw UsageError("--frames needs --out DIR");
   return c;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
 }
 
 std::string json_number(double v) {
@@ -256,7 +237,7 @@ int cmd_reproduce(const Args& args) {
       };
       if (a == "-h" || a == "--help") throw HelpRequested();
       else if (a == "--out") out = value();
-      else if (a == "--steps") steps = static_cast<int>(number(a, value()));
+      else if (a == "--steps") steps = static_cast<int>(parse_number(a, value(), true));
       else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra reproduce --help");
       else scenario = a;
     }

@@ -71,17 +71,6 @@ struct Options {
   EngineConfig cfg;
 };
 
-double to_double(const std::string& opt, const std::string& v) {
-  try {
-    std::size_t pos = 0;
-    double d = std::stod(v, &pos);
-    if (pos != v.size() || !std::isfinite(d)) throw std::invalid_argument("");
-    return d;
-  } catch (const std::exception&) {
-    throw UsageError(opt + " needs a number, got '" + v + "'");
-  }
-}
-
 Options parse(const Args& args) {
   Options o;
   // --config first, so that other options override it.
@@ -99,26 +88,26 @@ Options parse(const Args& args) {
     };
     if (a == "-h" || a == "--help") throw HelpRequested();
     else if (a == "--ego") o.ego = value();
-    else if (a == "--steps") o.steps = static_cast<int>(to_double(a, value()));
+    else if (a == "--steps") o.steps = static_cast<int>(parse_number(a, value()));
     else if (a == "--variant") {
       o.variant = value();
       check_variant(o.variant);
     }
-    else if (a == "--resolution") o.cfg.resolution_m = to_double(a, value());
-    else if (a == "--sensor-range") o.cfg.sensor_range_m = to_double(a, value());
-    else if (a == "--sensor-fov") o.cfg.sensor_fov_deg = to_double(a, value());
+    else if (a == "--resolution") o.cfg.resolution_m = parse_number(a, value());
+    else if (a == "--sensor-range") o.cfg.sensor_range_m = parse_number(a, value());
+    else if (a == "--sensor-fov") o.cfg.sensor_fov_deg = parse_number(a, value());
     else if (a == "--tracking") {
       std::string v = value();
       if (v != "on" && v != "off") throw UsageError("--tracking takes on or off");
       o.cfg.tracking = v == "on";
-    } else if (a == "--update-every") o.cfg.update_every = static_cast<int>(to_double(a, value()));
+    } else if (a == "--update-every") o.cfg.update_every = static_cast<int>(parse_number(a, value()));
     else if (a == "--occluder-map") o.occluder_map = value();
     else if (a == "--safety") {
       std::string v = value();
       if (v != "on" && v != "off") throw UsageError("--safety takes on or off");
       o.safety = v == "on";
-    } else if (a == "--rmax") o.cfg.safety.r_max = to_double(a, value());
-    else if (a == "--threads") o.cfg.threads = static_cast<int>(to_double(a, value()));
+    } else if (a == "--rmax") o.cfg.safety.r_max = parse_number(a, value());
+    else if (a == "--threads") o.cfg.threads = static_cast<int>(parse_number(a, value()));
     else if (a == "--config") value();
     else if (a == "--out") o.out = value();
     else if (a == "--frames") o.frames = true;
@@ -135,13 +124,6 @@ Options parse(const Args& args) {
   if (o.cfg.update_every < 1) throw UsageError("--update-every must be at least 1");
   if (o.frames && o.out.empty()) throw UsageError("--frames needs --out DIR");
   return o;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) ;
-  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 #include "run_io.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -16,6 +19,25 @@ constexpr double kMinRouteSpeedMps = 1.0;
 // Rows beyond this many are rejected: the ego CSV is read whole.
 constexpr std::size_t kMaxCsvRows = 10'000'000;
 }  // namespace
+
+double parse_number(const std::string& opt, const std::string& v, bool allow_inf) {
+  if (allow_inf && (v == "inf" || v == "infinity")) return std::numeric_limits<double>::infinity();
+  try {
+    std::size_t pos = 0;
+    const double d = std::stod(v, &pos);
+    if (pos != v.size() || !std::isfinite(d)) throw std::invalid_argument("");
+    return d;
+  } catch (const std::exception&) {
+    throw UsageError(opt + " needs a number, got '" + v + "'");
+  }
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
+}
 
 EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net) {
   if (sc.planning_problems.empty())
@@ -148,8 +170,8 @@ void write_scene_frame(const std::string& out_dir, int step, const render::Frame
                           render::view_around(f, kFrameMarginM));
 }
 
-render::FrameScene grid_frame_scene(const Scenario& sc, const RoadNetwork& net, const GridEngine& eng,
-                                    const EgoPath& ego, int k, const StepResult& r) {
+render::FrameScene base_frame_scene(const Scenario& sc, const RoadNetwork& net, const std::vector<char>& visible,
+                                    const EgoPath& ego, int k, double sensor_range_m) {
   render::FrameScene f;
   for (const Lane& l : net.lanes()) {
     f.road_polygons.push_back(l.polygon);
@@ -168,14 +190,22 @@ render::FrameScene grid_frame_scene(const Scenario& sc, const RoadNetwork& net, 
         poly = primitive_outline(p);
       }
       f.obstacles.push_back(poly);
-      f.obstacle_visible.push_back(i < eng.visible_obstacle().size() && eng.visible_obstacle()[i]);
+      f.obstacle_visible.push_back(i < visible.size() && visible[i]);
     }
   }
   const EgoState& e = ego.states[static_cast<std::size_t>(k)];
   f.ego_position = e.position;
   f.ego_heading_rad = e.orientation_rad;
-  f.sensor_range_m = eng.config().sensor_range_m;
+  f.sensor_range_m = sensor_range_m;
   f.route = ego.route;
+  return f;
+}
+
+render::FrameScene grid_frame_scene(const Scenario& sc, const RoadNetwork& net, const GridEngine& eng,
+                                    const EgoPath& ego, int k, const StepResult& r) {
+  render::FrameScene f = base_frame_scene(sc, net, eng.visible_obstacle(), ego, k, eng.config().sensor_range_m);
+  const int t = ego.steps[static_cast<std::size_t>(k)];
+  const EgoState& e = ego.states[static_cast<std::size_t>(k)];
   const double reach = eng.config().sensor_range_m + kFrameMarginM;
   for (const LaneGrid& g : eng.grids()) {
     const Box2& b = net.lane(g.lane).box;

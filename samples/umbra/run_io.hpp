@@ -37,7 +37,17 @@ EgoPath read_ego_csv(std::istream& in, const std::string& name);
 
 std::string json_escape(const std::string& s);
 
+// A number option's value; throws UsageError naming the option. `allow_inf`
+// also takes "inf" / "infinity" (thresholds).
+double parse_number(const std::string& opt, const std::string& v, bool allow_inf = false);
+// The q-quantile (nearest rank) of v; 0 for an empty v.
+double percentile(std::vector<double> v, double q);
+
 #ifdef UMBRA_HAVE_RENDER
+// Road, obstacles at the ego's step k (visible ones by `visible`, indexed by
+// obstacle), the ego, its sensor circle and route: what every frame shows.
+render::FrameScene base_frame_scene(const Scenario& sc, const RoadNetwork& net, const std::vector<char>& visible,
+                                    const EgoPath& ego, int k, double sensor_range_m);
 void write_step_frame(const std::string& out_dir, const Scenario& sc, const RoadNetwork& net,
                       const GridEngine& eng, const EgoPath& ego, int k, const StepResult& r);
 // The same in two parts, so callers can add layers (phantoms, trajectories)

@@ -94,32 +94,8 @@ void write_step_frame(const std::string& out_dir, const Scenario& sc, const Road
     return;
   }
   const PolygonEngine& pe = *eng.polygon();
-  render::FrameScene f;
-  for (const Lane& l : net.lanes()) {
-    f.road_polygons.push_back(l.polygon);
-    f.road_walkable.push_back(l.walkable);
-  }
+  render::FrameScene f = base_frame_scene(sc, net, pe.visible_obstacle(), ego, k, pe.config().sensor_range_m);
   const int t = ego.steps[static_cast<std::size_t>(k)];
-  for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
-    for (const ShapePrimitive& p : sc.obstacles[i].footprint_at(t)) {
-      std::vector<Vec2> poly;
-      if (p.kind == ShapePrimitive::Kind::Circle) {
-        for (int j = 0; j < kCircleVertices; ++j) {
-          const double a = 2 * M_PI * j / kCircleVertices;
-          poly.push_back(p.center + p.radius_m * Vec2(std::cos(a), std::sin(a)));
-        }
-      } else {
-        poly = primitive_outline(p);
-      }
-      f.obstacles.push_back(poly);
-      f.obstacle_visible.push_back(i < pe.visible_obstacle().size() && pe.visible_obstacle()[i]);
-    }
-  }
-  const EgoState& e = ego.states[static_cast<std::size_t>(k)];
-  f.ego_position = e.position;
-  f.ego_heading_rad = e.orientation_rad;
-  f.sensor_range_m = pe.config().sensor_range_m;
-  f.route = ego.route;
   f.visible_rings = pe.visible_rings();
   f.occluded_rings = pe.occluded_rings();
   char title[200];
