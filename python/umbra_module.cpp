@@ -119,14 +119,17 @@ py::dict observation_dict(const Observation& o) {
   return d;
 }
 
-// Obstacles: an N x 5 array [x, y, heading, length, width] (optionally a 6th
-// column, velocity), row i in slot i, type car, dynamic; or a list of dicts
+// Obstacles: an N x 5 array (or list of rows) [x, y, heading, length, width]
+// (optionally a 6th column, velocity), row i in slot i, type car, dynamic; or a list of dicts
 // with keys x, y, heading, length, width and optional velocity, slot (default:
 // the position in the list), id, type, static.
 std::vector<Observation> observations_of(const py::object& obj) {
   std::vector<Observation> out;
   if (obj.is_none()) return out;
-  if (py::isinstance<py::array>(obj)) {
+  bool rows = py::isinstance<py::array>(obj);  // an array, or a sequence of rows (not dicts)
+  if (!rows)
+    for (const py::handle h : obj) rows = rows || !py::isinstance<py::dict>(h);
+  if (rows) {
     const Array a = py::cast<Array>(obj);
     if (a.ndim() == 1 && a.shape(0) == 0) return out;
     if (a.ndim() != 2 || (a.shape(1) != 5 && a.shape(1) != 6))

@@ -98,8 +98,10 @@ def test_box_occludes_array_and_dicts_agree():
     ra = a.step(ego, boxes)
     b = umbra.Engine(net, max_obstacles=4)
     rb = b.step(ego, [dict(x=r[0], y=r[1], heading=r[2], length=r[3], width=r[4]) for r in boxes])
+    c = umbra.Engine(net, max_obstacles=4)
+    rc = c.step(ego, boxes.tolist())  # a list of rows, as the README shows
     for k in ("visible_area_m2", "occluded_area_all_m2", "visible_obstacles"):
-        assert ra[k] == rb[k]
+        assert ra[k] == rb[k] == rc[k]
     assert ra["visible_obstacles"] == 1
     assert [o["visible"] for o in a.observations()] == [True, False]
     vis, occ = a.visible_cells(), a.occluded_cells()
