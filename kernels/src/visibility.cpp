@@ -1,6 +1,7 @@
 #include "umbra/kernels/visibility.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 
 namespace umbra::kernels {
@@ -203,33 +204,70 @@ bool point_visible(std::span<const float> depth2, const PolarView& v, float x, f
   return v.cos_half_fov < -1.0f || (dx * v.hx + dy * v.hy) >= v.cos_half_fov * std::sqrt(r2);
 }
 
+namespace {
+// Bits of 8 flags (bytes 0 or 1) in one multiply: flag k lands in bit k.
+inline std::uint64_t pack8(const std::uint8_t* f) {
+  std::uint64_t x;
+  std::memcpy(&x, f, 8);
+  return (x * 0x0102040810204080ull) >> 56;
+}
+// A lane's cells are tested in flat chunks of this many (row-major, rows
+// contiguous), so the test loop is long enough to vectorise whatever the
+// lane width; the flags then become row bits.
+constexpr int kChunkCells = 1024;
+}  // namespace
+
 void visibility_cells(const PolarView& v, std::span<const float> depth2, const float* cx, const float* cy,
                       int rows, int cols, int words, std::uint64_t* visible, std::uint64_t* in_range) {
   const float per = static_cast<float>(v.bins) / kDiamondTurn;
   const float range2 = v.range_m * v.range_m;
-  const bool fov = v.cos_half_fov >= -1.0f;
+  // For 360 deg cos_half_fov is -2, so the field-of-view test holds for every
+  // cell: the loop needs no branch on it.
+  const float hx = v.hx, hy = v.hy, cos_half = v.cos_half_fov, sx = v.sx, sy = v.sy;
   const float* depth = depth2.data();
   const int last_bin = v.bins - 1;
-  for (int r = 0; r < rows; ++r) {
-    const float* x = cx + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
-    const float* y = cy + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
-    std::uint64_t* vrow = visible + static_cast<std::size_t>(r) * static_cast<std::size_t>(words);
-    std::uint64_t* irow = in_range + static_cast<std::size_t>(r) * static_cast<std::size_t>(words);
-    for (int w = 0; w < words; ++w) {
-      const int c0 = w * 64, c1 = std::min(cols, c0 + 64);
-      std::uint64_t vb = 0, ib = 0;
-      for (int c = c0; c < c1; ++c) {
-        const float dx = x[c] - v.sx, dy = y[c] - v.sy;
+  // Whole rows per chunk (at least one), plus 8 bytes of slack for pack8.
+  alignas(64) std::uint8_t vis[kChunkCells + 8], inr[kChunkCells + 8];
+  const int rows_per_chunk = std::max(1, kChunkCells / std::max(1, cols));
+  for (int r0 = 0; r0 < rows; r0 += rows_per_chunk) {
+    const int r1 = std::min(rows, r0 + rows_per_chunk);
+    const std::size_t first = static_cast<std::size_t>(r0) * static_cast<std::size_t>(cols);
+    const int n_total = (r1 - r0) * cols;
+    for (int done = 0; done < n_total; done += kChunkCells) {
+      const int n = std::min(kChunkCells, n_total - done);
+      const float* x = cx + first + static_cast<std::size_t>(done);
+      const float* y = cy + first + static_cast<std::size_t>(done);
+      std::uint8_t* vv = vis;
+      std::uint8_t* ii = inr;
+#pragma omp simd
+      for (int k = 0; k < n; ++k) {
+        const float dx = x[k] - sx, dy = y[k] - sy;
         const float r2 = dx * dx + dy * dy;
-        const float p = diamond_angle(dx, dy);
-        const int bin = std::min(static_cast<int>(p * per), last_bin);
-        bool vis = r2 < depth[bin];
-        if (fov) vis = vis && (dx * v.hx + dy * v.hy) >= v.cos_half_fov * std::sqrt(r2);
-        vb |= static_cast<std::uint64_t>(vis) << (c - c0);
-        ib |= static_cast<std::uint64_t>(r2 < range2) << (c - c0);
+        const int bin = std::min(static_cast<int>(diamond_angle(dx, dy) * per), last_bin);
+        const bool in_fov = (dx * hx + dy * hy) >= cos_half * std::sqrt(r2);
+        vv[k] = static_cast<std::uint8_t>((r2 < depth[bin]) & in_fov);
+        ii[k] = static_cast<std::uint8_t>(r2 < range2);
       }
-      vrow[w] = vb;
-      irow[w] = ib;
+      for (int k = n; k < n + 8; ++k) vv[k] = ii[k] = 0;
+      // Flags to bits, row by row (a chunk holds whole rows unless a row is wider than the chunk).
+      for (int k = 0; k < n;) {
+        const int cell = done + k;
+        const int r = r0 + cell / cols, c = cell % cols;
+        const int run = std::min(cols - c, n - k);  // cells of row r in this chunk
+        std::uint64_t* vrow = visible + static_cast<std::size_t>(r) * static_cast<std::size_t>(words);
+        std::uint64_t* irow = in_range + static_cast<std::size_t>(r) * static_cast<std::size_t>(words);
+        if (c == 0)
+          for (int w = 0; w < words; ++w) vrow[w] = irow[w] = 0;
+        for (int j = 0; j < run; j += 8) {
+          const int col = c + j, m = std::min(8, run - j);
+          const std::uint64_t keep = m == 8 ? 0xFFull : ((1ull << m) - 1);
+          const std::uint64_t vb = pack8(vv + k + j) & keep, ib = pack8(ii + k + j) & keep;
+          // col is a multiple of 8 (chunks hold whole rows or multiples of 8 cells), so 8 bits never straddle words.
+          vrow[col / 64] |= vb << (col % 64);
+          irow[col / 64] |= ib << (col % 64);
+        }
+        k += run;
+      }
     }
   }
 }
