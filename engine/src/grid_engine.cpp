@@ -368,7 +368,7 @@ void GridEngine::propagate(double dt_s) {
   });
 }
 
-GridEngine::AreaPair GridEngine::effective_sums(const std::vector<std::uint64_t>& bits) {
+GridEngine::AreaPair GridEngine::effective_sums(const std::vector<std::uint64_t>& bits, bool whole_road) {
   const bool par = cx_.size() >= kParallelCellThreshold;
   for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
     const LaneGrid& g = grids_[i];
@@ -382,7 +382,7 @@ GridEngine::AreaPair GridEngine::effective_sums(const std::vector<std::uint64_t>
     }
     const float* w = weight_.data() + g.cell0;
     lane_sums_[i] = kernels::weighted_sum_and(e, in_range_.data() + g.word0, w, g.rows, g.cols, g.words);
-    lane_sums_all_[i] = kernels::weighted_sum(e, w, g.rows, g.cols, g.words);
+    lane_sums_all_[i] = whole_road ? kernels::weighted_sum(e, w, g.rows, g.cols, g.words) : 0.0;
   });
   AreaPair a;
   for (std::size_t i = 0; i < grids_.size(); ++i) {  // fixed order: same result for any thread count
@@ -481,7 +481,7 @@ StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ,
   for (double x : lane_sums_) res.visible_area_m2 += x;
   // The memoryless baseline (not visible now), counted like the tracked set.
   for (std::size_t w = 0; w < occluded_.size(); ++w) scratch_[w] = valid_[w] & ~visible_[w];
-  res.memoryless_occluded_area_m2 = effective_sums(scratch_).in_range_m2;
+  res.memoryless_occluded_area_m2 = effective_sums(scratch_, false).in_range_m2;  // (not needed road-wide)
   const AreaPair occluded = effective_sums(occluded_);
   res.occluded_area_m2 = occluded.in_range_m2;
   res.occluded_area_all_m2 = occluded.all_m2;

@@ -128,8 +128,8 @@ class GridEngine {
     double in_range_m2 = 0, all_m2 = 0;
   };
   // Area of `bits` (a cell counts when it or a cell overlapping it is set),
-  // inside the sensor range and on the whole road.
-  AreaPair effective_sums(const std::vector<std::uint64_t>& bits);
+  // inside the sensor range and, when whole_road, on the whole road (else 0).
+  AreaPair effective_sums(const std::vector<std::uint64_t>& bits, bool whole_road = true);
 
   const RoadNetwork& net_;
   EngineConfig cfg_;
