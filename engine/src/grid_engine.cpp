@@ -13,6 +13,7 @@
 #include "umbra/error.hpp"
 #include "umbra/kernels/bitgrid.hpp"
 #include "umbra/kernels/visibility.hpp"
+#include "tsan_sync.hpp"
 
 namespace umbra {
 namespace {
@@ -106,7 +107,10 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
   scratch_.assign(words, 0);
   effective_.assign(words, 0);
   // Cell geometry, in parallel per lane (each lane writes its own range).
+  TsanLoop geometry_loop;
+  geometry_loop.fork();
   tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
+    TsanLoop::Task task(geometry_loop);
     const LaneGrid& g = grids_[gi];
     const Lane& l = net_.lane(g.lane);
     for (int r = 0; r < g.rows; ++r) {
@@ -128,6 +132,7 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
       }
     }
   });
+  geometry_loop.join();
   // Overlaps: where lanes overlap (intersections), a cell's area counts 1/m
   // times when m lanes cover its centre, and it counts as occluded when any of
   // the covering cells is occluded.
@@ -156,7 +161,10 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
            static_cast<std::uint64_t>(c % 64);
   };
   std::vector<std::vector<std::pair<std::uint64_t, std::uint64_t>>> pairs(grids_.size());
+  TsanLoop alias_loop;
+  alias_loop.fork();
   tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
+    TsanLoop::Task task(alias_loop);
     const LaneGrid& g = grids_[gi];
     for (int gr = 0; gr < g.rows; ++gr)
       for (int gc = 0; gc < g.cols; ++gc) {
@@ -181,6 +189,7 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
         weight_[i] = area_[i] / static_cast<float>(m);
       }
   });
+  alias_loop.join();
   if (nalias.load() > cfg.max_cells) throw over_budget("overlap links");
   alias_begin_.push_back(0);
   for (auto& v : pairs) {
@@ -296,11 +305,15 @@ static void for_lanes(tbb::task_arena& arena, std::size_t n, bool parallel, F&& 
     for (std::size_t i = 0; i < n; ++i) f(i);
     return;
   }
+  TsanLoop loop;
+  loop.fork();
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+      TsanLoop::Task task(loop);
       for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
     });
   });
+  loop.join();
 }
 
 void GridEngine::propagate(double dt_s) {

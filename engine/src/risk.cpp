@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "tsan_sync.hpp"
 #include "umbra/kernels/risk.hpp"
 
 namespace umbra {
@@ -129,11 +130,15 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
     for (int i = 0; i < batch.count; ++i) one(i);
     return;
   }
+  TsanLoop loop;  // states TBB's fork/join for ThreadSanitizer (no-op otherwise)
+  loop.fork();
   m.arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, batch.count), [&](const tbb::blocked_range<int>& r) {
+      TsanLoop::Task task(loop);
       for (int i = r.begin(); i != r.end(); ++i) one(i);
     });
   });
+  loop.join();
 }
 
 Selection select_trajectory(const TrajectoryBatch& batch, std::span<const TrajectoryRisk> risks, double r_max,
