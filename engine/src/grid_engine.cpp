@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -199,11 +200,21 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
     }
     alias_begin_.push_back(alias_from_.size());
   }
-  // Invalid cells carry no weight.
-  for (const LaneGrid& g : grids_)
-    for (int r = 0; r < g.rows; ++r)
-      for (int c = 0; c < g.cols; ++c)
-        if (!valid(g, r, c)) weight_[g.cell0 + static_cast<std::size_t>(r) * g.cols + c] = 0.0f;
+  // Invalid cells carry no weight. Row totals, for rows whose bits are all set.
+  row_total_.assign(static_cast<std::size_t>(std::accumulate(grids_.begin(), grids_.end(), std::size_t{0},
+                                                             [](std::size_t n, const LaneGrid& g) { return n + g.rows; })),
+                    0.0);
+  row0_.clear();
+  std::size_t rt = 0;
+  for (const LaneGrid& g : grids_) {
+    row0_.push_back(rt);
+    for (int r = 0; r < g.rows; ++r, ++rt)
+      for (int c = 0; c < g.cols; ++c) {
+        float& w = weight_[g.cell0 + static_cast<std::size_t>(r) * g.cols + c];
+        if (!valid(g, r, c)) w = 0.0f;
+        row_total_[rt] += w;
+      }
+  }
   // Flow between lanes: column maps by fraction of the width at the joint.
   for (const LaneGrid& g : grids_) {
     const Lane& l = net.lane(g.lane);
@@ -394,8 +405,9 @@ GridEngine::AreaPair GridEngine::effective_sums(const std::vector<std::uint64_t>
       if ((bits[to / 64] >> (to % 64)) & 1u) effective_[from / 64] |= u64{1} << (from % 64);
     }
     const float* w = weight_.data() + g.cell0;
-    lane_sums_[i] = kernels::weighted_sum_and(e, in_range_.data() + g.word0, w, g.rows, g.cols, g.words);
-    lane_sums_all_[i] = whole_road ? kernels::weighted_sum(e, w, g.rows, g.cols, g.words) : 0.0;
+    const double* rt = row_total_.data() + row0_[i];
+    lane_sums_[i] = kernels::weighted_sum_and(e, in_range_.data() + g.word0, w, g.rows, g.cols, g.words, rt);
+    lane_sums_all_[i] = whole_road ? kernels::weighted_sum(e, w, g.rows, g.cols, g.words, rt) : 0.0;
   });
   AreaPair a;
   for (std::size_t i = 0; i < grids_.size(); ++i) {  // fixed order: same result for any thread count
@@ -489,7 +501,8 @@ StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ,
   // Areas.
   for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
     const LaneGrid& g = grids_[i];
-    lane_sums_[i] = kernels::weighted_sum(visible_.data() + g.word0, weight_.data() + g.cell0, g.rows, g.cols, g.words);
+    lane_sums_[i] = kernels::weighted_sum(visible_.data() + g.word0, weight_.data() + g.cell0, g.rows, g.cols, g.words,
+                                          row_total_.data() + row0_[i]);
   });
   for (double x : lane_sums_) res.visible_area_m2 += x;
   // The memoryless baseline (not visible now), counted like the tracked set.

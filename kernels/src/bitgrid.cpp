@@ -116,10 +116,24 @@ void and_not_and(u64* a, const u64* b, const u64* valid, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) a[i] = a[i] & ~b[i] & valid[i];
 }
 
-double weighted_sum(const u64* bits, const float* weight, int rows, int cols, int words) {
+namespace {
+// Whether the first `cols` bits of a row are all set.
+bool row_full(const u64* x, int cols) {
+  const int full = cols / 64, tail = cols % 64;
+  for (int w = 0; w < full; ++w)
+    if (x[w] != ~u64{0}) return false;
+  return tail == 0 || (x[full] & ((u64{1} << tail) - 1)) == (u64{1} << tail) - 1;
+}
+}  // namespace
+
+double weighted_sum(const u64* bits, const float* weight, int rows, int cols, int words, const double* row_total) {
   double sum = 0;
   for (int r = 0; r < rows; ++r) {
     const u64* b = row(bits, r, words);
+    if (row_total && row_full(b, cols)) {
+      sum += row_total[r];
+      continue;
+    }
     const float* wr = weight + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
     for (int w = 0; w < words; ++w) {
       u64 x = b[w];
@@ -133,11 +147,16 @@ double weighted_sum(const u64* bits, const float* weight, int rows, int cols, in
   return sum;
 }
 
-double weighted_sum_and(const u64* a, const u64* bb, const float* weight, int rows, int cols, int words) {
+double weighted_sum_and(const u64* a, const u64* bb, const float* weight, int rows, int cols, int words,
+                        const double* row_total) {
   double sum = 0;
   for (int r = 0; r < rows; ++r) {
     const u64* x0 = row(a, r, words);
     const u64* y0 = row(bb, r, words);
+    if (row_total && row_full(x0, cols) && row_full(y0, cols)) {
+      sum += row_total[r];
+      continue;
+    }
     const float* wr = weight + static_cast<std::size_t>(r) * static_cast<std::size_t>(cols);
     for (int w = 0; w < words; ++w) {
       u64 x = x0[w] & y0[w];

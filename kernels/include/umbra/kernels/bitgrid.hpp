@@ -22,8 +22,12 @@ void spread_lateral(std::uint64_t* bits, int rows, int words, int cols, int k);
 // a = a & ~b & valid, word by word.
 void and_not_and(std::uint64_t* a, const std::uint64_t* b, const std::uint64_t* valid, std::size_t n);
 // Sum of weights of set bits (cell i of row r at weight[r * cols + i]).
-double weighted_sum(const std::uint64_t* bits, const float* weight, int rows, int cols, int words);
+// row_total (may be null): per row, the sum of its weights, used for rows
+// whose bits are all set (dense sets such as the visible cells cost O(1) per
+// full row instead of one dependent add per bit).
+double weighted_sum(const std::uint64_t* bits, const float* weight, int rows, int cols, int words,
+                    const double* row_total = nullptr);
 double weighted_sum_and(const std::uint64_t* a, const std::uint64_t* b, const float* weight, int rows,
-                        int cols, int words);
+                        int cols, int words, const double* row_total = nullptr);
 
 }  // namespace umbra::kernels
