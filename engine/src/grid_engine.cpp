@@ -23,6 +23,9 @@ constexpr int kBitsPerWord = 64;
 // Below this total of cells a step runs on the calling thread: spawning tasks
 // costs more than it saves.
 constexpr std::size_t kParallelCellThreshold = 20'000;
+// Added to a row's radius in the range test, so float rounding never drops a
+// cell whose centre is just inside the sensor range.
+constexpr float kRowReachSlackM = 0.01f;
 // Most angular bins of the depth buffer (8 bytes each with the owner ids):
 // range / resolution beyond this is a configuration error, not a scenario.
 constexpr double kMaxBins = 1 << 24;
@@ -205,15 +208,29 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
                                                              [](std::size_t n, const LaneGrid& g) { return n + g.rows; })),
                     0.0);
   row0_.clear();
+  row_circle_.assign(3 * row_total_.size(), 0.0f);
   std::size_t rt = 0;
   for (const LaneGrid& g : grids_) {
     row0_.push_back(rt);
-    for (int r = 0; r < g.rows; ++r, ++rt)
+    for (int r = 0; r < g.rows; ++r, ++rt) {
+      // The row's circle: centre of its cell centres and the farthest of them.
+      const std::size_t c0 = g.cell0 + static_cast<std::size_t>(r) * g.cols;
+      double mx = 0, my = 0;
       for (int c = 0; c < g.cols; ++c) {
-        float& w = weight_[g.cell0 + static_cast<std::size_t>(r) * g.cols + c];
+        float& w = weight_[c0 + c];
         if (!valid(g, r, c)) w = 0.0f;
         row_total_[rt] += w;
+        mx += cx_[c0 + c];
+        my += cy_[c0 + c];
       }
+      mx /= g.cols;
+      my /= g.cols;
+      double rad = 0;
+      for (int c = 0; c < g.cols; ++c) rad = std::max(rad, std::hypot(cx_[c0 + c] - mx, cy_[c0 + c] - my));
+      row_circle_[3 * rt] = static_cast<float>(mx);
+      row_circle_[3 * rt + 1] = static_cast<float>(my);
+      row_circle_[3 * rt + 2] = static_cast<float>(rad) + kRowReachSlackM;
+    }
   }
   // Flow between lanes: column maps by fraction of the width at the joint.
   for (const LaneGrid& g : grids_) {
@@ -480,8 +497,31 @@ StepResult GridEngine::step(int step, const EgoState& ego, const Occluders& occ,
       std::fill(inr, inr + g.nwords(), 0);
       return;
     }
-    kernels::visibility_cells(v, depth2_, cx_.data() + g.cell0, cy_.data() + g.cell0, g.rows, g.cols, g.words,
-                              vis, inr);
+    // Only rows that may reach into the sensor disc (their centre within range
+    // + their radius): long lanelets are mostly out of range.
+    const float* rc = row_circle_.data() + 3 * row0_[i];
+    const float sx = v.sx, sy = v.sy, rng = v.range_m;
+    int lo = g.rows, hi = -1;
+    for (int r = 0; r < g.rows; ++r) {
+      const float ddx = rc[3 * r] - sx, ddy = rc[3 * r + 1] - sy, reach = rng + rc[3 * r + 2];
+      if (ddx * ddx + ddy * ddy <= reach * reach) {
+        lo = std::min(lo, r);
+        hi = r;
+      }
+    }
+    if (hi < lo) {
+      std::fill(vis, vis + g.nwords(), 0);
+      std::fill(inr, inr + g.nwords(), 0);
+      return;
+    }
+    const std::size_t w_lo = static_cast<std::size_t>(lo) * g.words, w_hi = static_cast<std::size_t>(hi + 1) * g.words;
+    std::fill(vis, vis + w_lo, 0);
+    std::fill(inr, inr + w_lo, 0);
+    std::fill(vis + w_hi, vis + g.nwords(), 0);
+    std::fill(inr + w_hi, inr + g.nwords(), 0);
+    const std::size_t c_lo = g.cell0 + static_cast<std::size_t>(lo) * g.cols;
+    kernels::visibility_cells(v, depth2_, cx_.data() + c_lo, cy_.data() + c_lo, hi + 1 - lo, g.cols, g.words,
+                              vis + w_lo, inr + w_lo);
     const u64* val = valid_.data() + g.word0;
     for (std::size_t w = 0; w < g.nwords(); ++w) {
       vis[w] &= val[w];

@@ -139,7 +139,8 @@ class GridEngine {
   std::vector<LaneGrid> grids_;
   std::vector<float> cx_, cy_, area_, weight_;
   std::vector<double> row_total_;   // per lane row: the sum of its weights
-  std::vector<std::size_t> row0_;   // per lane: its first row in row_total_
+  std::vector<std::size_t> row0_;   // per lane: its first row in row_total_ (and row_circle_ / 3)
+  std::vector<float> row_circle_;   // per lane row: centre x, y (local) and radius of its cell centres
   std::vector<std::uint64_t> valid_, visible_, in_range_, occluded_, scratch_, effective_;
   // Overlaps, as bit positions (word * 64 + bit) in the flat bitsets: for k in
   // [alias_begin_[lane], alias_begin_[lane+1]), cell alias_from_[k] of that
