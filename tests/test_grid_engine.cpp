@@ -62,32 +62,6 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 namespace umbra {
 namespace {
 
-// A scenario of straight lanelets along x, given as "x0 x1 y0 y1 type
-// successor-index" rows, plus optional static boxes "cx cy length width".
-std::string straight_scenario(const std::vector<std::tuple<double, double, double, double, std::string, int>>& lanes,
-                              const std::vector<std::array<double, 4>>& boxes = {}) {
-  std::string x = "<?xml version=\"1.0\"?>\n<commonRoad timeStepSize=\"0.1\" commonRoadVersion=\"2020a\">\n";
-  int id = 1;
-  auto pt = [](double a, double b) {
-    return "<point><x>" + std::to_string(a) + "</x><y>" + std::to_string(b) + "</y></point>";
-  };
-  for (const auto& [x0, x1, y0, y1, type, succ] : lanes) {
-    x += "<lanelet id=\"" + std::to_string(id) + "\"><leftBound>" + pt(x0, y1) + pt(x1, y1) + "</leftBound><rightBound>" +
-         pt(x0, y0) + pt(x1, y0) + "</rightBound>";
-    if (succ > 0) x += "<successor ref=\"" + std::to_string(succ) + "\"/>";
-    x += "<laneletType>" + type + "</laneletType></lanelet>\n";
-    ++id;
-  }
-  int oid = 100;
-  for (const auto& b : boxes) {
-    x += "<staticObstacle id=\"" + std::to_string(oid++) + "\"><type>parkedVehicle</type><shape><rectangle><length>" +
-         std::to_string(b[2]) + "</length><width>" + std::to_string(b[3]) +
-         "</width></rectangle></shape><initialState><position>" + pt(b[0], b[1]) +
-         "</position><orientation><exact>0</exact></orientation><time><exact>0</exact></time></initialState></staticObstacle>\n";
-  }
-  return x + "</commonRoad>\n";
-}
-
 struct Rig {
   Scenario sc;
   std::unique_ptr<RoadNetwork> net;
@@ -128,7 +102,7 @@ struct Rig {
 TEST(GridEngine, StraightLaneBoxOccluderMatchesClosedForm) {
   EngineConfig cfg;
   cfg.resolution_m = 0.1;
-  Rig rig(straight_scenario({{-10, 100, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
+  Rig rig(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
   StepResult r = rig.step(0, {0, 0});
   const double R = cfg.sensor_range_m;
   // In-range lane area and hidden area by fine 1D integration over x.
@@ -166,7 +140,7 @@ TEST(GridEngine, StraightLaneBoxOccluderMatchesClosedForm) {
 TEST(GridEngine, SeedFrontHasNoDrift) {
   EngineConfig cfg;
   cfg.sensor_range_m = 1000;  // the whole lane in range at step 0
-  Rig rig(straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
+  Rig rig(test::straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
   rig.step(0, {0, -30});
   auto [lo0, hi0] = rig.occluded_extent(0);
   ASSERT_LT(hi0 - lo0, 5.0);  // a seed, not the whole lane
@@ -184,7 +158,7 @@ TEST(GridEngine, SeedFrontHasNoDrift) {
 TEST(GridEngine, OverflowEntersSuccessorAndSidewalksGrowBothWays) {
   EngineConfig cfg;
   cfg.sensor_range_m = 1000;
-  Rig rig(straight_scenario({{-100, 2, -2, 2, "urban", 2}, {2, 100, -2, 2, "urban", 0},
+  Rig rig(test::straight_scenario({{-100, 2, -2, 2, "urban", 2}, {2, 100, -2, 2, "urban", 0},
                              {-100, 100, 2, 4, "sidewalk", 0}},
                             {{0, -19.5, 1, 1}}),
           cfg);
@@ -204,8 +178,8 @@ TEST(GridEngine, OverflowEntersSuccessorAndSidewalksGrowBothWays) {
 
 TEST(GridEngine, IdenticalOverlappingLaneletsCountOnce) {
   EngineConfig cfg;
-  Rig one(straight_scenario({{0, 50, -2, 2, "urban", 0}}), cfg);
-  Rig two(straight_scenario({{0, 50, -2, 2, "urban", 0}, {0, 50, -2, 2, "urban", 0}}), cfg);
+  Rig one(test::straight_scenario({{0, 50, -2, 2, "urban", 0}}), cfg);
+  Rig two(test::straight_scenario({{0, 50, -2, 2, "urban", 0}, {0, 50, -2, 2, "urban", 0}}), cfg);
   EXPECT_NEAR(one.eng->road_area_m2(), 200.0, 1e-3);
   EXPECT_NEAR(two.eng->road_area_m2(), one.eng->road_area_m2(), 1e-3);
   StepResult a = one.step(0, {-100, 0}), b = two.step(0, {-100, 0});
@@ -381,7 +355,7 @@ TEST(GridEngine, UpdateEveryKPropagatesOnlyOnUpdateSteps) {
   EngineConfig cfg;
   cfg.update_every = 3;
   cfg.sensor_range_m = 1000;
-  Rig rig(straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
+  Rig rig(test::straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
   rig.step(0, {0, -30});
   double last = rig.occluded_extent(0).second;
   for (int n = 1; n <= 12; ++n) {
@@ -407,7 +381,7 @@ TEST(GridEngine, TrackingOffIsMemoryless) {
 TEST(GridEngine, BudgetExceededIsAClearError) {
   EngineConfig cfg;
   cfg.max_cells = 1000;
-  Scenario sc = read_commonroad_string(straight_scenario({{0, 100, -2, 2, "urban", 0}}), "big.xml");
+  Scenario sc = read_commonroad_string(test::straight_scenario({{0, 100, -2, 2, "urban", 0}}), "big.xml");
   RoadNetwork net(sc);
   try {
     GridEngine eng(net, cfg, 0.1, "big.xml");
@@ -428,7 +402,7 @@ TEST(GridEngine, OctoMapWallOccludes) {
   auto segs = octomap_segments(path, 1.5, 1.0);
   ASSERT_FALSE(segs.empty());
   EngineConfig cfg;
-  Rig with(straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg), without(straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg);
+  Rig with(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg), without(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg);
   with.eng->set_static_segments(segs);
   StepResult a = with.step(0, {0, 0}), b = without.step(0, {0, 0});
   EXPECT_NEAR(a.visible_area_m2, 30 * 4, 0.03 * 120);  // x in [-10, 20)
@@ -451,7 +425,7 @@ TEST(GridEngine, LateralSpreadWidensASeedAcrossTheLane) {
   wide.lateral_speed_mps = 1.0;
   // A seed in a few columns: the shadow of a small box in the lane, seen
   // from straight behind it.
-  const std::string xml = straight_scenario({{-100, 20, -4, 4, "urban", 0}}, {{10, -3, 1, 1}});
+  const std::string xml = test::straight_scenario({{-100, 20, -4, 4, "urban", 0}}, {{10, -3, 1, 1}});
   Rig a(xml, narrow), b(xml, wide);
   a.step(0, {0, -3});
   b.step(0, {0, -3});
@@ -483,7 +457,7 @@ TEST(GridEngine, SpeedFromLimitUsesTheLaneletsLimit) {
   EngineConfig cfg;
   cfg.sensor_range_m = 1000;
   cfg.speed_from_limit = true;
-  std::string xml = straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}});
+  std::string xml = test::straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}});
   // A 2018b-style speed limit of 30 m/s on the lanelet.
   xml.replace(xml.find("<laneletType>"), 0, "<speedLimit>30</speedLimit>");
   Rig rig(xml, cfg);

@@ -17,30 +17,6 @@
 namespace umbra {
 namespace {
 
-// Straight lanelets along x ("x0 x1 y0 y1 type successor-id") and static
-// boxes "cx cy length width", as CommonRoad XML.
-std::string lanes_xml(const std::vector<std::tuple<double, double, double, double, std::string, int>>& lanes,
-                      const std::vector<std::array<double, 4>>& boxes = {}) {
-  std::string x = "<?xml version=\"1.0\"?>\n<commonRoad timeStepSize=\"0.1\" commonRoadVersion=\"2020a\">\n";
-  auto pt = [](double a, double b) {
-    return "<point><x>" + std::to_string(a) + "</x><y>" + std::to_string(b) + "</y></point>";
-  };
-  int id = 1;
-  for (const auto& [x0, x1, y0, y1, type, succ] : lanes) {
-    x += "<lanelet id=\"" + std::to_string(id++) + "\"><leftBound>" + pt(x0, y1) + pt(x1, y1) + "</leftBound><rightBound>" +
-         pt(x0, y0) + pt(x1, y0) + "</rightBound>";
-    if (succ > 0) x += "<successor ref=\"" + std::to_string(succ) + "\"/>";
-    x += "<laneletType>" + type + "</laneletType></lanelet>\n";
-  }
-  int oid = 100;
-  for (const auto& b : boxes)
-    x += "<staticObstacle id=\"" + std::to_string(oid++) + "\"><type>parkedVehicle</type><shape><rectangle><length>" +
-         std::to_string(b[2]) + "</length><width>" + std::to_string(b[3]) +
-         "</width></rectangle></shape><initialState><position>" + pt(b[0], b[1]) +
-         "</position><orientation><exact>0</exact></orientation><time><exact>0</exact></time></initialState></staticObstacle>\n";
-  return x + "</commonRoad>\n";
-}
-
 struct PolyRig {
   Scenario sc;
   std::unique_ptr<RoadNetwork> net;
@@ -75,7 +51,7 @@ struct PolyRig {
 // Same lane, box and ego as GridEngine.StraightLaneBoxOccluderMatchesClosedForm.
 TEST(PolygonEngine, StraightLaneBoxOccluderMatchesClosedForm) {
   EngineConfig cfg;
-  PolyRig rig(lanes_xml({{-10, 100, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
+  PolyRig rig(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
   StepResult r = rig.step(0, {0, 0});
   const double R = cfg.sensor_range_m;
   double in_range = 0, hidden = 0;
@@ -131,7 +107,7 @@ bool hidden(const Vec2& e, const Vec2& p, const std::vector<Vec2>& poly, const V
 TEST(PolygonEngine, CircleAndPolygonShadowsMatchRayCasting) {
   EngineConfig cfg;
   cfg.tracking = false;
-  PolyRig rig(lanes_xml({{-10, 100, -4, 4, "urban", 0}}), cfg);
+  PolyRig rig(test::straight_scenario({{-10, 100, -4, 4, "urban", 0}}), cfg);
   const std::vector<Vec2> u = {{35, -3}, {40, -3}, {40, -2}, {36, -2}, {36, 2}, {40, 2}, {40, 3}, {35, 3}};
   const Vec2 cc(20, 1.0);
   const double cr = 1.5;
@@ -300,8 +276,8 @@ TEST(PolygonEngine, AgreesWithGridOnShippedScenarios) {
 TEST(PolygonEngine, FrontsMoveByVdtDownstreamOnly) {
   EngineConfig cfg;
   cfg.sensor_range_m = 1000;
-  PolyRig road(lanes_xml({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
-  PolyRig walk(lanes_xml({{-100, 400, -2, 2, "sidewalk", 0}}, {{0, -19.5, 1, 1}}), cfg);
+  PolyRig road(test::straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
+  PolyRig walk(test::straight_scenario({{-100, 400, -2, 2, "sidewalk", 0}}, {{0, -19.5, 1, 1}}), cfg);
   road.step(0, {0, -30});
   walk.step(0, {0, -30});
   const auto [lo0, hi0] = road.occluded_x();
@@ -329,7 +305,7 @@ TEST(PolygonEngine, FrontsMoveByVdtDownstreamOnly) {
 TEST(PolygonEngine, DroppedPiecesReinitialiseFromNotVisible) {
   EngineConfig cfg;
   cfg.polygon_min_area_m2 = 1e12;
-  PolyRig rig(lanes_xml({{-10, 100, -2, 2, "urban", 2}, {100, 150, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
+  PolyRig rig(test::straight_scenario({{-10, 100, -2, 2, "urban", 2}, {100, 150, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
   for (int t = 0; t < 5; ++t) {
     StepResult r = rig.step(t, {2.0 * t, 0});
     EXPECT_NEAR(r.occluded_area_m2, r.memoryless_occluded_area_m2, 1e-6 * r.memoryless_occluded_area_m2) << t;

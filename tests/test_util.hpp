@@ -1,7 +1,9 @@
 // Paths and helpers shared by the tests.
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <tuple>
 #include <string>
 #include <vector>
 
@@ -36,6 +38,32 @@ inline std::vector<std::string> evaluation_scenarios() {
     if (e.path().extension() == ".xml") out.push_back(e.path().string());
   std::sort(out.begin(), out.end());
   return out;
+}
+
+// A scenario of straight lanelets along x, given as "x0 x1 y0 y1 type
+// successor-index" rows, plus optional static boxes "cx cy length width".
+inline std::string straight_scenario(const std::vector<std::tuple<double, double, double, double, std::string, int>>& lanes,
+                              const std::vector<std::array<double, 4>>& boxes = {}) {
+  std::string x = "<?xml version=\"1.0\"?>\n<commonRoad timeStepSize=\"0.1\" commonRoadVersion=\"2020a\">\n";
+  int id = 1;
+  auto pt = [](double a, double b) {
+    return "<point><x>" + std::to_string(a) + "</x><y>" + std::to_string(b) + "</y></point>";
+  };
+  for (const auto& [x0, x1, y0, y1, type, succ] : lanes) {
+    x += "<lanelet id=\"" + std::to_string(id) + "\"><leftBound>" + pt(x0, y1) + pt(x1, y1) + "</leftBound><rightBound>" +
+         pt(x0, y0) + pt(x1, y0) + "</rightBound>";
+    if (succ > 0) x += "<successor ref=\"" + std::to_string(succ) + "\"/>";
+    x += "<laneletType>" + type + "</laneletType></lanelet>\n";
+    ++id;
+  }
+  int oid = 100;
+  for (const auto& b : boxes) {
+    x += "<staticObstacle id=\"" + std::to_string(oid++) + "\"><type>parkedVehicle</type><shape><rectangle><length>" +
+         std::to_string(b[2]) + "</length><width>" + std::to_string(b[3]) +
+         "</width></rectangle></shape><initialState><position>" + pt(b[0], b[1]) +
+         "</position><orientation><exact>0</exact></orientation><time><exact>0</exact></time></initialState></staticObstacle>\n";
+  }
+  return x + "</commonRoad>\n";
 }
 
 #define UMBRA_REQUIRE_SHARED()                                                     \

@@ -40,7 +40,7 @@ struct GridEngine::Threads {
   explicit Threads(int n) : arena(n > 0 ? n : tbb::task_arena::automatic) {}
 };
 
-static double lane_speed(const Lane& l, const EngineConfig& c) {
+double propagation_speed_mps(const Lane& l, const EngineConfig& c) {
   if (c.speed_from_limit && l.speed_limit_mps) return *l.speed_limit_mps;
   if (l.walkable) return c.speed_sidewalk_mps;
   if (l.has_type(LaneletType::Highway) || l.has_type(LaneletType::Interstate)) return c.speed_highway_mps;
@@ -90,7 +90,7 @@ GridEngine::GridEngine(const RoadNetwork& net, const EngineConfig& cfg, double d
     g.words = (g.cols + kBitsPerWord - 1) / kBitsPerWord;
     g.cell0 = cells;
     g.word0 = words;
-    g.speed_mps = lane_speed(l, cfg);
+    g.speed_mps = propagation_speed_mps(l, cfg);
     g.both_ways = l.walkable;
     cells += g.cells();
     words += g.nwords();
@@ -307,13 +307,19 @@ std::array<Vec2, 4> GridEngine::cell_corners(const LaneGrid& g, int r, int c) co
           l.frame.point(s0, f1 * w0)};
 }
 
-void GridEngine::set_static_segments(const std::vector<std::array<Vec2, 2>>& segments) {
-  static_seg_.clear();
+std::vector<float> local_segments(const std::vector<std::array<Vec2, 2>>& segments, const Vec2& origin) {
+  std::vector<float> out;
+  out.reserve(4 * segments.size());
   for (const auto& s : segments) {
-    const Vec2 a = s[0] - origin_, b = s[1] - origin_;
-    static_seg_.insert(static_seg_.end(), {static_cast<float>(a.x()), static_cast<float>(a.y()),
-                                           static_cast<float>(b.x()), static_cast<float>(b.y())});
+    const Vec2 a = s[0] - origin, b = s[1] - origin;
+    out.insert(out.end(), {static_cast<float>(a.x()), static_cast<float>(a.y()), static_cast<float>(b.x()),
+                           static_cast<float>(b.y())});
   }
+  return out;
+}
+
+void GridEngine::set_static_segments(const std::vector<std::array<Vec2, 2>>& segments) {
+  static_seg_ = local_segments(segments, origin_);
 }
 
 void GridEngine::reset() {

@@ -46,15 +46,6 @@ extern "C" void geos_error_handler(const char* message, void* userdata) {
 
 }  // namespace
 
-double propagation_speed_mps(const Lane& l, const EngineConfig& c) {
-  if (c.speed_from_limit && l.speed_limit_mps) return *l.speed_limit_mps;
-  if (l.walkable) return c.speed_sidewalk_mps;
-  if (l.has_type(LaneletType::Highway) || l.has_type(LaneletType::Interstate)) return c.speed_highway_mps;
-  if (l.has_type(LaneletType::Country)) return c.speed_country_mps;
-  if (l.has_type(LaneletType::Urban) || l.has_type(LaneletType::Intersection)) return c.speed_urban_mps;
-  return c.speed_other_mps;
-}
-
 std::vector<LaneChain> lane_chains(const RoadNetwork& net, double max_length_m, std::size_t max_chains,
                                    const std::string& file) {
   std::vector<LaneChain> out;
@@ -410,12 +401,7 @@ PolygonEngine::PolygonEngine(const RoadNetwork& net, const EngineConfig& cfg, do
 PolygonEngine::~PolygonEngine() = default;
 
 void PolygonEngine::set_static_segments(const std::vector<std::array<Vec2, 2>>& segments) {
-  static_seg_.clear();
-  for (const auto& s : segments) {
-    const Vec2 a = s[0] - origin_, b = s[1] - origin_;
-    static_seg_.insert(static_seg_.end(), {static_cast<float>(a.x()), static_cast<float>(a.y()),
-                                           static_cast<float>(b.x()), static_cast<float>(b.y())});
-  }
+  static_seg_ = local_segments(segments, origin_);
 }
 
 void PolygonEngine::reset() {

@@ -184,6 +184,13 @@ void scenario_occluders(const Scenario& sc, int step, const GridEngine& eng, boo
 // Capacity needed by scenario_occluders() for any step.
 void reserve_for(const Scenario& sc, Occluders& o);
 
+// Propagation speed of hidden road users on a lanelet (both engines): its
+// speed limit when configured and given, else by lanelet type.
+double propagation_speed_mps(const Lane& l, const EngineConfig& c);
+
+// Segments (world) as ax, ay, bx, by floats in a local frame (world - origin).
+std::vector<float> local_segments(const std::vector<std::array<Vec2, 2>>& segments, const Vec2& origin);
+
 // Static occluders from an OctoMap .bt file: occupied leaves within the height
 // band, as the four edges of each leaf's footprint. Throws InputError.
 std::vector<std::array<Vec2, 2>> octomap_segments(const std::string& path, double sensor_height_m,

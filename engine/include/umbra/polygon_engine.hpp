@@ -50,9 +50,6 @@ struct LaneChain {
 std::vector<LaneChain> lane_chains(const RoadNetwork& net, double max_length_m, std::size_t max_chains,
                                    const std::string& file = "");
 
-// Propagation speed of a lanelet, the same rule as GridEngine.
-double propagation_speed_mps(const Lane& l, const EngineConfig& c);
-
 // Area of a set, and of its intersection with the engine's visible road.
 struct VisibleOverlap {
   double set_m2 = 0;
