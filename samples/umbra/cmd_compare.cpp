@@ -157,15 +157,7 @@ std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
 
 int cmd_compare(const Args& args) {
   Options o;
-  try {
-    o = parse(args);
-  } catch (const HelpRequested&) {
-    std::fputs(kCompareHelp, stdout);
-    return 0;
-  } catch (const UsageError& e) {
-    print_error(e.what());
-    return 1;
-  }
+  if (const auto stop = parse_or_exit([&] { o = parse(args); }, kCompareHelp)) return *stop;
   namespace fs = std::filesystem;
   std::ofstream csv;
   if (!o.out.empty()) {

@@ -201,15 +201,7 @@ DriveResult run_one(const DriveOptions& d, const std::string& out, bool frames) 
 
 int cmd_drive(const Args& args) {
   Cli c;
-  try {
-    c = parse(args);
-  } catch (const HelpRequested&) {
-    std::fputs(kDriveHelp, stdout);
-    return 0;
-  } catch (const UsageError& e) {
-    print_error(e.what());
-    return 1;
-  }
+  if (const auto stop = parse_or_exit([&] { c = parse(args); }, kDriveHelp)) return *stop;
   DriveResult r;
   try {
     r = run_one(c.d, c.out, c.frames);

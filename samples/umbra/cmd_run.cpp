@@ -130,15 +130,7 @@ Options parse(const Args& args) {
 
 int cmd_run(const Args& args) {
   Options o;
-  try {
-    o = parse(args);
-  } catch (const HelpRequested&) {
-    std::fputs(kRunHelp, stdout);
-    return 0;
-  } catch (const UsageError& e) {
-    print_error(e.what());
-    return 1;
-  }
+  if (const auto stop = parse_or_exit([&] { o = parse(args); }, kRunHelp)) return *stop;
   Scenario sc = read_commonroad_file(o.scenario);
   RoadNetwork net(sc);
   // Lenient reads and suspect geometry are worth knowing before the numbers.

@@ -1,11 +1,14 @@
 // Inputs and outputs of `umbra run`: ego motion (route or CSV), JSON strings.
 #pragma once
 
+#include <cstdio>
 #include <istream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "commands.hpp"
 #include "umbra/grid_engine.hpp"
 #ifdef UMBRA_HAVE_RENDER
 #include "render.hpp"
@@ -36,6 +39,23 @@ EgoPath read_ego_csv(const std::string& path);
 EgoPath read_ego_csv(std::istream& in, const std::string& name);
 
 std::string json_escape(const std::string& s);
+
+// Runs `parse` (which throws HelpRequested or UsageError): on -h prints
+// `help` and gives exit code 0, on a usage error prints it and gives 1;
+// otherwise nullopt (go on).
+template <class Parse>
+std::optional<int> parse_or_exit(Parse&& parse, const char* help) {
+  try {
+    parse();
+  } catch (const HelpRequested&) {
+    std::fputs(help, stdout);
+    return 0;
+  } catch (const UsageError& e) {
+    print_error(e.what());
+    return 1;
+  }
+  return std::nullopt;
+}
 
 // A number option's value; throws UsageError naming the option. `allow_inf`
 // also takes "inf" / "infinity" (thresholds).
