@@ -13,7 +13,7 @@ const char* kUsage =
     "\n"
     "commands:\n"
     "  validate FILE...     read CommonRoad files, print what they hold and every warning\n"
-    "  run [SCENARIO]       replay a scenario: visibility and occlusion tracking per step\n"
+    "  run [SCENARIO]       replay a scenario: visibility, occlusion tracking, phantoms, risk\n"
     "  compare SCENARIO...  grid against polygon variant: areas, IoU, step times\n"
     "  drive [SCENARIO]     closed loop: a Frenet planner with the occlusion module\n"
     "  reproduce [SCENARIO] the paper's T-junction experiments (modes, R_max sweep), with plots\n"
