@@ -58,10 +58,7 @@ Options parse(const Args& args) {
   bool resolution_given = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-      return args[++i];
-    };
+    auto value = [&] { return option_value(args, i); };
     if (a == "-h" || a == "--help") throw HelpRequested();
     else if (a == "--resolution") {
       o.cfg.resolution_m = parse_number(a, value());

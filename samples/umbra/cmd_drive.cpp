@@ -70,10 +70,7 @@ Cli parse(const Args& args) {
   bool have = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-      return args[++i];
-    };
+    auto value = [&] { return option_value(args, i); };
     if (a == "-h" || a == "--help") throw HelpRequested();
     else if (a == "--mode") c.d.mode = parse_mode(value());
     else if (a == "--rmax") c.d.cfg.safety.r_max = parse_number(a, value(), true);
@@ -223,10 +220,7 @@ int cmd_reproduce(const Args& args) {
   try {
     for (std::size_t i = 0; i < args.size(); ++i) {
       const std::string& a = args[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-        return args[++i];
-      };
+      auto value = [&] { return option_value(args, i); };
       if (a == "-h" || a == "--help") throw HelpRequested();
       else if (a == "--out") out = value();
       else if (a == "--steps") steps = static_cast<int>(parse_number(a, value(), true));

@@ -82,10 +82,7 @@ Options parse(const Args& args) {
   bool have_scenario = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    auto value = [&]() -> std::string {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-      return args[++i];
-    };
+    auto value = [&] { return option_value(args, i); };
     if (a == "-h" || a == "--help") throw HelpRequested();
     else if (a == "--ego") o.ego = value();
     else if (a == "--steps") o.steps = static_cast<int>(parse_number(a, value()));

@@ -20,6 +20,11 @@ constexpr double kMinRouteSpeedMps = 1.0;
 constexpr std::size_t kMaxCsvRows = 10'000'000;
 }  // namespace
 
+std::string option_value(const std::vector<std::string>& args, std::size_t& i) {
+  if (i + 1 >= args.size()) throw UsageError(args[i] + " needs a value");
+  return args[++i];
+}
+
 double parse_number(const std::string& opt, const std::string& v, bool allow_inf) {
   if (allow_inf && (v == "inf" || v == "infinity")) return std::numeric_limits<double>::infinity();
   try {

@@ -57,6 +57,9 @@ std::optional<int> parse_or_exit(Parse&& parse, const char* help) {
   return std::nullopt;
 }
 
+// The value after option args[i] (advances i); throws UsageError when it is missing.
+std::string option_value(const std::vector<std::string>& args, std::size_t& i);
+
 // A number option's value; throws UsageError naming the option. `allow_inf`
 // also takes "inf" / "infinity" (thresholds).
 double parse_number(const std::string& opt, const std::string& v, bool allow_inf = false);
