@@ -11,38 +11,39 @@
 #include <string>
 #include <vector>
 
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
-#include "umbra/grid_engine.hpp"
-#include "umbra/polygon_engine.hpp"
+#include "umbra/grid_occlusion.hpp"
+#include "umbra/polygon_occlusion.hpp"
 
 namespace {
 using namespace umbra;
 
-struct Replay {
+// A scenario, one model and its replay, the ego along the route.
+struct Fixture {
   Scenario sc;
   std::unique_ptr<RoadNetwork> net;
-  std::unique_ptr<GridEngine> eng;
-  std::unique_ptr<PolygonEngine> poly;
+  std::unique_ptr<GridOcclusion> eng;
+  std::unique_ptr<PolygonOcclusion> poly;
+  std::unique_ptr<Replay> replay;
   std::vector<EgoState> ego;
-  Occluders occ, targets;
 };
 
-std::unique_ptr<Replay> load(const std::string& file, int threads, double res, bool polygon = false) {
-  auto r = std::make_unique<Replay>();
+std::unique_ptr<Fixture> load(const std::string& file, int threads, double res, bool polygon = false) {
+  auto r = std::make_unique<Fixture>();
   r->sc = read_commonroad_file(file);
   r->net = std::make_unique<RoadNetwork>(r->sc);
   EngineConfig cfg;
   cfg.threads = threads;
   cfg.resolution_m = res;
   if (polygon) {
-    r->poly = std::make_unique<PolygonEngine>(*r->net, cfg, r->sc.dt_s);
-    r->poly->set_obstacle_capacity(r->sc.obstacles.size());
+    r->poly = std::make_unique<PolygonOcclusion>(*r->net, cfg, r->sc.dt_s);
+    r->replay = std::make_unique<Replay>(r->sc, *r->poly);
   } else {
-    r->eng = std::make_unique<GridEngine>(*r->net, cfg, r->sc.dt_s);
-    r->eng->set_obstacle_capacity(r->sc.obstacles.size());
+    r->eng = std::make_unique<GridOcclusion>(*r->net, cfg, r->sc.dt_s);
+    r->replay = std::make_unique<Replay>(r->sc, *r->eng);
   }
-  reserve_for(r->sc, r->occ);
-  reserve_for(r->sc, r->targets);
   const PlanningProblem& pp = r->sc.planning_problems.at(0);
   Route route = plan_route(*r->net, pp, file);
   auto s0 = route.reference.project(*pp.initial_state.position);
@@ -67,8 +68,7 @@ void BM_EngineStep(benchmark::State& st, std::string file, int threads, double r
   for (auto _ : st) {
     const int t = static_cast<int>(k % r->ego.size());
     if (t == 0) r->eng->reset();
-    scenario_occluders(r->sc, t, *r->eng, false, r->occ, r->targets);
-    const StepResult res_t = r->eng->step(t, r->ego[static_cast<std::size_t>(t)], r->occ, r->targets);
+    const StepResult& res_t = r->replay->step(t, r->ego[static_cast<std::size_t>(t)]);
     if (step_us.size() < step_us.capacity()) step_us.push_back(res_t.step_us);
     ++k;
   }
@@ -98,8 +98,7 @@ void BM_PolygonStep(benchmark::State& st, std::string file) {
   for (auto _ : st) {
     r->poly->reset();
     for (std::size_t t = 0; t < r->ego.size(); ++t) {
-      scenario_occluders(r->sc, static_cast<int>(t), *r->poly, false, r->occ, r->targets);
-      step_us.push_back(r->poly->step(static_cast<int>(t), r->ego[t], r->occ, r->targets).step_us);
+      step_us.push_back(r->replay->step(static_cast<int>(t), r->ego[t]).step_us);
     }
   }
   st.SetItemsProcessed(st.iterations() * static_cast<long>(r->ego.size()));

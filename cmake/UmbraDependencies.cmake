@@ -20,7 +20,7 @@ endif()
 # versions; wrap it in one target that carries them.
 add_library(umbra_octomap INTERFACE)
 # Installed too (as umbra::octomap, cmake/UmbraInstall.cmake): the static
-# umbra_engine links it privately, so its users link octomap's own target.
+# umbra_io links it privately, so its users link octomap's own target.
 target_include_directories(umbra_octomap SYSTEM INTERFACE $<BUILD_INTERFACE:${OCTOMAP_INCLUDE_DIRS}>)
 foreach(lib IN LISTS OCTOMAP_LIBRARIES)
   target_link_libraries(umbra_octomap INTERFACE $<BUILD_INTERFACE:${lib}>)

@@ -4,7 +4,7 @@
 set(UMBRA_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
 function(umbra_fuzz_target name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE umbra_engine umbra_options)
+  target_link_libraries(${name} PRIVATE umbra_core umbra_io umbra_options)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
   target_compile_options(${name} PRIVATE ${UMBRA_FUZZ_FLAGS})
   target_link_options(${name} PRIVATE ${UMBRA_FUZZ_FLAGS})
@@ -12,7 +12,7 @@ function(umbra_fuzz_target name)
     UMBRA_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/samples/scenarios/umbra_t_junction.xml")
 endfunction()
 umbra_fuzz_target(fuzz_commonroad fuzz_commonroad.cpp)
-# The ego CSV reader lives with the program (samples/umbra/run_io.cpp).
-umbra_fuzz_target(fuzz_ego_csv fuzz_ego_csv.cpp ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp)
+# The ego CSV reader (engine/io).
+umbra_fuzz_target(fuzz_ego_csv fuzz_ego_csv.cpp)
 umbra_fuzz_target(fuzz_config fuzz_config.cpp)
 umbra_fuzz_target(fuzz_engine_step fuzz_engine_step.cpp)

@@ -5,9 +5,11 @@
 #include <cstdint>
 #include <string_view>
 
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
-#include "umbra/grid_engine.hpp"
+#include "umbra/grid_occlusion.hpp"
 #include "umbra/road_network.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -29,16 +31,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     cfg.resolution_m = 1.0;
     cfg.max_cells = 200'000;
     cfg.threads = 1;
-    GridEngine eng(net, cfg, sc.dt_s, sc.file);
-    eng.set_obstacle_capacity(sc.obstacles.size());
-    Occluders occ, targets;
-    reserve_for(sc, occ);
-    reserve_for(sc, targets);
+    GridOcclusion eng(net, cfg, sc.dt_s, sc.file);
+    Replay replay(sc, eng);
     const Vec2 ego = 0.5 * (net.bounds().lo + net.bounds().hi);
-    for (int t = 0; t < 2; ++t) {
-      scenario_occluders(sc, t, eng, false, occ, targets);
-      eng.step(t, EgoState{ego, 0.3, 5.0}, occ, targets);
-    }
+    for (int t = 0; t < 2; ++t) replay.step(t, EgoState{ego, 0.3, 5.0});
   } catch (const InputError&) {
   }
   return 0;

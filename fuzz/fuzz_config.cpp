@@ -8,10 +8,11 @@
 #include <memory>
 #include <string>
 
+#include "umbra/config_yaml.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/config.hpp"
 #include "umbra/error.hpp"
-#include "umbra/grid_engine.hpp"
+#include "umbra/grid_occlusion.hpp"
 #include "umbra/road_network.hpp"
 
 namespace {
@@ -41,8 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   cfg.max_cells = std::min<std::size_t>(cfg.max_cells, 2'000'000);
   cfg.threads = 1;
   try {
-    GridEngine eng(net, cfg, sc.dt_s, "fuzz.yaml");
-    Occluders occ, targets;
+    GridOcclusion eng(net, cfg, sc.dt_s, "fuzz.yaml");
+    Outlines occ, targets;
     for (int t = 0; t < 3; ++t) {
       StepResult r = eng.step(t, EgoState{Vec2(10, 0), 0.0, 1.0}, occ, targets);
       if (!std::isfinite(r.visible_area_m2) || !std::isfinite(r.occluded_area_m2) || r.occluded_area_m2 < 0 ||

@@ -5,13 +5,13 @@
 #include <cstdlib>
 #include <sstream>
 
-#include "run_io.hpp"
+#include "umbra/ego_csv.hpp"
 #include "umbra/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));
   try {
-    umbra::cli::EgoPath p = umbra::cli::read_ego_csv(in, "fuzz.csv");
+    umbra::EgoPath p = umbra::read_ego_csv(in, "fuzz.csv");
     if (p.steps.size() != p.states.size() || p.states.empty()) std::abort();
     for (std::size_t i = 0; i < p.states.size(); ++i) {
       const umbra::EgoState& e = p.states[i];

@@ -1,4 +1,4 @@
-// Fuzzes GridEngine::step on the bundled T-junction with random ego states
+// Fuzzes GridOcclusion::step on the bundled T-junction with random ego states
 // and random occluders and targets: realistic values near the road, and raw
 // bit patterns (NaN, inf, huge, denormal). A step must either reject the ego
 // state with InputError (exactly when it is not finite or beyond 1e9 m) or
@@ -13,7 +13,7 @@
 
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
-#include "umbra/grid_engine.hpp"
+#include "umbra/grid_occlusion.hpp"
 #include "umbra/road_network.hpp"
 
 namespace {
@@ -22,13 +22,13 @@ using namespace umbra;
 struct World {
   Scenario sc = read_commonroad_file(UMBRA_DEFAULT_SCENARIO);
   RoadNetwork net{sc};
-  std::unique_ptr<GridEngine> eng;
+  std::unique_ptr<GridOcclusion> eng;
   double road = 0;
   World() {
     EngineConfig cfg;
     cfg.resolution_m = 0.5;  // a quarter of the cells of the default: more executions
     cfg.threads = 1;
-    eng = std::make_unique<GridEngine>(net, cfg, sc.dt_s, sc.file);
+    eng = std::make_unique<GridOcclusion>(net, cfg, sc.dt_s, sc.file);
     eng->set_obstacle_capacity(sc.obstacles.size());
     road = eng->road_area_m2();
   }
@@ -47,7 +47,7 @@ T value(FuzzedDataProvider& in, double centre, double spread) {
   return static_cast<T>(centre + spread * (2.0 * in.ConsumeProbability<double>() - 1.0));
 }
 
-void fill(FuzzedDataProvider& in, Occluders& o, double cx, double cy, int owners) {
+void fill(FuzzedDataProvider& in, Outlines& o, double cx, double cy, int owners) {
   o.clear();
   const int segs = in.ConsumeIntegralInRange(0, 48), circles = in.ConsumeIntegralInRange(0, 8);
   for (int k = 0; k < segs; ++k) {
@@ -55,19 +55,20 @@ void fill(FuzzedDataProvider& in, Occluders& o, double cx, double cy, int owners
     // Mostly short edges, like real obstacles.
     const float bx = in.ConsumeBool() ? ax + value<float>(in, 0, 5) : value<float>(in, cx, 80);
     const float by = in.ConsumeBool() ? ay + value<float>(in, 0, 5) : value<float>(in, cy, 80);
-    o.seg.insert(o.seg.end(), {ax, ay, bx, by});
-    o.seg_owner.push_back(in.ConsumeIntegralInRange(-2, owners + 2));
+    const std::int32_t owner = in.ConsumeIntegralInRange(-2, owners + 2);
+    o.segments.push_back({ax, ay, bx, by, owner});
   }
   for (int k = 0; k < circles; ++k) {
-    o.circ.insert(o.circ.end(), {value<float>(in, cx, 80), value<float>(in, cy, 80), value<float>(in, 2, 2)});
-    o.circ_owner.push_back(in.ConsumeIntegralInRange(-2, owners + 2));
+    const float x = value<float>(in, cx, 80), y = value<float>(in, cy, 80), r = value<float>(in, 2, 2);
+    const std::int32_t owner = in.ConsumeIntegralInRange(-2, owners + 2);
+    o.circles.push_back({x, y, r, owner});
   }
 }
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static World w;
-  static Occluders occ, targets;
+  static Outlines occ, targets;
   FuzzedDataProvider in(data, size);
   w.eng->reset();
   const Vec2 c = 0.5 * (w.net.bounds().lo + w.net.bounds().hi);

@@ -6,18 +6,20 @@ add_executable(umbra_tests
   test_bad_input.cpp
   test_frames.cpp
   test_render.cpp
-  test_grid_engine.cpp
-  test_polygon_engine.cpp
+  test_grid_occlusion.cpp
+  test_polygon_occlusion.cpp
   test_risk.cpp
   test_safety.cpp
   test_drive.cpp
   test_faults.cpp
   test_embed.cpp
-  # The ego CSV reader lives with the program; test_faults.cpp tests it.
-  ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp
+  test_obstacle_box.cpp
+  test_kernel_bitgrid.cpp
+  test_kernel_visibility.cpp
 )
 target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
-target_link_libraries(umbra_tests PRIVATE umbra_drive umbra_engine umbra_options GTest::gtest pugixml::pugixml umbra_render PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
+target_link_libraries(umbra_tests PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_options GTest::gtest
+                      pugixml::pugixml PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
 target_compile_definitions(umbra_tests PRIVATE
   UMBRA_SHARED_DIR="${UMBRA_SHARED_DIR}"
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -39,9 +41,8 @@ add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_faults.sh 
 set_tests_properties(cli_faults PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 # Soak (docs/reliability.md): the full run is 100,000 steps by hand; ctest
 # runs 5,000 steps of the same scenario. Skips (77) without the shared folder.
-add_executable(umbra_soak soak.cpp ${PROJECT_SOURCE_DIR}/samples/umbra/run_io.cpp)
-target_include_directories(umbra_soak PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
-target_link_libraries(umbra_soak PRIVATE umbra_engine umbra_options)
+add_executable(umbra_soak soak.cpp)
+target_link_libraries(umbra_soak PRIVATE umbra_core umbra_io umbra_options)
 add_test(NAME soak_5000 COMMAND umbra_soak
          ${UMBRA_SHARED_DIR}/scenarios/extra/ZAM_Tjunction-1_97_P-48837.xml 5000)
 set_tests_properties(soak_5000 PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")

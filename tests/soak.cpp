@@ -19,13 +19,14 @@
 #include <new>
 #include <string>
 
-#include "run_io.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/ego_path.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
-#include "umbra/grid_engine.hpp"
+#include "umbra/grid_occlusion.hpp"
 #include "umbra/road_network.hpp"
 
-// Counting allocator, as in tests/test_grid_engine.cpp: every form of
+// Counting allocator, as in tests/test_grid_occlusion.cpp: every form of
 // operator new passes here.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 static std::atomic<long> g_allocations{0};
@@ -105,12 +106,9 @@ int main(int argc, char** argv) {
   try {
     Scenario sc = read_commonroad_file(file);
     RoadNetwork net(sc);
-    GridEngine eng(net, cfg, sc.dt_s, file);
-    eng.set_obstacle_capacity(sc.obstacles.size());
-    const cli::EgoPath ego = cli::ego_along_route(sc, net);
-    Occluders occ, targets;
-    reserve_for(sc, occ);
-    reserve_for(sc, targets);
+    GridOcclusion eng(net, cfg, sc.dt_s, file);
+    Replay replay(sc, eng);
+    const EgoPath ego = ego_along_route(sc, net);
     const std::size_t period = ego.states.size();
     const double road = eng.road_area_m2();
     long bad = 0, allocs_after_warmup = 0, rss_warm = -1;
@@ -127,14 +125,13 @@ int main(int argc, char** argv) {
       }
       const std::size_t i = static_cast<std::size_t>(k) % period;
       const int t = ego.steps[i];
-      scenario_occluders(sc, t, eng, cfg.bicycles_occlude, occ, targets);
-      const StepResult r = eng.step(t, ego.states[i], occ, targets);
+      const StepResult r = replay.step(t, ego.states[i]);
       for (double a : {r.visible_area_m2, r.occluded_area_m2, r.occluded_area_all_m2, r.memoryless_occluded_area_m2})
         if (!std::isfinite(a) || a < -1e-6 || a > road * (1 + 1e-9) + 1e-6) ++bad;
       if (r.visible_obstacles < 0 || static_cast<std::size_t>(r.visible_obstacles) > sc.obstacles.size()) ++bad;
       sum_occ += r.occluded_area_m2;
       max_occ_all = std::max(max_occ_all, r.occluded_area_all_m2);
-      moving_steps += occ.seg_owner.size() + occ.circ_owner.size() > 0;
+      moving_steps += replay.occluders().segments.size() + replay.occluders().circles.size() > 0;
       if (k % 1000 == 0) rss_max = std::max(rss_max, rss_kib());
     }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

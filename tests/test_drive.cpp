@@ -5,8 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "drive.hpp"
-#include "run_io.hpp"
+#include "umbra/route.hpp"
+#include "umbra/closed_loop.hpp"
+#include "umbra/closed_loop.hpp"
 #include "test_util.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/planner.hpp"
@@ -15,16 +16,15 @@
 namespace umbra {
 namespace {
 
-cli::DriveResult drive_cyclist(cli::DriveMode mode) {
-  cli::DriveOptions o;
-  o.scenario = test::tjunction();
+DriveResult drive_cyclist(DriveMode mode) {
+  DriveOptions o;
   o.mode = mode;
   o.steps = 45;  // the cyclist appears at step 15 and crosses the ego's path by step 35
-  o.agents = {cli::parse_added_agent("bicycle,16.2,9.5,5.5,15")};
-  return cli::drive(o);
+  o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
+  return drive(read_commonroad_file(test::tjunction()), o);
 }
 
-double min_acceleration(const cli::DriveResult& r) {
+double min_acceleration(const DriveResult& r) {
   double a = 0;
   for (const auto& s : r.steps) a = std::min(a, s.acceleration_mps2);
   return a;
@@ -32,8 +32,8 @@ double min_acceleration(const cli::DriveResult& r) {
 
 TEST(Drive, HiddenCyclistOursSlowsEarlyAndDoesNotCollideBaselineDoesWorse) {
   UMBRA_REQUIRE_SHARED();
-  const cli::DriveResult ours = drive_cyclist(cli::DriveMode::Ours);
-  const cli::DriveResult base = drive_cyclist(cli::DriveMode::Baseline);
+  const DriveResult ours = drive_cyclist(DriveMode::Ours);
+  const DriveResult base = drive_cyclist(DriveMode::Baseline);
   EXPECT_FALSE(ours.collision);
   // The baseline collides, or at least has to brake harder.
   EXPECT_TRUE(base.collision || min_acceleration(base) < min_acceleration(ours) - 0.5)
@@ -60,7 +60,7 @@ TEST(Drive, AddedAgentFollowsItsLanelet) {
   const RoadNetwork net(sc);
   const Lane& l = net.lane(0);
   const Vec2 p = l.frame.point(0.3 * l.length());
-  const Scenario out = cli::with_added_agents(sc, net, {cli::AddedAgent{ObstacleType::Car, p, 5.0, 3, std::nullopt}});
+  const Scenario out = with_added_agents(sc, net, {AddedAgent{ObstacleType::Car, p, 5.0, 3, std::nullopt}});
   ASSERT_EQ(out.obstacles.size(), sc.obstacles.size() + 1);
   const Obstacle& o = out.obstacles.back();
   EXPECT_EQ(o.first_step(), 3);
@@ -69,8 +69,8 @@ TEST(Drive, AddedAgentFollowsItsLanelet) {
   ASSERT_TRUE(a && b);
   EXPECT_NEAR((b->position - a->position).norm(), 5.0, 0.05);  // 1 s at 5 m/s along a straight lanelet
   EXPECT_NEAR(a->orientation_rad, l.frame.heading(0.3 * l.length()), 1e-6);
-  EXPECT_THROW(cli::with_added_agents(sc, net, {cli::AddedAgent{ObstacleType::Car, Vec2(1e6, 1e6), 5.0, 0, std::nullopt}}),
-               cli::UsageError);
+  EXPECT_THROW(with_added_agents(sc, net, {AddedAgent{ObstacleType::Car, Vec2(1e6, 1e6), 5.0, 0, std::nullopt}}),
+               std::invalid_argument);
 }
 
 TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {

@@ -10,11 +10,13 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/engine.hpp"
 #include "umbra/error.hpp"
 
-extern std::atomic<long> g_allocations;  // tests/test_grid_engine.cpp
+extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
 
 namespace umbra {
 namespace {
@@ -83,7 +85,7 @@ TEST(Embed, BoxAheadCastsAShadowAndHidesWhatIsBehindIt) {
   std::vector<std::uint32_t> vis, occ;
   eng.cells(Engine::Cells::Visible, vis);
   eng.cells(Engine::Cells::Occluded, occ);
-  const GridEngine& g = eng.grid();
+  const GridOcclusion& g = eng.grid();
   const Vec2 o = g.origin();
   double vis_weight = 0, occ_min_x = 1e9;
   for (std::uint32_t c : vis) {
@@ -99,9 +101,9 @@ TEST(Embed, BoxAheadCastsAShadowAndHidesWhatIsBehindIt) {
   for (std::uint32_t c : occ) EXPECT_FALSE(std::binary_search(vis.begin(), vis.end(), c));
 }
 
-TEST(Embed, EngineMatchesGridEngineWithScenarioOccluders) {
+TEST(Embed, EngineMatchesGridOcclusionWithScenarioOutlines) {
   // The bundled T-junction: its obstacles as boxes through Engine, against
-  // GridEngine fed by scenario_occluders(); same areas and visibility.
+  // GridOcclusion fed by scenario_occluders(); same areas and visibility.
   // Engine takes boxes only: the scenario's other shapes are left out of both.
   Scenario sc = read_commonroad_file(test::default_scenario());
   std::erase_if(sc.obstacles, [](const Obstacle& ob) {
@@ -112,9 +114,9 @@ TEST(Embed, EngineMatchesGridEngineWithScenarioOccluders) {
   const Route route = plan_route(net, sc.planning_problems.front(), sc.file);
   EngineConfig cfg;
   Engine eng(net, cfg, sc.dt_s, sc.obstacles.size());
-  GridEngine ref(net, cfg, sc.dt_s);
+  GridOcclusion ref(net, cfg, sc.dt_s);
   ref.set_obstacle_capacity(sc.obstacles.size());
-  Occluders occ, targets;
+  Outlines occ, targets;
   reserve_for(sc, occ);
   reserve_for(sc, targets);
   std::vector<Observation> obs;
@@ -138,7 +140,7 @@ TEST(Embed, EngineMatchesGridEngineWithScenarioOccluders) {
       obs.push_back(o);
     }
     const StepResult a = eng.step(t, ego, obs);
-    scenario_occluders(sc, t, ref, cfg.bicycles_occlude, occ, targets);
+    scenario_occluders(sc, t, ref.origin(), cfg.bicycles_occlude, occ, targets);
     const StepResult b = ref.step(t, ego, occ, targets);
     // Boxes are rebuilt from centre and heading here, so corners may differ
     // in the last float bit from the scenario path: allow a cell or two.

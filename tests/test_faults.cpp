@@ -17,12 +17,14 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
-#include "run_io.hpp"
+#include "umbra/octomap.hpp"
+#include "umbra/ego_csv.hpp"
 #include "test_util.hpp"
+#include "umbra/config_yaml.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/config.hpp"
 #include "umbra/error.hpp"
-#include "umbra/grid_engine.hpp"
+#include "umbra/grid_occlusion.hpp"
 
 namespace umbra {
 namespace {
@@ -137,7 +139,7 @@ TEST(Faults, NotARegularFileIsAClearErrorAndAFifoDoesNotBlock) {
       EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
     }
     for (auto f : {+[](const std::string& q) { config_from_yaml_file(q); },
-                   +[](const std::string& q) { cli::read_ego_csv(q); }}) {
+                   +[](const std::string& q) { read_ego_csv(q); }}) {
       try {
         f(p);
         ADD_FAILURE() << "accepted";
@@ -148,7 +150,7 @@ TEST(Faults, NotARegularFileIsAClearErrorAndAFifoDoesNotBlock) {
   }
   EXPECT_THROW(read_commonroad_file(dir + "/gone.xml"), InputError);
   EXPECT_THROW(config_from_yaml_file(dir + "/gone.yaml"), InputError);
-  EXPECT_THROW(cli::read_ego_csv(dir + "/gone.csv"), InputError);
+  EXPECT_THROW(read_ego_csv(dir + "/gone.csv"), InputError);
   fs::remove_all(dir);
 }
 
@@ -161,7 +163,7 @@ TEST(Faults, TruncatedOrChangingEgoCsvAndConfigAreInputErrors) {
   for (std::size_t n = 0; n < csv.size(); n += 7) {
     std::istringstream in(csv.substr(0, n));
     try {
-      cli::EgoPath p = cli::read_ego_csv(in, "cut.csv");
+      EgoPath p = read_ego_csv(in, "cut.csv");
       EXPECT_LE(p.states.size(), 200u);
     } catch (const InputError&) {
     }
@@ -188,7 +190,7 @@ TEST(Faults, TruncatedOrChangingEgoCsvAndConfigAreInputErrors) {
   });
   for (int k = 0; k < 300; ++k) {
     try {
-      cli::read_ego_csv(cp);
+      read_ego_csv(cp);
     } catch (const InputError&) {
     }
     try {
@@ -213,7 +215,7 @@ TEST(Faults, ConfigLargerThanAMegabyteIsRejectedUnread) {
   fs::remove_all(dir);
 }
 
-TEST(Faults, TruncatedOctoMapIsAnInputErrorOrFewerOccluders) {
+TEST(Faults, TruncatedOctoMapIsAnInputErrorOrFewerOutlines) {
   octomap::OcTree tree(0.2);
   for (double y = -3; y <= 3; y += 0.1) tree.updateNode(octomap::point3d(20.f, static_cast<float>(y), 1.5f), true);
   tree.updateInnerOccupancy();
@@ -236,7 +238,7 @@ TEST(Faults, TruncatedOctoMapIsAnInputErrorOrFewerOccluders) {
 struct Small {
   Scenario sc;
   RoadNetwork net;
-  GridEngine eng;
+  GridOcclusion eng;
   explicit Small(const std::string& xml, EngineConfig cfg = {})
       : sc(read_commonroad_string(xml, "small.xml")), net(sc), eng(net, cfg, sc.dt_s, "small.xml") {
     eng.set_obstacle_capacity(4);
@@ -245,7 +247,7 @@ struct Small {
 
 TEST(Faults, NonFiniteOrFarEgoStateIsRejectedByStep) {
   Small s(kStraight);
-  Occluders none;
+  Outlines none;
   for (EgoState e : {EgoState{Vec2(kNaN, 0), 0, 0}, EgoState{Vec2(0, kInf), 0, 0}, EgoState{Vec2(10, 0), kNaN, 0},
                      EgoState{Vec2(10, 0), -kInf, 0}, EgoState{Vec2(10, 0), 0, kNaN},
                      EgoState{Vec2(1e300, 0), 0, 0}, EgoState{Vec2(0, -2e9), 0, 0}}) {
@@ -263,7 +265,7 @@ TEST(Faults, NonFiniteOrFarEgoStateIsRejectedByStep) {
 
 TEST(Faults, EgoFarOutsideTheMapSeesNothingAndStaysFinite) {
   Small s(kStraight);
-  Occluders none;
+  Outlines none;
   for (int t = 0; t < 5; ++t) {
     StepResult r = s.eng.step(t, EgoState{Vec2(1e6, -3e7), 1.0, 5}, none, none);
     EXPECT_EQ(r.visible_area_m2, 0.0);
@@ -272,20 +274,18 @@ TEST(Faults, EgoFarOutsideTheMapSeesNothingAndStaysFinite) {
   }
 }
 
-TEST(Faults, NonFiniteOccludersAreIgnored) {
+TEST(Faults, NonFiniteOutlinesAreIgnored) {
   Small s(kStraight);
-  Occluders none, bad;
+  Outlines none, bad;
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   const Vec2 a = s.eng.to_local(Vec2(20, -1)), b = s.eng.to_local(Vec2(20, 1));
   const float ax = static_cast<float>(a.x()), ay = static_cast<float>(a.y()), by = static_cast<float>(b.y());
   for (auto seg : std::vector<std::array<float, 4>>{{nan, ay, ax, by}, {ax, inf, ax, by}, {ax, ay, -inf, by},
                                                      {ax, ay, 3e38f, by}, {ax, ay, ax, nan}}) {
-    bad.seg.insert(bad.seg.end(), seg.begin(), seg.end());
-    bad.seg_owner.push_back(0);
+    bad.segments.push_back({seg[0], seg[1], seg[2], seg[3], 0});
   }
   for (auto c : std::vector<std::array<float, 3>>{{nan, ay, 1}, {ax, ay, nan}, {ax, ay, -1}, {ax, ay, 0}, {ax, ay, inf}}) {
-    bad.circ.insert(bad.circ.end(), c.begin(), c.end());
-    bad.circ_owner.push_back(1);
+    bad.circles.push_back({c[0], c[1], c[2], 1});
   }
   const EgoState ego{Vec2(5, 0), 0, 5};
   StepResult clean = s.eng.step(0, ego, none, none);
@@ -295,22 +295,21 @@ TEST(Faults, NonFiniteOccludersAreIgnored) {
   EXPECT_EQ(r.occluded_area_m2, clean.occluded_area_m2);
   EXPECT_EQ(r.visible_obstacles, 0);
   // The same edge with finite coordinates does occlude (the test could fail).
-  Occluders good;
-  good.seg = {ax, ay, ax, by};
-  good.seg_owner = {0};
+  Outlines good;
+  good.segments = {{ax, ay, ax, by, 0}};
   s.eng.reset();
   EXPECT_LT(s.eng.step(0, ego, good, good).visible_area_m2, clean.visible_area_m2 - 10);
 }
 
 TEST(Faults, ZeroObstaclesAndZeroLaneletsWork) {
   Small s(kStraight);
-  Occluders none;
+  Outlines none;
   StepResult r = s.eng.step(0, EgoState{Vec2(25, 0), 0, 0}, none, none);
   EXPECT_NEAR(r.visible_area_m2, 200.0, 1.0);  // the whole lane is within 60 m
   EXPECT_EQ(r.visible_obstacles, 0);
   Scenario empty = read_commonroad_string(scenario(""), "empty.xml");
   RoadNetwork net(empty);
-  GridEngine eng(net, EngineConfig{}, empty.dt_s);
+  GridOcclusion eng(net, EngineConfig{}, empty.dt_s);
   EXPECT_EQ(eng.cell_count(), 0u);
   StepResult e = eng.step(0, EgoState{Vec2(0, 0), 0, 0}, none, none);
   EXPECT_EQ(e.visible_area_m2, 0.0);
@@ -338,9 +337,9 @@ TEST(Faults, TenThousandLaneletsLoadAndStepInReasonableTime) {
   RoadNetwork net(sc);
   EngineConfig cfg;
   cfg.resolution_m = 0.5;
-  GridEngine eng(net, cfg, sc.dt_s, "many.xml");
+  GridOcclusion eng(net, cfg, sc.dt_s, "many.xml");
   EXPECT_EQ(eng.cell_count(), 10000u * 20 * 7);
-  Occluders none;
+  Outlines none;
   for (int t = 0; t < 5; ++t) {
     StepResult r = eng.step(t, EgoState{Vec2(500, 495), 0, 5}, none, none);
     EXPECT_TRUE(std::isfinite(r.occluded_area_all_m2));
@@ -363,7 +362,7 @@ TEST(Faults, StackedLaneletsHitTheBudgetNotTheMemory) {
   EngineConfig cfg;
   cfg.max_cells = 1'000'000;
   try {
-    GridEngine eng(net, cfg, sc.dt_s, "stack.xml");
+    GridOcclusion eng(net, cfg, sc.dt_s, "stack.xml");
     FAIL() << "accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("overlapping lanelets need more than 1000000"), std::string::npos) << e.what();
@@ -375,7 +374,7 @@ TEST(Faults, BudgetsAreCheckedBeforeAllocating) {
   RoadNetwork net(sc);
   auto message = [&](EngineConfig cfg, double dt = 0.1) -> std::string {
     try {
-      GridEngine eng(net, cfg, dt, "x.xml");
+      GridOcclusion eng(net, cfg, dt, "x.xml");
     } catch (const InputError& e) {
       return e.what();
     }
@@ -403,8 +402,8 @@ TEST(Faults, BudgetsAreCheckedBeforeAllocating) {
   EngineConfig lim;
   lim.speed_from_limit = true;
   lim.update_every = 1'000'000;
-  GridEngine eng(net, lim, 3600.0, "x.xml");
-  Occluders none;
+  GridOcclusion eng(net, lim, 3600.0, "x.xml");
+  Outlines none;
   const Vec2 c = 0.5 * (net.bounds().lo + net.bounds().hi);
   for (int t = 0; t < 3; ++t) {
     StepResult r = eng.step(t * 1'000'000, EgoState{c, 0, 0}, none, none);
@@ -418,7 +417,7 @@ TEST(Faults, SelfIntersectingLaneletWarnsAndStaysFinite) {
   Small s(scenario(lanelet(1, {{0, 2}, {10, 2}, {20, -2}, {30, -2}}, {{0, -2}, {10, -2}, {20, 2}, {30, 2}})));
   ASSERT_FALSE(s.net.warnings().empty());
   EXPECT_NE(s.net.warnings()[0].find("fold back or cross"), std::string::npos);
-  Occluders none;
+  Outlines none;
   for (int t = 0; t < 10; ++t) {
     StepResult r = s.eng.step(t, EgoState{Vec2(t, 0), 0, 1}, none, none);
     EXPECT_TRUE(std::isfinite(r.visible_area_m2) && std::isfinite(r.occluded_area_all_m2));

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
+#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/road_network.hpp"
 
@@ -73,7 +74,7 @@ TEST(Frame, RoundTripOnRealCurvedLanelets) {
       std::uniform_real_distribution<double> us(0, l.length()), uf(0, 1);
       for (int k = 0; k < 50; ++k) {
         double s = us(rng);
-        double wl = l.left_width(s), wr = l.right_width(s);
+        double wl = l.half_width(s), wr = l.half_width(s);
         double d = -wr + (wl + wr) * uf(rng);
         Vec2 p = l.frame.point(s, d);
         auto fp = l.frame.project(p);
@@ -98,7 +99,7 @@ TEST(Network, WidthsAndContainment) {
     // Lanelet ends may be oblique (a trapezoid at a junction), so stay 3 m
     // inside the ends where the width is defined by both bounds.
     for (double s = 3.0; s < l.length() - 3.0; s += 2.0) {
-      const double wl = l.left_width(s), wr = l.right_width(s);
+      const double wl = l.half_width(s), wr = l.half_width(s);
       EXPECT_GT(wl + wr, 1.0) << l.id;
       EXPECT_LT(wl + wr, 8.0) << l.id;
       // Points just inside each bound are in the lanelet; just outside not.

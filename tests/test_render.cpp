@@ -13,7 +13,7 @@
 #include <cairo.h>
 #include <gtest/gtest.h>
 
-#include "umbra/render.hpp"
+#include "render.hpp"
 
 namespace umbra::render {
 namespace {

@@ -10,13 +10,15 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
-#include "umbra/grid_engine.hpp"
+#include "umbra/grid_occlusion.hpp"
 #include "umbra/kernels/risk.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/safety.hpp"
 
-extern std::atomic<long> g_allocations;  // tests/test_grid_engine.cpp
+extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
 
 namespace umbra {
 namespace {
@@ -45,14 +47,14 @@ std::string crossing_xml(double cx, double cy, double length, double width, cons
 struct Rig {
   Scenario sc;
   std::unique_ptr<RoadNetwork> net;
-  std::unique_ptr<GridEngine> eng;
+  std::unique_ptr<GridOcclusion> eng;
   std::unique_ptr<SafetyModule> safety;
-  Occluders occ, targets;
+  Outlines occ, targets;
   std::vector<Observation> obs;
   Rig(const std::string& xml, EngineConfig cfg = {}, SafetyConfig scfg = {}, const std::vector<int>& route = {0})
       : sc(read_commonroad_string(xml, "crossing.xml")) {
     net = std::make_unique<RoadNetwork>(sc);
-    eng = std::make_unique<GridEngine>(*net, cfg, sc.dt_s);
+    eng = std::make_unique<GridOcclusion>(*net, cfg, sc.dt_s);
     eng->set_obstacle_capacity(sc.obstacles.size());
     reserve_for(sc, occ);
     reserve_for(sc, targets);
@@ -61,13 +63,13 @@ struct Rig {
   }
   void step(int t, const EgoState& ego, bool obstacles = true) {
     if (obstacles) {
-      scenario_occluders(sc, t, *eng, false, occ, targets);
+      scenario_occluders(sc, t, eng->origin(), false, occ, targets);
     } else {
       occ.clear();
       targets.clear();
     }
     eng->step(t, ego, occ, targets);
-    scenario_observations(sc, t, *eng, obs);
+    scenario_observations(sc, t, eng->visible_obstacle(), obs);
     safety->update(t, ego, obs);
   }
   std::vector<Agent> phantoms_on(int lane) const {
@@ -224,7 +226,7 @@ TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
   car.length_m = 4.5;
   car.width_m = 1.8;
   std::vector<Observation> obs{car};
-  Occluders none;
+  Outlines none;
   auto step = [&](int t, bool visible) {
     rig.eng->step(t, kEgo, none, none);
     obs[0].visible = visible;
@@ -353,20 +355,20 @@ TEST(Safety, RealScenariosSpawnPhantomsInOccludedCells) {
     const Scenario sc = read_commonroad_file(file);
     const RoadNetwork net(sc);
     const Route route = plan_route(net, sc.planning_problems.at(0), file);
-    GridEngine eng(net, EngineConfig{}, sc.dt_s);
+    GridOcclusion eng(net, EngineConfig{}, sc.dt_s);
     eng.set_obstacle_capacity(sc.obstacles.size());
     SafetyModule safety(eng, SafetyConfig{}, sc.dt_s, sc.obstacles.size());
     safety.set_reference(route.reference, route.lanes);
-    Occluders occ, targets;
+    Outlines occ, targets;
     std::vector<Observation> obs;
     const PlanningProblem& pp = sc.planning_problems.at(0);
     const EgoState ego{*pp.initial_state.position, pp.initial_state.orientation_rad->mid(),
                        std::max(1.0, pp.initial_state.velocity_mps ? pp.initial_state.velocity_mps->mid() : 0.0)};
     int most = 0;
     for (int t = 0; t < 10; ++t) {
-      scenario_occluders(sc, t, eng, false, occ, targets);
+      scenario_occluders(sc, t, eng.origin(), false, occ, targets);
       eng.step(t, ego, occ, targets);
-      scenario_observations(sc, t, eng, obs);
+      scenario_observations(sc, t, eng.visible_obstacle(), obs);
       safety.update(t, ego, obs);
       int veh = 0, ped = 0;
       for (const Agent& a : safety.agents()) {

@@ -10,10 +10,10 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   if(NOT CMAKE_BUILD_TYPE)
     set(CMAKE_BUILD_TYPE Release)
   endif()
-  find_package(umbra 0.1 REQUIRED)
+  find_package(umbra 0.1 REQUIRED COMPONENTS core io)
 endif()
 add_executable(embed_loop embed_loop.cpp)
-target_link_libraries(embed_loop PRIVATE umbra::engine)
+target_link_libraries(embed_loop PRIVATE umbra::core umbra::io)
 target_compile_definitions(embed_loop PRIVATE
   UMBRA_EMBED_DEFAULT_SCENARIO="${CMAKE_CURRENT_SOURCE_DIR}/../scenarios/umbra_t_junction.xml")
 if(TARGET umbra_options)  # inside umbra's build: its warnings, and build/embed_loop

@@ -7,16 +7,23 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "commands.hpp"
-#include "run_io.hpp"
+#include "options.hpp"
+#include "report.hpp"
+#include "umbra/config_yaml.hpp"
 #include "umbra/commonroad.hpp"
+#include "umbra/cell_polygons.hpp"
+#include "umbra/ego_csv.hpp"
+#include "umbra/ego_path.hpp"
 #include "umbra/error.hpp"
-#include "variant.hpp"
-#ifdef UMBRA_HAVE_RENDER
-#include "render.hpp"
-#endif
+#include "umbra/grid_occlusion.hpp"
+#include "umbra/polygon_occlusion.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/road_network.hpp"
+#include "frames.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -97,55 +104,58 @@ struct Row {
   std::vector<double> grid_us, poly_us;
 };
 
+// One grid model per resolution, each replayed beside the polygon variant.
+struct GridRun {
+  std::unique_ptr<GridOcclusion> model;
+  std::unique_ptr<Replay> replay;
+};
+
+void add_step(Row& r, const StepResult& g, const StepResult& p, const PolygonOcclusion& poly,
+              const GridOcclusion& grid) {
+  r.grid_occ += g.occluded_area_m2;
+  r.poly_occ += p.occluded_area_m2;
+  r.grid_vis += g.visible_area_m2;
+  r.poly_vis += p.visible_area_m2;
+  r.grid_us.push_back(g.step_us);
+  r.poly_us.push_back(p.step_us);
+  // IoU of the grid's visible cells (as polygons) and the polygon variant's
+  // visible road; both empty counts as agreement.
+  const VisibleOverlap ov = poly.visible_overlap(visible_cell_polygons(grid));
+  const double uni = ov.set_m2 + p.visible_area_m2 - ov.intersection_m2;
+  const double iou = uni > 0 ? ov.intersection_m2 / uni : 1.0;
+  r.iou_sum += iou;
+  r.iou_min = std::min(r.iou_min, iou);
+}
+
 std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
-  Scenario sc = read_commonroad_file(file);
-  RoadNetwork net(sc);
-  EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
+  const Scenario sc = read_commonroad_file(file);
+  const RoadNetwork net(sc);
+  const EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
   int steps = static_cast<int>(ego.states.size());
   if (o.steps >= 0) steps = std::min(steps, o.steps);
-  PolygonEngine poly(net, o.cfg, sc.dt_s, file);
-  poly.set_obstacle_capacity(sc.obstacles.size());
-  std::vector<std::unique_ptr<GridEngine>> grids;
+  PolygonOcclusion poly(net, o.cfg, sc.dt_s, file);
+  Replay poly_replay(sc, poly);
+  std::vector<GridRun> grids;
   std::vector<Row> rows;
   for (double res : o.resolutions) {
     EngineConfig c = o.cfg;
     c.resolution_m = res;
-    grids.push_back(std::make_unique<GridEngine>(net, c, sc.dt_s, file));
-    grids.back()->set_obstacle_capacity(sc.obstacles.size());
-    // Both variants use the centre of the network's bounds as local origin,
-    // so one set of occluders feeds both.
-    if (grids.back()->origin() != poly.origin()) throw InputError(file, 0, "grid and polygon variants disagree on the local frame");
+    GridRun g;
+    g.model = std::make_unique<GridOcclusion>(net, c, sc.dt_s, file);
+    g.replay = std::make_unique<Replay>(sc, *g.model);
+    grids.push_back(std::move(g));
     Row r;
     r.scenario = file;
     r.resolution_m = res;
     r.steps = steps;
     rows.push_back(r);
   }
-  Occluders occ, targets;
-  reserve_for(sc, occ);
-  reserve_for(sc, targets);
   for (int k = 0; k < steps; ++k) {
     const EgoState& e = ego.states[static_cast<std::size_t>(k)];
     const int t = ego.steps[static_cast<std::size_t>(k)];
-    scenario_occluders(sc, t, poly.origin(), o.cfg.bicycles_occlude, occ, targets);
-    const StepResult p = poly.step(t, e, occ, targets);
-    for (std::size_t i = 0; i < grids.size(); ++i) {
-      const StepResult g = grids[i]->step(t, e, occ, targets);
-      Row& r = rows[i];
-      r.grid_occ += g.occluded_area_m2;
-      r.poly_occ += p.occluded_area_m2;
-      r.grid_vis += g.visible_area_m2;
-      r.poly_vis += p.visible_area_m2;
-      r.grid_us.push_back(g.step_us);
-      r.poly_us.push_back(p.step_us);
-      // IoU of the grid's visible cells (as polygons) and the polygon
-      // variant's visible road; both empty counts as agreement.
-      const VisibleOverlap ov = poly.visible_overlap(visible_cell_polygons(*grids[i]));
-      const double uni = ov.set_m2 + p.visible_area_m2 - ov.intersection_m2;
-      const double iou = uni > 0 ? ov.intersection_m2 / uni : 1.0;
-      r.iou_sum += iou;
-      r.iou_min = std::min(r.iou_min, iou);
-    }
+    const StepResult p = poly_replay.step(t, e);
+    for (std::size_t i = 0; i < grids.size(); ++i)
+      add_step(rows[i], grids[i].replay->step(t, e), p, poly, *grids[i].model);
   }
   return rows;
 }
@@ -192,7 +202,6 @@ int cmd_compare(const Args& args) {
       }
     }
   }
-#ifdef UMBRA_HAVE_RENDER
   if (!o.out.empty() && o.resolutions.size() > 1) {
     std::vector<render::Series> acc, spd;
     for (std::size_t si = 0; si < o.scenarios.size(); ++si) {
@@ -207,7 +216,6 @@ int cmd_compare(const Args& args) {
                                 "Median step time, polygon / grid", "resolution (m)", "speed ratio", o.resolutions,
                                 spd);
   }
-#endif
   if (!o.out.empty())
     std::printf("wrote %s/compare.csv%s\n", o.out.c_str(),
                 o.resolutions.size() > 1 ? ", sweep_accuracy.png and sweep_speed.png" : "");

@@ -9,13 +9,13 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "drive.hpp"
-#include "run_io.hpp"
-#include "safety_view.hpp"
+#include "umbra/config_yaml.hpp"
+#include "umbra/closed_loop.hpp"
+#include "options.hpp"
+#include "report.hpp"
+#include "frames.hpp"
+#include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
-#ifdef UMBRA_HAVE_RENDER
-#include "render.hpp"
-#endif
 
 namespace umbra::cli {
 namespace {
@@ -57,6 +57,7 @@ const char* kReproduceHelp =
     "(over s) and each run's steps.csv and summary.json under DIR/<run>/.\n";
 
 struct Cli {
+  std::string scenario = UMBRA_DEFAULT_SCENARIO;
   DriveOptions d;
   std::string out;
   bool frames = false;
@@ -64,7 +65,6 @@ struct Cli {
 
 Cli parse(const Args& args) {
   Cli c;
-  c.d.scenario = UMBRA_DEFAULT_SCENARIO;
   for (std::size_t i = 0; i + 1 < args.size(); ++i)
     if (args[i] == "--config") c.d.cfg = config_from_yaml_file(args[i + 1]);
   bool have = false;
@@ -86,7 +86,7 @@ Cli parse(const Args& args) {
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra drive --help");
     else if (have) throw UsageError("more than one scenario given");
     else {
-      c.d.scenario = a;
+      c.scenario = a;
       have = true;
     }
   }
@@ -106,7 +106,7 @@ std::string json_number(double v) {
   return os.str();
 }
 
-void write_outputs(const std::string& out, const DriveOptions& d, const DriveResult& r) {
+void write_outputs(const std::string& out, const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
   namespace fs = std::filesystem;
   fs::create_directories(out);
   std::ofstream csv(fs::path(out) / "steps.csv");
@@ -124,7 +124,7 @@ void write_outputs(const std::string& out, const DriveOptions& d, const DriveRes
   }
   std::ofstream js(fs::path(out) / "summary.json");
   js << "{\n"
-     << "  \"scenario\": \"" << json_escape(d.scenario) << "\",\n"
+     << "  \"scenario\": \"" << json_escape(scenario) << "\",\n"
      << "  \"mode\": \"" << to_string(d.mode) << "\",\n"
      << "  \"rmax\": " << json_number(d.cfg.safety.r_max) << ",\n"
      << "  \"steps\": " << r.steps.size() << ",\n"
@@ -141,11 +141,11 @@ void write_outputs(const std::string& out, const DriveOptions& d, const DriveRes
   js << "]\n}\n";
 }
 
-void print_summary(const DriveOptions& d, const DriveResult& r) {
+void print_summary(const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
   std::vector<double> us;
   for (const DriveStep& s : r.steps) us.push_back(s.step_us);
   std::printf("%s: mode %s, R_max %g, %zu steps, %s, min velocity %.2f m/s, goal %s, step p50 %.0f us, p99 %.0f us",
-              d.scenario.c_str(), to_string(d.mode), d.cfg.safety.r_max, r.steps.size(),
+              scenario.c_str(), to_string(d.mode), d.cfg.safety.r_max, r.steps.size(),
               r.collision ? ("COLLISION at step " + std::to_string(r.collision_step)).c_str() : "no collision",
               r.min_velocity_mps, r.goal_reached ? "reached" : "not reached", percentile(us, 0.5), percentile(us, 0.99));
   for (std::size_t i = 0; i < r.agent_visible_step.size(); ++i)
@@ -153,12 +153,9 @@ void print_summary(const DriveOptions& d, const DriveResult& r) {
   std::printf("\n");
 }
 
-DriveResult run_one(const DriveOptions& d, const std::string& out, bool frames) {
-  std::function<void(const DriveView&)> on_step;
-#ifdef UMBRA_HAVE_RENDER
-  if (frames) {
-    std::filesystem::create_directories(std::filesystem::path(out) / "frames");
-    on_step = [&](const DriveView& v) {
+// A drive frame: the grid, the agents, the candidates the planner rejected
+// (grey), those the risk check rejected (red) and the chosen trajectory.
+void write_drive_frame(const std::string& out, const DriveView& v) {
       EgoPath ego;
       ego.steps = {v.step.step};
       ego.states = {EgoState{Vec2(v.step.x, v.step.y), v.step.orientation_rad, v.step.velocity_mps}};
@@ -186,69 +183,97 @@ DriveResult run_one(const DriveOptions& d, const std::string& out, bool frames) 
                     v.step.fallback ? "  FALLBACK" : "", v.step.collision ? "  COLLISION" : "");
       f.title = title;
       write_scene_frame(out, v.step.step, f);
-    };
-  }
-#else
-  (void)frames;
-#endif
-  return drive(d, on_step);
 }
 
-}  // namespace
+DriveResult run_one(const std::string& scenario, const DriveOptions& d, const std::string& out, bool frames) {
+  std::function<void(const DriveView&)> on_step;
+  if (frames) {
+    std::filesystem::create_directories(std::filesystem::path(out) / "frames");
+    on_step = [&](const DriveView& v) { write_drive_frame(out, v); };
+  }
+  return drive(read_commonroad_file(scenario), d, on_step);
+}
 
-int cmd_drive(const Args& args) {
-  Cli c;
-  if (const auto stop = parse_or_exit([&] { c = parse(args); }, kDriveHelp)) return *stop;
+// One run of the reproduction: its name, options and result.
+struct Run {
+  std::string name;
+  DriveOptions d;
   DriveResult r;
-  try {
-    r = run_one(c.d, c.out, c.frames);
-  } catch (const UsageError& e) {
-    print_error(e.what());
-    return 1;
+};
+
+// Drives each run and writes its folder and a table row.
+void run_table(const std::string& scenario, std::vector<Run>& runs, const std::string& out, const std::string& file) {
+  namespace fs = std::filesystem;
+  std::ofstream csv(fs::path(out) / file);
+  csv << "run,mode,rmax,steps,collision,collision_step,min_velocity,goal_reached,cyclist_visible_step,"
+         "cyclist_visible_s_m,max_risk\n";
+  const Scenario sc = read_commonroad_file(scenario);
+  for (Run& run : runs) {
+    run.r = drive(sc, run.d);
+    write_outputs((fs::path(out) / run.name).string(), scenario, run.d, run.r);
+    print_summary(scenario, run.d, run.r);
+    double max_risk = 0;
+    for (const DriveStep& s : run.r.steps) max_risk = std::max(max_risk, s.max_risk);
+    csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.safety.r_max << "," << run.r.steps.size()
+        << "," << run.r.collision << "," << run.r.collision_step << "," << run.r.min_velocity_mps << ","
+        << run.r.goal_reached << "," << run.r.agent_visible_step[0] << "," << run.r.agent_visible_s_m[0] << ","
+        << max_risk << "\n";
   }
-  print_summary(c.d, r);
-  if (!c.out.empty()) {
-    write_outputs(c.out, c.d, r);
-    std::printf("wrote %s/steps.csv and summary.json%s\n", c.out.c_str(), c.frames ? " and frames/" : "");
-  }
-  return 0;
 }
 
-int cmd_reproduce(const Args& args) {
-  std::string scenario, out = "out/reproduce";
-  int steps = -1;
-  try {
-    for (std::size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      auto value = [&] { return option_value(args, i); };
-      if (a == "-h" || a == "--help") throw HelpRequested();
-      else if (a == "--out") out = value();
-      else if (a == "--steps") steps = static_cast<int>(parse_number(a, value(), true));
-      else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra reproduce --help");
-      else scenario = a;
+// A run's velocity or risk resampled onto the grid x (+ s0); NaN where it has no data.
+std::vector<double> series_over_s(const Run& r, const std::vector<double>& x, double s0, bool risk) {
+  std::vector<double> y(x.size(), std::numeric_limits<double>::quiet_NaN());
+  const auto& st = r.r.steps;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double s = x[i] + s0;
+    for (std::size_t k = 0; k + 1 < st.size(); ++k)
+      if (st[k].s_m <= s && s <= st[k + 1].s_m && st[k + 1].s_m > st[k].s_m) {
+        const double f = (s - st[k].s_m) / (st[k + 1].s_m - st[k].s_m);
+        const double a = risk ? st[k].max_risk : st[k].velocity_mps;
+        const double b = risk ? st[k + 1].max_risk : st[k + 1].velocity_mps;
+        y[i] = a + f * (b - a);
+        break;
+      }
+  }
+  return y;
+}
+
+// Velocity and risk over s of every run, on one s grid.
+void plots_over_s(const std::vector<Run>& runs, const std::string& out, const std::string& stem,
+                  const std::string& what) {
+  namespace fs = std::filesystem;
+  double s0 = 1e300, s1 = -1e300;
+  for (const Run& r : runs)
+    for (const DriveStep& s : r.r.steps) {
+      s0 = std::min(s0, s.s_m);
+      s1 = std::max(s1, s.s_m);
     }
-  } catch (const HelpRequested&) {
-    std::fputs(kReproduceHelp, stdout);
-    return 0;
-  } catch (const UsageError& e) {
-    print_error(e.what());
-    return 1;
+  if (!(s1 > s0)) return;
+  constexpr double kGridM = 0.5;
+  std::vector<double> x;
+  for (double s = s0; s <= s1 + 1e-9; s += kGridM) x.push_back(s - s0);
+  std::vector<render::Series> v, rk;
+  for (const Run& r : runs) {
+    v.push_back({r.name, series_over_s(r, x, s0, false)});
+    rk.push_back({r.name, series_over_s(r, x, s0, true)});
   }
-  if (scenario.empty()) {
-    const std::string shared = std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml";
-    scenario = std::filesystem::exists(shared) ? shared : UMBRA_DEFAULT_SCENARIO;
-  }
+  const double vis = runs.front().r.agent_visible_s_m[0] - s0;
+  char t[160];
+  std::snprintf(t, sizeof t, "%s: velocity over s (cyclist visible to ours at s = %.1f m)", what.c_str(), vis);
+  render::write_line_plot_png((fs::path(out) / (stem + "_velocity.png")).string(), t, "s along the path (m)",
+                              "velocity (m/s)", x, v);
+  std::snprintf(t, sizeof t, "%s: risk of the driven trajectory over s", what.c_str());
+  render::write_line_plot_png((fs::path(out) / (stem + "_risk.png")).string(), t, "s along the path (m)",
+                              "max risk", x, rk);
+}
+
+// The four modes and the R_max sweep, each with the paper's hidden cyclist.
+void reproduction_runs(int steps, std::vector<Run>& modes, std::vector<Run>& sweep) {
   const AddedAgent cyclist = parse_added_agent("bicycle,16.2,9.5,5.5,15");
-  struct Run {
-    std::string name;
-    DriveOptions d;
-    DriveResult r;
-  };
-  std::vector<Run> modes, sweep;
   for (DriveMode m : {DriveMode::Ours, DriveMode::Baseline, DriveMode::NoTrack, DriveMode::Omniscient}) {
     Run run;
     run.name = to_string(m);
-    run.d.scenario = scenario;
     run.d.mode = m;
     run.d.steps = steps;
     run.d.agents = {cyclist};
@@ -259,73 +284,62 @@ int cmd_reproduce(const Args& args) {
     char name[32];
     std::snprintf(name, sizeof name, std::isinf(r) ? "rmax_inf" : "rmax_%.2f", r);
     run.name = name;
-    run.d.scenario = scenario;
     run.d.steps = steps;
     run.d.agents = {cyclist};
     run.d.cfg.safety.r_max = r;
     sweep.push_back(run);
   }
-  namespace fs = std::filesystem;
-  fs::create_directories(out);
-  auto table = [&](std::vector<Run>& runs, const std::string& file, const std::string& prefix) {
-    std::ofstream csv(fs::path(out) / file);
-    csv << "run,mode,rmax,steps,collision,collision_step,min_velocity,goal_reached,cyclist_visible_step,cyclist_visible_s_m,max_risk\n";
-    for (Run& run : runs) {
-      run.r = drive(run.d);
-      write_outputs((fs::path(out) / (prefix + run.name)).string(), run.d, run.r);
-      print_summary(run.d, run.r);
-      double max_risk = 0;
-      for (const DriveStep& s : run.r.steps) max_risk = std::max(max_risk, s.max_risk);
-      csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.safety.r_max << "," << run.r.steps.size() << ","
-          << run.r.collision << "," << run.r.collision_step << "," << run.r.min_velocity_mps << "," << run.r.goal_reached
-          << "," << run.r.agent_visible_step[0] << "," << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
-    }
-  };
-  table(modes, "modes.csv", "");
-  table(sweep, "rmax.csv", "");
-#ifdef UMBRA_HAVE_RENDER
-  // Over s: resample every run onto one s grid (NaN where a run has no data).
-  auto plots = [&](const std::vector<Run>& runs, const std::string& stem, const std::string& what) {
-    double s0 = 1e300, s1 = -1e300;
-    for (const Run& r : runs)
-      for (const DriveStep& s : r.r.steps) {
-        s0 = std::min(s0, s.s_m);
-        s1 = std::max(s1, s.s_m);
-      }
-    if (!(s1 > s0)) return;
-    constexpr double kGridM = 0.5;
-    std::vector<double> x;
-    for (double s = s0; s <= s1 + 1e-9; s += kGridM) x.push_back(s - s0);
-    auto series = [&](const Run& r, bool risk) {
-      std::vector<double> y(x.size(), std::numeric_limits<double>::quiet_NaN());
-      const auto& st = r.r.steps;
-      for (std::size_t i = 0; i < x.size(); ++i) {
-        const double s = x[i] + s0;
-        for (std::size_t k = 0; k + 1 < st.size(); ++k)
-          if (st[k].s_m <= s && s <= st[k + 1].s_m && st[k + 1].s_m > st[k].s_m) {
-            const double f = (s - st[k].s_m) / (st[k + 1].s_m - st[k].s_m);
-            const double a = risk ? st[k].max_risk : st[k].velocity_mps, b = risk ? st[k + 1].max_risk : st[k + 1].velocity_mps;
-            y[i] = a + f * (b - a);
-            break;
-          }
-      }
-      return y;
-    };
-    std::vector<render::Series> v, rk;
-    for (const Run& r : runs) {
-      v.push_back({r.name, series(r, false)});
-      rk.push_back({r.name, series(r, true)});
-    }
-    const double vis = runs.front().r.agent_visible_s_m[0] - s0;
-    char t[160];
-    std::snprintf(t, sizeof t, "%s: velocity over s (cyclist visible to ours at s = %.1f m)", what.c_str(), vis);
-    render::write_line_plot_png((fs::path(out) / (stem + "_velocity.png")).string(), t, "s along the path (m)", "velocity (m/s)", x, v);
-    std::snprintf(t, sizeof t, "%s: risk of the driven trajectory over s", what.c_str());
-    render::write_line_plot_png((fs::path(out) / (stem + "_risk.png")).string(), t, "s along the path (m)", "max risk", x, rk);
-  };
-  plots(modes, "modes", "Modes");
-  plots(sweep, "rmax", "R_max sweep (ours)");
-#endif
+}
+
+}  // namespace
+
+int cmd_drive(const Args& args) {
+  Cli c;
+  if (const auto stop = parse_or_exit([&] { c = parse(args); }, kDriveHelp)) return *stop;
+  DriveResult r;
+  try {
+    r = run_one(c.scenario, c.d, c.out, c.frames);
+  } catch (const std::invalid_argument& e) {  // an added agent on no lanelet
+    print_error(e.what());
+    return 1;
+  }
+  print_summary(c.scenario, c.d, r);
+  if (!c.out.empty()) {
+    write_outputs(c.out, c.scenario, c.d, r);
+    std::printf("wrote %s/steps.csv and summary.json%s\n", c.out.c_str(), c.frames ? " and frames/" : "");
+  }
+  return 0;
+}
+
+int cmd_reproduce(const Args& args) {
+  std::string scenario, out = "out/reproduce";
+  int steps = -1;
+  const auto stop = parse_or_exit(
+      [&] {
+        for (std::size_t i = 0; i < args.size(); ++i) {
+          const std::string& a = args[i];
+          auto value = [&] { return option_value(args, i); };
+          if (a == "-h" || a == "--help") throw HelpRequested();
+          else if (a == "--out") out = value();
+          else if (a == "--steps") steps = static_cast<int>(parse_number(a, value(), true));
+          else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra reproduce --help");
+          else scenario = a;
+        }
+      },
+      kReproduceHelp);
+  if (stop) return *stop;
+  if (scenario.empty()) {
+    const std::string shared =
+        std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml";
+    scenario = std::filesystem::exists(shared) ? shared : UMBRA_DEFAULT_SCENARIO;
+  }
+  std::vector<Run> modes, sweep;
+  reproduction_runs(steps, modes, sweep);
+  std::filesystem::create_directories(out);
+  run_table(scenario, modes, out, "modes.csv");
+  run_table(scenario, sweep, out, "rmax.csv");
+  plots_over_s(modes, out, "modes", "Modes");
+  plots_over_s(sweep, out, "rmax", "R_max sweep (ours)");
   std::printf("wrote %s/modes.csv, rmax.csv and the plots\n", out.c_str());
   return 0;
 }

@@ -1,5 +1,5 @@
-// umbra run [SCENARIO]: replay a scenario step by step with the grid engine
-// and write what the ego saw and what stayed occluded.
+// umbra run [SCENARIO]: replay a scenario step by step with an occlusion
+// model and write what the ego saw and what stayed occluded.
 #include <unistd.h>
 
 #include <algorithm>
@@ -8,21 +8,22 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
-#include <sstream>
+#include <memory>
 
 #include "commands.hpp"
-#include "run_io.hpp"
-#include "variant.hpp"
-#include "safety_view.hpp"
-#include "umbra/safety.hpp"
+#include "frames.hpp"
+#include "models.hpp"
+#include "options.hpp"
+#include "report.hpp"
 #include "umbra/commonroad.hpp"
+#include "umbra/config_yaml.hpp"
+#include "umbra/ego_csv.hpp"
+#include "umbra/ego_path.hpp"
 #include "umbra/error.hpp"
-#include "umbra/grid_engine.hpp"
+#include "umbra/octomap.hpp"
+#include "umbra/replay.hpp"
 #include "umbra/road_network.hpp"
-#ifdef UMBRA_HAVE_RENDER
-#include "render.hpp"
-#endif
+#include "umbra/safety.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -89,21 +90,14 @@ Options parse(const Args& args) {
     else if (a == "--variant") {
       o.variant = value();
       check_variant(o.variant);
-    }
-    else if (a == "--resolution") o.cfg.resolution_m = parse_number(a, value());
+    } else if (a == "--resolution") o.cfg.resolution_m = parse_number(a, value());
     else if (a == "--sensor-range") o.cfg.sensor_range_m = parse_number(a, value());
     else if (a == "--sensor-fov") o.cfg.sensor_fov_deg = parse_number(a, value());
-    else if (a == "--tracking") {
-      std::string v = value();
-      if (v != "on" && v != "off") throw UsageError("--tracking takes on or off");
-      o.cfg.tracking = v == "on";
-    } else if (a == "--update-every") o.cfg.update_every = static_cast<int>(parse_number(a, value()));
+    else if (a == "--tracking") o.cfg.tracking = parse_on_off(a, value());
+    else if (a == "--update-every") o.cfg.update_every = static_cast<int>(parse_number(a, value()));
     else if (a == "--occluder-map") o.occluder_map = value();
-    else if (a == "--safety") {
-      std::string v = value();
-      if (v != "on" && v != "off") throw UsageError("--safety takes on or off");
-      o.safety = v == "on";
-    } else if (a == "--rmax") o.cfg.safety.r_max = parse_number(a, value());
+    else if (a == "--safety") o.safety = parse_on_off(a, value());
+    else if (a == "--rmax") o.cfg.safety.r_max = parse_number(a, value());
     else if (a == "--threads") o.cfg.threads = static_cast<int>(parse_number(a, value()));
     else if (a == "--config") value();
     else if (a == "--out") o.out = value();
@@ -123,14 +117,8 @@ Options parse(const Args& args) {
   return o;
 }
 
-}  // namespace
-
-int cmd_run(const Args& args) {
-  Options o;
-  if (const auto stop = parse_or_exit([&] { o = parse(args); }, kRunHelp)) return *stop;
-  Scenario sc = read_commonroad_file(o.scenario);
-  RoadNetwork net(sc);
-  // Lenient reads and suspect geometry are worth knowing before the numbers.
+// Lenient reads and suspect geometry are worth knowing before the numbers.
+void print_warnings(const Scenario& sc, const RoadNetwork& net) {
   std::vector<std::string> warnings = sc.warnings;
   warnings.insert(warnings.end(), net.warnings().begin(), net.warnings().end());
   for (std::size_t i = 0; i < warnings.size() && i < kMaxWarningsShown; ++i)
@@ -138,129 +126,170 @@ int cmd_run(const Args& args) {
   if (warnings.size() > kMaxWarningsShown)
     std::fprintf(stderr, "warning: ... and %zu more (umbra validate lists them all)\n",
                  warnings.size() - kMaxWarningsShown);
-  VariantEngine eng(o.variant, net, o.cfg, sc.dt_s, o.scenario);
+}
+
+// The safety assessment reads the grid's occluded cells: grid variant only.
+std::unique_ptr<SafetyModule> make_safety(const Options& o, const Scenario& sc, const RoadNetwork& net,
+                                          const OcclusionModel& model, const EgoPath& ego) {
+  const auto* grid = dynamic_cast<const GridOcclusion*>(&model);
+  if (!o.safety || !grid) return nullptr;
+  std::unique_ptr<SafetyModule> safety;
+  try {
+    safety = std::make_unique<SafetyModule>(*grid, o.cfg.safety, sc.dt_s, sc.obstacles.size());
+  } catch (const std::invalid_argument& e) {
+    throw InputError(o.config_file.empty() ? o.scenario : o.config_file, 0, e.what());
+  }
+  const ReferencePath ref = ego_reference(sc, net, ego, o.ego == "route");
+  safety->set_reference(ref.frame, ref.lanes);
+  return safety;
+}
+
+// What one run accumulates over its steps.
+struct RunTotals {
+  std::vector<double> times, t_s, occ_series, memoryless_series;
+  double sum_occ = 0, sum_occ_all = 0, max_risk = 0;
+  int phantoms_max = 0;
+};
+
+std::ofstream open_steps_csv(const Options& o) {
+  namespace fs = std::filesystem;
+  std::ofstream csv;
+  if (o.out.empty()) return csv;
+  fs::create_directories(o.out);
+  if (o.frames) fs::create_directories(fs::path(o.out) / "frames");
+  csv.open(fs::path(o.out) / "steps.csv");
+  if (!csv) throw InputError(o.out, 0, "cannot write steps.csv there");
+  csv << "step,time_s,ego_x,ego_y,ego_orientation,ego_velocity,visible_area_m2,occluded_area_m2,"
+         "occluded_area_all_m2,visible_obstacles,step_us,memoryless_occluded_area_m2,tracked_obstacles,phantoms,"
+         "max_risk,safety_us\n";
+  return csv;
+}
+
+void write_steps_row(std::ofstream& csv, const Scenario& sc, int t, const EgoState& e, const StepResult& r,
+                     const SafetyModule* safety, double risk, double safety_us) {
+  char line[512];
+  std::snprintf(line, sizeof line, "%d,%.3f,%.4f,%.4f,%.5f,%.4f,%.3f,%.3f,%.3f,%d,%.1f,%.3f,%d,%d,%.6f,%.1f\n", t,
+                t * sc.dt_s, e.position.x(), e.position.y(), e.orientation_rad, e.velocity_mps, r.visible_area_m2,
+                r.occluded_area_m2, r.occluded_area_all_m2, r.visible_obstacles, r.step_us,
+                r.memoryless_occluded_area_m2, safety ? safety->tracked_count() : 0,
+                safety ? safety->phantom_count() : 0, risk, safety_us);
+  csv << line;
+}
+
+void write_run_frame(const Options& o, const Scenario& sc, const RoadNetwork& net, const Replay& replay,
+                     const EgoPath& ego, int k, double risk) {
+  const int t = ego.steps[static_cast<std::size_t>(k)];
+  const SafetyModule* safety = replay.safety();
+  if (!safety) {
+    write_step_frame(o.out, sc, net, replay.model(), ego, k, replay.result());
+    return;
+  }
+  const auto& grid = dynamic_cast<const GridOcclusion&>(replay.model());
+  render::FrameScene f = grid_frame_scene(sc, net, grid, ego, k, replay.result());
+  add_safety_layers(f, *safety);
+  char extra[96];
+  std::snprintf(extra, sizeof extra, "  phantoms %d  tracked %d  risk %.3f", safety->phantom_count(),
+                safety->tracked_count(), risk);
+  f.title += extra;
+  write_scene_frame(o.out, t, f);
+}
+
+void write_summary(const Options& o, int steps, const OcclusionModel& model, bool safety, const RunTotals& tot,
+                   double p50, double p99, double pmax) {
+  std::ofstream js(std::filesystem::path(o.out) / "summary.json");
+  js << "{\n"
+     << "  \"scenario\": \"" << json_escape(o.scenario) << "\",\n"
+     << "  \"variant\": \"" << o.variant << "\",\n"
+     << "  \"tracking\": " << (o.cfg.tracking ? "true" : "false") << ",\n"
+     << "  \"update_every\": " << o.cfg.update_every << ",\n"
+     << "  \"resolution_m\": " << o.cfg.resolution_m << ",\n"
+     << "  \"sensor_range_m\": " << o.cfg.sensor_range_m << ",\n"
+     << "  \"steps\": " << steps << ",\n"
+     << "  \"cells\": " << model.cell_count() << ",\n"
+     << "  \"road_area_m2\": " << model.road_area_m2() << ",\n"
+     << "  \"sum_occluded_area_m2\": " << tot.sum_occ << ",\n"
+     << "  \"sum_occluded_area_all_m2\": " << tot.sum_occ_all << ",\n"
+     << "  \"step_us_p50\": " << p50 << ",\n"
+     << "  \"step_us_p99\": " << p99 << ",\n"
+     << "  \"step_us_max\": " << pmax << ",\n"
+     << "  \"safety\": " << (safety ? "true" : "false") << ",\n"
+     << "  \"rmax\": " << o.cfg.safety.r_max << ",\n"
+     << "  \"max_risk\": " << tot.max_risk << ",\n"
+     << "  \"phantoms_max\": " << tot.phantoms_max << "\n"
+     << "}\n";
+  if (o.frames)
+    render::write_line_plot_png((std::filesystem::path(o.out) / "occluded_area.png").string(),
+                                "Occluded area in sensor range", "time (s)", "occluded area (m2)", tot.t_s,
+                                {{o.cfg.tracking ? "with tracking" : "tracking off", tot.occ_series},
+                                 {"without tracking (memoryless)", tot.memoryless_series}});
+}
+
+// One step of the replay, the risk of the ego's own next horizon, the row.
+void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, std::ofstream& csv, RunTotals& tot,
+              TrajectoryBatch& own_path, std::vector<TrajectoryRisk>& own_risk) {
+  const EgoState& e = ego.states[static_cast<std::size_t>(k)];
+  const int t = ego.steps[static_cast<std::size_t>(k)];
+  const StepResult& r = replay.step(t, e);
+  const SafetyModule* safety = replay.safety();
+  double safety_us = 0;
+  if (safety) {
+    const auto s0 = std::chrono::steady_clock::now();
+    ego_path_batch(ego, k, safety->horizon_steps(), own_path);
+    safety->assess(own_path, own_risk);
+    safety_us = replay.safety_us() +
+                std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - s0).count();
+    tot.max_risk = std::max(tot.max_risk, own_risk[0].max_risk);
+    tot.phantoms_max = std::max(tot.phantoms_max, safety->phantom_count());
+  }
+  const double risk = safety ? own_risk[0].max_risk : 0.0;
+  tot.times.push_back(r.step_us);
+  tot.t_s.push_back(t * replay.scenario().dt_s);
+  tot.occ_series.push_back(r.occluded_area_m2);
+  tot.memoryless_series.push_back(r.memoryless_occluded_area_m2);
+  tot.sum_occ += r.occluded_area_m2;
+  tot.sum_occ_all += r.occluded_area_all_m2;
+  if (csv) write_steps_row(csv, replay.scenario(), t, e, r, safety, risk, safety_us);
+  if (o.frames) write_run_frame(o, replay.scenario(), replay.model().network(), replay, ego, k, risk);
+}
+
+}  // namespace
+
+int cmd_run(const Args& args) {
+  Options o;
+  if (const auto stop = parse_or_exit([&] { o = parse(args); }, kRunHelp)) return *stop;
+  const Scenario sc = read_commonroad_file(o.scenario);
+  const RoadNetwork net(sc);
+  print_warnings(sc, net);
+  std::unique_ptr<OcclusionModel> model = make_model(o.variant, net, o.cfg, sc.dt_s, o.scenario);
   if (!o.occluder_map.empty())
-    eng.set_static_segments(octomap_segments(o.occluder_map, o.cfg.sensor_height_m, o.cfg.occluder_band_m));
-  eng.set_obstacle_capacity(sc.obstacles.size());
-  EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
+    model->set_static_segments(octomap_segments(o.occluder_map, o.cfg.sensor_height_m, o.cfg.occluder_band_m));
+  const EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
   int steps = static_cast<int>(ego.states.size());
   if (o.steps >= 0) steps = std::min(steps, o.steps);
-  Occluders occ, targets;
-  reserve_for(sc, occ);
-  reserve_for(sc, targets);
-  // The safety assessment reads the grid's occluded cells.
-  std::unique_ptr<SafetyModule> safety;
-  if (o.safety && eng.grid()) {
-    try {
-      safety = std::make_unique<SafetyModule>(*eng.grid(), o.cfg.safety, sc.dt_s, sc.obstacles.size());
-    } catch (const std::invalid_argument& e) {
-      throw InputError(o.config_file.empty() ? o.scenario : o.config_file, 0, e.what());
-    }
-    const ReferencePath ref = ego_reference(sc, net, ego, o.ego == "route");
-    safety->set_reference(ref.frame, ref.lanes);
-  }
-  std::vector<Observation> observations;
+  std::unique_ptr<SafetyModule> safety = make_safety(o, sc, net, *model, ego);
+  Replay replay(sc, *model, safety.get());
   TrajectoryBatch own_path;
   std::vector<TrajectoryRisk> own_risk(1);
-  double max_risk_all = 0;
-  int phantoms_max = 0;
-  std::ofstream csv;
-  namespace fs = std::filesystem;
-  if (!o.out.empty()) {
-    fs::create_directories(o.out);
-    if (o.frames) fs::create_directories(fs::path(o.out) / "frames");
-    csv.open(fs::path(o.out) / "steps.csv");
-    if (!csv) throw InputError(o.out, 0, "cannot write steps.csv there");
-    csv << "step,time_s,ego_x,ego_y,ego_orientation,ego_velocity,visible_area_m2,occluded_area_m2,"
-           "occluded_area_all_m2,visible_obstacles,step_us,memoryless_occluded_area_m2,tracked_obstacles,phantoms,"
-           "max_risk,safety_us\n";
-  }
+  std::ofstream csv = open_steps_csv(o);
+  RunTotals tot;
   const bool tty = isatty(STDERR_FILENO);
-  std::vector<double> times, t_s, occ_series, memoryless_series;
-  double sum_occ = 0, sum_occ_all = 0;
   for (int k = 0; k < steps; ++k) {
-    const EgoState& e = ego.states[static_cast<std::size_t>(k)];
-    const int t = ego.steps[static_cast<std::size_t>(k)];
-    scenario_occluders(sc, t, eng, o.cfg.bicycles_occlude, occ, targets);
-    StepResult r = eng.step(t, e, occ, targets);
-    // Safety: tracked obstacles, phantoms, and the risk of the ego's own next horizon.
-    double safety_us = 0;
-    if (safety) {
-      const auto s0 = std::chrono::steady_clock::now();
-      scenario_observations(sc, t, *eng.grid(), observations);
-      safety->update(t, e, observations);
-      ego_path_batch(ego, k, safety->horizon_steps(), own_path);
-      safety->assess(own_path, own_risk);
-      safety_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - s0).count();
-      max_risk_all = std::max(max_risk_all, own_risk[0].max_risk);
-      phantoms_max = std::max(phantoms_max, safety->phantom_count());
-    }
-    times.push_back(r.step_us);
-    t_s.push_back(t * sc.dt_s);
-    occ_series.push_back(r.occluded_area_m2);
-    memoryless_series.push_back(r.memoryless_occluded_area_m2);
-    sum_occ += r.occluded_area_m2;
-    sum_occ_all += r.occluded_area_all_m2;
-    if (csv) {
-      char line[512];
-      std::snprintf(line, sizeof line, "%d,%.3f,%.4f,%.4f,%.5f,%.4f,%.3f,%.3f,%.3f,%d,%.1f,%.3f,%d,%d,%.6f,%.1f\n", t,
-                    t * sc.dt_s, e.position.x(), e.position.y(), e.orientation_rad, e.velocity_mps, r.visible_area_m2,
-                    r.occluded_area_m2, r.occluded_area_all_m2, r.visible_obstacles, r.step_us,
-                    r.memoryless_occluded_area_m2, safety ? safety->tracked_count() : 0,
-                    safety ? safety->phantom_count() : 0, safety ? own_risk[0].max_risk : 0.0, safety_us);
-      csv << line;
-    }
-#ifdef UMBRA_HAVE_RENDER
-    if (o.frames && safety) {
-      render::FrameScene f = grid_frame_scene(sc, net, *eng.grid(), ego, k, r);
-      add_safety_layers(f, *safety);
-      char extra[96];
-      std::snprintf(extra, sizeof extra, "  phantoms %d  tracked %d  risk %.3f", safety->phantom_count(),
-                    safety->tracked_count(), own_risk[0].max_risk);
-      f.title += extra;
-      write_scene_frame(o.out, t, f);
-    } else if (o.frames) {
-      write_step_frame(o.out, sc, net, eng, ego, k, r);
-    }
-#endif
-    if (tty) std::fprintf(stderr, "\r[%-40s] %d/%d", std::string(static_cast<std::size_t>(40 * (k + 1) / steps), '#').c_str(), k + 1, steps);
+    run_step(o, ego, k, replay, csv, tot, own_path, own_risk);
+    if (tty)
+      std::fprintf(stderr, "\r[%-40s] %d/%d", std::string(static_cast<std::size_t>(40 * (k + 1) / steps), '#').c_str(),
+                   k + 1, steps);
   }
   if (tty) std::fprintf(stderr, "\n");
-  const double p50 = percentile(times, 0.5), p99 = percentile(times, 0.99),
-               pmax = times.empty() ? 0 : *std::max_element(times.begin(), times.end());
-  std::printf("%s: %s variant, %d steps, %zu lanelets, %zu cells at %.3g m; summed occluded area %.1f m2 in range (%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
-              o.scenario.c_str(), o.variant.c_str(), steps, net.size(), eng.cell_count(), o.cfg.resolution_m, sum_occ, sum_occ_all, p50, p99, pmax);
+  const double p50 = percentile(tot.times, 0.5), p99 = percentile(tot.times, 0.99),
+               pmax = tot.times.empty() ? 0 : *std::max_element(tot.times.begin(), tot.times.end());
+  std::printf("%s: %s variant, %d steps, %zu lanelets, %zu cells at %.3g m; summed occluded area %.1f m2 in range "
+              "(%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
+              o.scenario.c_str(), o.variant.c_str(), steps, net.size(), model->cell_count(), o.cfg.resolution_m,
+              tot.sum_occ, tot.sum_occ_all, p50, p99, pmax);
   if (!o.out.empty()) {
-    std::ofstream js(fs::path(o.out) / "summary.json");
-    js << "{\n"
-       << "  \"scenario\": \"" << json_escape(o.scenario) << "\",\n"
-       << "  \"variant\": \"" << o.variant << "\",\n"
-       << "  \"tracking\": " << (o.cfg.tracking ? "true" : "false") << ",\n"
-       << "  \"update_every\": " << o.cfg.update_every << ",\n"
-       << "  \"resolution_m\": " << o.cfg.resolution_m << ",\n"
-       << "  \"sensor_range_m\": " << o.cfg.sensor_range_m << ",\n"
-       << "  \"steps\": " << steps << ",\n"
-       << "  \"cells\": " << eng.cell_count() << ",\n"
-       << "  \"road_area_m2\": " << eng.road_area_m2() << ",\n"
-       << "  \"sum_occluded_area_m2\": " << sum_occ << ",\n"
-       << "  \"sum_occluded_area_all_m2\": " << sum_occ_all << ",\n"
-       << "  \"step_us_p50\": " << p50 << ",\n"
-       << "  \"step_us_p99\": " << p99 << ",\n"
-       << "  \"step_us_max\": " << pmax << ",\n"
-       << "  \"safety\": " << (safety ? "true" : "false") << ",\n"
-       << "  \"rmax\": " << o.cfg.safety.r_max << ",\n"
-       << "  \"max_risk\": " << max_risk_all << ",\n"
-       << "  \"phantoms_max\": " << phantoms_max << "\n"
-       << "}\n";
-#ifdef UMBRA_HAVE_RENDER
-    if (o.frames) {
-      render::write_line_plot_png((fs::path(o.out) / "occluded_area.png").string(),
-                                  "Occluded area in sensor range", "time (s)", "occluded area (m2)", t_s,
-                                  {{o.cfg.tracking ? "with tracking" : "tracking off", occ_series},
-                                   {"without tracking (memoryless)", memoryless_series}});
-    }
-#endif
-    std::printf("wrote %s/steps.csv and summary.json%s\n", o.out.c_str(), o.frames ? ", frames/ and occluded_area.png" : "");
+    write_summary(o, steps, *model, safety != nullptr, tot, p50, p99, pmax);
+    std::printf("wrote %s/steps.csv and summary.json%s\n", o.out.c_str(),
+                o.frames ? ", frames/ and occluded_area.png" : "");
   }
   return 0;
 }

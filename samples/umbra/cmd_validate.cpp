@@ -5,6 +5,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/road_network.hpp"

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "umbra/error.hpp"
 
 namespace {
 
@@ -23,7 +24,8 @@ const char* kUsage =
     "  -h, --help           this help; `umbra <command> --help` for a command\n"
     "  --version            print the version\n"
     "\n"
-    "Exit codes: 0 success, 1 usage error, 2 unusable input (the message names file and line).\n";
+    "Exit codes: 0 success, 1 usage error, 2 unusable input (the message names file and line),\n"
+    "3 internal error (a failure umbra cannot explain by its input: please report it).\n";
 
 }  // namespace
 
@@ -46,17 +48,18 @@ int main(int argc, char** argv) {
   }
   try {
     if (cmd == "validate") return umbra::cli::cmd_validate(rest);
-#ifdef UMBRA_HAVE_RUN
     if (cmd == "run") return umbra::cli::cmd_run(rest);
     if (cmd == "config") return umbra::cli::cmd_config(rest);
     if (cmd == "compare") return umbra::cli::cmd_compare(rest);
     if (cmd == "drive") return umbra::cli::cmd_drive(rest);
     if (cmd == "reproduce") return umbra::cli::cmd_reproduce(rest);
-#endif
-  } catch (const std::exception& e) {
+  } catch (const umbra::InternalError& e) {
+    umbra::cli::print_error(std::string("internal: ") + e.what());
+    return umbra::kExitInternal;
+  } catch (const std::exception& e) {  // InputError, invalid_argument, length_error
     umbra::cli::print_error(e.what());
-    return 2;
+    return umbra::kExitBadInput;
   }
   umbra::cli::print_error("unknown command '" + cmd + "'; see umbra --help");
-  return 1;
+  return umbra::kExitUsage;
 }

@@ -1,4 +1,4 @@
-"""Tests of the umbra Python module (python/umbra_module.cpp).
+"""Tests of the umbra Python module (python/: umbra_module.cpp, bind_*.cpp).
 
 Run by ctest (python_tests) with PYTHONPATH set to the module's build
 directory and UMBRA_SOURCE_DIR / UMBRA_BINARY / UMBRA_SHARED_DIR set.

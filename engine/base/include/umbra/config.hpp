@@ -1,0 +1,105 @@
+// Every parameter of the grid engine, with its default and unit. `umbra config`
+// prints them as YAML; `--config FILE.yaml` reads them back.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace umbra {
+
+// One kind of vehicle phantom: its body, speed and the space it needs.
+struct PhantomClass {
+  double length_m, width_m;        // body, for the prediction and the drawing
+  double speed_mps;                // initial speed of every profile
+  double fit_length_m, fit_width_m;  // this rectangle must lie in occluded cells
+  double min_area_m2;              // the occluded region must be at least this large
+};
+
+// Every parameter of the safety assessment, with its default and unit. The
+// defaults are the reference implementation's (docs/safety.md).
+struct SafetyConfig {
+  // Area of interest: along the reference path from the ego to
+  // max(aoi_time_s * v_ego, aoi_min_length_m) ahead, within aoi_half_width_m.
+  double aoi_time_s = 3.0;
+  double aoi_min_length_m = 25.0;
+  double aoi_half_width_m = 20.0;
+  double min_occluded_area_m2 = 2.0;  // smaller occluded regions are ignored
+  int route_depth = 2;                // successors followed from a phantom's lanelet
+  // Caps: at most this many phantoms of each group (phantoms are ranked by the
+  // time they need to reach the reference path; the first ones are kept).
+  int max_pedestrians = 3;
+  int max_vehicles = 4;               // cars, bicycles and trucks together
+  bool spawn_cars = true, spawn_bicycles = true, spawn_trucks = false;
+  PhantomClass car{4.8, 2.0, 10.0, 5.5, 2.5, 9.0};
+  PhantomClass bicycle{2.0, 0.9, 5.0, 2.0, 1.0, 1.7};
+  PhantomClass truck{9.0, 2.5, 10.0, 9.5, 3.0, 28.0};
+  // Pedestrians: walk straight toward the reference path.
+  double pedestrian_speed_mps = 1.4;
+  double pedestrian_length_m = 0.36, pedestrian_width_m = 0.65;
+  double pedestrian_obstacle_range_m = 30.0;  // behind visible static obstacles this close to the ego
+  double pedestrian_offset_m = 0.6;           // spawn point this far past the obstacle's silhouette corner, along the sight line
+  // Predictions over horizon_s at the scenario dt: vehicle phantoms get one
+  // per (path, end-speed factor), at most max_predictions_per_agent; the
+  // speed changes linearly from v to factor * v over the horizon.
+  double horizon_s = 3.0;
+  std::vector<double> end_speed_factors{0.6, 1.0, 1.3};
+  int max_predictions_per_agent = 6;
+  // Position covariance at prediction step k: variance0_m2 * growth^k * I.
+  double variance0_m2 = 0.1;
+  double variance_growth_per_step = 1.05;
+  // Obstacles out of sight: predicted for at most this long, with the same
+  // covariance law counted from the last step they were seen.
+  double track_timeout_s = 2.0;
+  int max_tracked = 64;
+  // Risk: the ego footprint enlarged by the margins; masses; thresholds.
+  double ego_length_m = 4.508, ego_width_m = 1.61;
+  double margin_length_m = 1.0, margin_width_m = 1.0;  // added to the full length and width
+  double ego_mass_kg = 1093.0;
+  double max_distance_m = 10.0;        // centres farther apart: probability 0
+  double r_max = 0.10;                 // reject when max risk > r_max
+  double harm_max = 0.20;              // or harm at the most probable collision > harm_max
+  double harm_probability_min = 0.01;  // ... when that probability exceeds this
+  double pedestrian_mass_kg = 75, bicycle_mass_kg = 90, motorcycle_mass_kg = 250;
+  double bus_mass_kg = 13000, truck_mass_kg = 25000;
+  int max_trajectories = 2000;         // budget of one assess() call
+};
+
+struct EngineConfig {
+  double resolution_m = 0.25;        // lane grid cell size along s and across d
+  double sensor_range_m = 60.0;      // sensor disc radius
+  double sensor_fov_deg = 360.0;     // field of view, centred on the ego heading
+  double sensor_height_m = 1.5;      // for static occluders from an OctoMap
+  double occluder_band_m = 1.0;      // voxels within +- this of the sensor height occlude
+  bool bicycles_occlude = false;     // the reference lets bicycles not occlude
+  bool tracking = true;              // false: occluded = not visible, each step
+  int update_every = 1;              // tracking updates every K steps (dt = K * scenario dt)
+  // Propagation speed of hidden road users by lanelet type (m/s).
+  double speed_urban_mps = 20.0 / 3.6;
+  double speed_sidewalk_mps = 1.5;   // sidewalks and crosswalks, both directions
+  double speed_country_mps = 80.0 / 3.6;
+  double speed_highway_mps = 100.0 / 3.6;
+  double speed_other_mps = 20.0 / 3.6;
+  bool speed_from_limit = false;     // use a lanelet's speed limit where it has one
+  double lateral_speed_mps = 0.0;    // spread across the lane
+  std::size_t max_cells = 50'000'000;  // budget: scenarios needing more are rejected
+  int max_columns = 512;             // budget: widest lane in cells
+  int threads = 0;                   // 0: all cores
+  SafetyConfig safety;               // tracked obstacles, phantoms, risk (SafetyModule)
+  // Polygon variant (PolygonOcclusion, docs/polygon-variant.md).
+  double polygon_road_buffer_m = 5.0;       // obstacles count as visible within this of the road (the reference's 5 m)
+  double polygon_min_area_m2 = 1.0;         // tracked occluded pieces of at most this area are dropped
+  double polygon_chain_length_m = 500.0;    // lane chains merge successors until at least this long
+  int polygon_sensor_vertices = 256;        // sensor disc as an inscribed polygon (radius error R * (1 - cos(pi / n)))
+  int polygon_circle_vertices = 64;         // obstacle circles as inscribed polygons
+  int polygon_buffer_quadrant_segments = 8; // segments per quarter circle of the tracking growth's round buffer
+  std::size_t polygon_max_chains = 100'000; // budget: road networks with more lane chains are rejected
+};
+
+// Throws InputError (naming `file`) when a value is out of its range: not
+// finite, resolution or range not positive, field of view outside (0, 360],
+// update_every < 1, negative speeds, threads outside [0, 1024], budgets < 1.
+// config_from_yaml_* and GridOcclusion call it.
+void check_config(const EngineConfig& c, const std::string& file);
+
+}  // namespace umbra

@@ -1,0 +1,48 @@
+#include "umbra/config.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "umbra/error.hpp"
+
+namespace umbra {
+namespace {
+// More worker threads than this is a typo, not a machine (TBB sizes per-slot
+// structures by it).
+constexpr int kMaxThreads = 1024;
+}  // namespace
+
+void check_config(const EngineConfig& c, const std::string& path) {
+  auto positive = [&](double v, const char* k) {
+    if (!(v > 0) || !std::isfinite(v)) throw InputError(path, 0, std::string(k) + " must be a positive number");
+  };
+  positive(c.resolution_m, "resolution_m");
+  positive(c.sensor_range_m, "sensor_range_m");
+  // Written so that NaN fails too.
+  if (!(c.sensor_fov_deg > 0 && c.sensor_fov_deg <= 360)) throw InputError(path, 0, "sensor_fov_deg must be in (0, 360]");
+  if (!std::isfinite(c.sensor_height_m)) throw InputError(path, 0, "sensor_height_m must be a finite number");
+  if (!(c.occluder_band_m >= 0) || !std::isfinite(c.occluder_band_m))
+    throw InputError(path, 0, "occluder_band_m must be a finite number >= 0");
+  if (c.update_every < 1) throw InputError(path, 0, "update_every must be at least 1");
+  for (double v : {c.speed_urban_mps, c.speed_sidewalk_mps, c.speed_country_mps, c.speed_highway_mps,
+                   c.speed_other_mps, c.lateral_speed_mps})
+    if (!(v >= 0) || !std::isfinite(v)) throw InputError(path, 0, "speeds must be finite and not negative");
+  if (c.max_cells < 1) throw InputError(path, 0, "max_cells must be at least 1");
+  if (c.max_columns < 1) throw InputError(path, 0, "max_columns must be at least 1");
+  if (!(c.polygon_road_buffer_m >= 0) || !std::isfinite(c.polygon_road_buffer_m))
+    throw InputError(path, 0, "polygon_road_buffer_m must be a finite number >= 0");
+  if (!(c.polygon_min_area_m2 >= 0) || !std::isfinite(c.polygon_min_area_m2))
+    throw InputError(path, 0, "polygon_min_area_m2 must be a finite number >= 0");
+  positive(c.polygon_chain_length_m, "polygon_chain_length_m");
+  if (c.polygon_sensor_vertices < 16 || c.polygon_sensor_vertices > 1'000'000)
+    throw InputError(path, 0, "polygon_sensor_vertices must be in [16, 1000000]");
+  if (c.polygon_circle_vertices < 8 || c.polygon_circle_vertices > 1'000'000)
+    throw InputError(path, 0, "polygon_circle_vertices must be in [8, 1000000]");
+  if (c.polygon_buffer_quadrant_segments < 1 || c.polygon_buffer_quadrant_segments > 1000)
+    throw InputError(path, 0, "polygon_buffer_quadrant_segments must be in [1, 1000]");
+  if (c.polygon_max_chains < 1) throw InputError(path, 0, "polygon_max_chains must be at least 1");
+  if (c.threads < 0 || c.threads > kMaxThreads)
+    throw InputError(path, 0, "threads must be in [0, " + std::to_string(kMaxThreads) + "] (0 = all cores)");
+}
+
+}  // namespace umbra

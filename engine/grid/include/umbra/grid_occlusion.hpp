@@ -1,0 +1,161 @@
+// The grid occlusion model (the default, docs/design.md): lane-aligned raster
+// grids, ray-cast visibility, occlusion tracking. Built once per road
+// network; step() allocates nothing.
+//
+// One step: occluders at t -> polar depth buffer -> visible cells per lane
+// grid -> tracking (dilate along s, exchange between lanes, subtract visible)
+// -> union areas. Worst case per step: O(cells + bins + occluder edges * bins
+// spanned + links * k * columns + overlap aliases * log lanes), bounded by
+// EngineConfig::max_cells / max_columns, the bin count (from range and
+// resolution) and the occluder capacity reserved from the scenario.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "umbra/config.hpp"
+#include "umbra/occlusion_model.hpp"
+#include "umbra/kernels/visibility.hpp"
+#include "umbra/road_network.hpp"
+#include "umbra/scenario.hpp"
+
+namespace umbra {
+
+// One lanelet's grid: rows along s, columns across the lane at fixed fractions
+// of its width (so the cells tile the lanelet polygon).
+struct LaneGrid {
+  int lane = 0;
+  int rows = 0, cols = 0, words = 0;  // words: 64-bit words per row
+  double ds_m = 0;                    // row length along s
+  std::size_t cell0 = 0;              // first cell in the flat cell arrays
+  std::size_t word0 = 0;              // first word in the flat bit arrays
+  double speed_mps = 0;               // propagation speed
+  bool both_ways = false;             // walkable
+  std::size_t cells() const { return static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols); }
+  std::size_t nwords() const { return static_cast<std::size_t>(rows) * static_cast<std::size_t>(words); }
+};
+
+class GridOcclusion final : public OcclusionModel {
+ public:
+  // Throws InputError when the configuration is out of range (check_config),
+  // or the grids, overlap links, tracking buffers or depth buffer would
+  // exceed their budgets (max_cells, max_columns, 2^24 angular bins).
+  // dt_s: the scenario's time step (tracking moves fronts by v * dt_s *
+  // update_every per update).
+  GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file = "");
+  ~GridOcclusion() override;
+
+  void reset() override;  // forget tracking history
+  const char* variant() const override { return "grid"; }
+  std::size_t cell_count() const override { return cx_.size(); }
+  // Road area as the union of lanelets (overlaps counted once).
+  double road_area_m2() const override;
+  const std::vector<LaneGrid>& grids() const { return grids_; }
+  // Flat per-cell arrays (local frame) and per-lane bitsets.
+  std::span<const float> cell_x() const { return cx_; }
+  std::span<const float> cell_y() const { return cy_; }
+  std::span<const float> cell_area() const { return area_; }
+  std::span<const float> cell_weight() const { return weight_; }
+  std::span<const std::uint64_t> visible_bits() const { return visible_; }
+  std::span<const std::uint64_t> occluded_bits() const { return occluded_; }
+  std::span<const std::uint64_t> valid_bits() const { return valid_; }
+  bool visible(const LaneGrid& g, int r, int c) const { return bit(visible_, g, r, c); }
+  bool occluded(const LaneGrid& g, int r, int c) const { return bit(occluded_, g, r, c); }
+  bool valid(const LaneGrid& g, int r, int c) const { return bit(valid_, g, r, c); }
+  // World corners of a cell (for drawing), counter-clockwise.
+  std::array<Vec2, 4> cell_corners(const LaneGrid& g, int r, int c) const;
+  // After step(): whether the sensor saw a world point (same test as a cell
+  // centre). False before the first step.
+  bool point_visible(const Vec2& world) const;
+
+ private:
+  // Visibility, tracking, areas and visible targets (step() checks and times).
+  void compute(int step, const EgoState& ego, const Outlines& occluders, const Outlines& targets,
+               StepResult& res) override;
+  static bool bit(const std::vector<std::uint64_t>& b, const LaneGrid& g, int r, int c) {
+    const std::size_t w = g.word0 + static_cast<std::size_t>(r) * static_cast<std::size_t>(g.words) +
+                          static_cast<std::size_t>(c / 64);
+    return (b[w] >> (c % 64)) & 1u;
+  }
+
+  // Construction phases, in order (each checks its budget before it allocates).
+  struct GridTotals {
+    std::size_t cells = 0, words = 0;
+  };
+  struct Alias {
+    std::uint64_t from, to;  // bit positions (word * 64 + bit) in the flat bitsets
+  };
+  void check_bin_budget() const;
+  GridTotals size_grids();
+  void size_cell_arrays(const GridTotals& n);
+  void fill_cells();
+  void build_overlap_aliases();
+  std::vector<std::vector<int>> overlap_candidates() const;
+  std::vector<std::vector<Alias>> overlap_pairs(const std::vector<std::vector<int>>& cand);
+  void build_row_totals();
+  void build_links();
+  void add_link(const LaneGrid& g, int to, bool backward);
+  void size_tracking_buffers(std::size_t words);
+  void size_depth_buffer();
+
+  // Steps of compute(), in order; none allocates.
+  bool parallel() const;  // whether per-lane loops run on the worker threads
+  kernels::PolarView build_depth_buffer(const EgoState& ego, const Outlines& occluders);
+  void visible_cells(const EgoState& ego, const kernels::PolarView& v);
+  struct RowSpan {
+    int lo, hi;  // empty when hi < lo
+  };
+  RowSpan rows_in_reach(std::size_t lane, const kernels::PolarView& v) const;
+  void lane_visible_cells(std::size_t lane, const Vec2& ego, double range, const kernels::PolarView& v);
+  void update_tracking(int step);
+  void propagate(double dt_s);
+  void take_in_overflow(std::size_t lane);
+  struct AreaPair {
+    double in_range_m2 = 0, all_m2 = 0;
+  };
+  void sum_areas(StepResult& res);
+  // Area of `bits` (a cell counts when it or a cell overlapping it is set),
+  // inside the sensor range and, when whole_road, on the whole road (else 0).
+  AreaPair effective_sums(const std::vector<std::uint64_t>& bits, bool whole_road = true);
+  void mark_visible_targets(const Outlines& targets, const kernels::PolarView& v);
+
+  std::vector<LaneGrid> grids_;
+  std::vector<float> cx_, cy_, area_, weight_;
+  std::vector<double> row_total_;   // per lane row: the sum of its weights
+  std::vector<std::size_t> row0_;   // per lane: its first row in row_total_ (and row_circle_ / 3)
+  std::vector<float> row_circle_;   // per lane row: centre x, y (local) and radius of its cell centres
+  std::vector<std::uint64_t> valid_, visible_, in_range_, occluded_, scratch_, effective_;
+  // Overlaps, as bit positions (word * 64 + bit) in the flat bitsets: for k in
+  // [alias_begin_[lane], alias_begin_[lane+1]), cell alias_from_[k] of that
+  // lane is also covered by cell alias_to_[k] of another lane.
+  std::vector<std::uint64_t> alias_from_, alias_to_;
+  std::vector<std::size_t> alias_begin_;
+  // Tracking state per lane: front remainder (m, in (-ds, 0]) and overflow rows.
+  std::vector<double> remainder_;
+  std::vector<int> shift_rows_;
+  std::vector<std::uint64_t> overflow_fwd_, overflow_bwd_;
+  std::vector<std::size_t> overflow0_;
+  int max_shift_ = 0;
+  // Column maps for flow between lanes: for connection (from, to) and column
+  // j of `from`, the columns of `to` it enters, as a bitmask row.
+  struct Link {
+    int from, to;
+    bool backward;  // from's start into to's end (walkable)
+    std::size_t mask0;
+  };
+  std::vector<Link> links_;
+  std::vector<std::size_t> links_in_begin_;  // per receiving lane, into links_ (sorted by to)
+  std::vector<std::uint64_t> link_masks_;
+  std::vector<double> lane_sums_, lane_sums_all_;
+  std::vector<float> depth2_;
+  kernels::PolarView view_;  // of the last step
+  std::vector<std::int32_t> owner_;
+  struct Threads;
+  std::unique_ptr<Threads> threads_;
+};
+
+}  // namespace umbra

@@ -1,0 +1,636 @@
+#include "umbra/grid_occlusion.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "umbra/error.hpp"
+#include "umbra/kernels/bitgrid.hpp"
+#include "umbra/kernels/visibility.hpp"
+#include "tsan_sync.hpp"
+
+namespace umbra {
+namespace {
+using u64 = std::uint64_t;
+constexpr int kBitsPerWord = 64;
+// Below this total of cells a step runs on the calling thread: spawning tasks
+// costs more than it saves.
+constexpr std::size_t kParallelCellThreshold = 20'000;
+// Added to a row's radius in the range test, so float rounding never drops a
+// cell whose centre is just inside the sensor range.
+constexpr float kRowReachSlackM = 0.01f;
+// Most angular bins of the depth buffer (8 bytes each with the owner ids):
+// range / resolution beyond this is a configuration error, not a scenario.
+constexpr double kMaxBins = 1 << 24;
+
+// A cell as a bit position in the flat bitsets (word * 64 + bit), so a step
+// reads aliases without any lookup.
+std::uint64_t bit_index(const LaneGrid& g, int r, int c) {
+  return static_cast<std::uint64_t>(g.word0 + static_cast<std::size_t>(r) * g.words + c / 64) * 64 +
+         static_cast<std::uint64_t>(c % 64);
+}
+
+InputError overlap_over_budget(const std::string& file, std::size_t max_cells, const char* what) {
+  return InputError(file, 0, std::string("the overlapping lanelets need more than ") + std::to_string(max_cells) +
+                                 " " + what + " (the max_cells budget)");
+}
+}  // namespace
+
+// Runs f(i) for every lane i: on the calling thread, or on the arena's
+// threads when `parallel` (each f(i) writes only lane i's ranges).
+template <class F>
+static void for_lanes(tbb::task_arena& arena, std::size_t n, bool parallel, F&& f) {
+  if (!parallel) {
+    for (std::size_t i = 0; i < n; ++i) f(i);
+    return;
+  }
+  TsanLoop loop;
+  loop.fork();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
+      TsanLoop::Task task(loop);
+      for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
+    });
+  });
+  loop.join();
+}
+
+struct GridOcclusion::Threads {
+  tbb::task_arena arena;
+  explicit Threads(int n) : arena(n > 0 ? n : tbb::task_arena::automatic) {}
+};
+
+// Built in phases, each sizing or filling what step() reads; every budget is
+// checked before the allocation it guards.
+GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
+    : OcclusionModel(net, cfg, dt_s, file) {
+  threads_ = std::make_unique<Threads>(cfg.threads);
+  check_bin_budget();                  // 1. depth buffer within kMaxBins
+  const GridTotals n = size_grids();   // 2. rows, columns and offsets per lane (max_cells, max_columns)
+  size_cell_arrays(n);                 // 3. flat per-cell arrays and bitsets
+  fill_cells();                        // 4. cell centres, areas, validity
+  build_overlap_aliases();             // 5. overlap weights and aliases (max_cells)
+  build_row_totals();                  // 6. row weight totals and row circles
+  build_links();                       // 7. column maps for flow between lanes
+  size_tracking_buffers(n.words);      // 8. overflow rows for the largest shift (max_cells)
+  size_depth_buffer();                 // 9. polar depth buffer and its owners
+}
+
+// Phase 1: the depth buffer's size follows from range and resolution (see
+// design.md): check it, in double, before it is converted or allocated.
+void GridOcclusion::check_bin_budget() const {
+  const double bins = std::max(64.0, std::ceil(8.0 * cfg_.sensor_range_m / (0.5 * cfg_.resolution_m)));
+  if (bins > kMaxBins)
+    throw InputError(file_, 0, "sensor range " + std::to_string(cfg_.sensor_range_m) + " m at resolution " +
+                                   std::to_string(cfg_.resolution_m) + " m needs " +
+                                   std::to_string(static_cast<long long>(bins)) + " angular bins, beyond the limit of " +
+                                   std::to_string(static_cast<long long>(kMaxBins)));
+}
+
+// Phase 2: size every grid first, so the budget check happens before any big
+// allocation.
+GridOcclusion::GridTotals GridOcclusion::size_grids() {
+  const double res = cfg_.resolution_m;
+  std::size_t cells = 0, words = 0;
+  for (const Lane& l : net_.lanes()) {
+    LaneGrid g;
+    g.lane = l.index;
+    // In double first: a long lane at a fine resolution must reach the budget
+    // check below, not overflow an int.
+    const double rows = std::ceil(l.length() / res);
+    if (!(rows <= std::min(static_cast<double>(cfg_.max_cells), 1e9)))
+      throw InputError(file_, 0, "lanelet " + std::to_string(l.id) + " alone needs more than " +
+                                     std::to_string(cfg_.max_cells) + " cells at " + std::to_string(res) +
+                                     " m (the max_cells budget); use a coarser resolution or raise the budget");
+    g.rows = std::max(1, static_cast<int>(rows));
+    g.ds_m = l.length() / g.rows;
+    double max_w = 0;
+    for (int r = 0; r <= g.rows; ++r) max_w = std::max(max_w, 2.0 * l.frame.width(r * g.ds_m));
+    const double cols = std::ceil(max_w / res);
+    if (cols > cfg_.max_columns)
+      throw InputError(file_, 0, "lanelet " + std::to_string(l.id) + " is " + std::to_string(max_w) +
+                                     " m wide: " + std::to_string(static_cast<long long>(cols)) +
+                                     " columns, beyond the budget of " + std::to_string(cfg_.max_columns));
+    g.cols = std::max(1, static_cast<int>(cols));
+    g.words = (g.cols + kBitsPerWord - 1) / kBitsPerWord;
+    g.cell0 = cells;
+    g.word0 = words;
+    g.speed_mps = propagation_speed_mps(l, cfg_);
+    g.both_ways = l.walkable;
+    cells += g.cells();
+    words += g.nwords();
+    if (cells > cfg_.max_cells)
+      throw InputError(file_, 0, "the lane grids need more than " + std::to_string(cfg_.max_cells) +
+                                     " cells at " + std::to_string(res) +
+                                     " m (the max_cells budget); use a coarser resolution or raise the budget");
+    grids_.push_back(g);
+  }
+  return {cells, words};
+}
+
+// Phase 3: the flat per-cell arrays and per-lane bitsets, within budget now.
+void GridOcclusion::size_cell_arrays(const GridTotals& n) {
+  cx_.resize(n.cells);
+  cy_.resize(n.cells);
+  area_.resize(n.cells);
+  weight_.resize(n.cells);
+  valid_.assign(n.words, 0);
+  visible_.assign(n.words, 0);
+  in_range_.assign(n.words, 0);
+  occluded_.assign(n.words, 0);
+  scratch_.assign(n.words, 0);
+  effective_.assign(n.words, 0);
+}
+
+// Phase 4: cell geometry, in parallel per lane (each lane writes its own
+// range): centre, area (shoelace over the corners) and validity (area > 0,
+// centre on the lanelet).
+void GridOcclusion::fill_cells() {
+  TsanLoop geometry_loop;
+  geometry_loop.fork();
+  tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
+    TsanLoop::Task task(geometry_loop);
+    const LaneGrid& g = grids_[gi];
+    const Lane& l = net_.lane(g.lane);
+    for (int r = 0; r < g.rows; ++r) {
+      const double s = (r + 0.5) * g.ds_m;
+      const double w = l.frame.width(s);
+      for (int c = 0; c < g.cols; ++c) {
+        const std::size_t i = g.cell0 + static_cast<std::size_t>(r) * g.cols + c;
+        const double d = (2.0 * (c + 0.5) / g.cols - 1.0) * w;
+        const Vec2 p = l.frame.point(s, d) - origin_;
+        cx_[i] = static_cast<float>(p.x());
+        cy_[i] = static_cast<float>(p.y());
+        auto q = cell_corners(g, r, c);
+        double a = 0;
+        for (int k = 0; k < 4; ++k) a += q[k].x() * q[(k + 1) % 4].y() - q[(k + 1) % 4].x() * q[k].y();
+        a = 0.5 * a;
+        area_[i] = static_cast<float>(std::max(0.0, a));
+        if (a > 0 && l.contains(p + origin_))
+          valid_[g.word0 + static_cast<std::size_t>(r) * g.words + c / 64] |= u64{1} << (c % 64);
+      }
+    }
+  });
+  geometry_loop.join();
+}
+
+// Phase 5: overlaps. Where lanes overlap (intersections), a cell's area counts
+// 1/m times when m lanes cover its centre, and it counts as occluded when any
+// of the covering cells is occluded. Overlap candidates and links count
+// against max_cells too: many lanelets stacked on one spot would otherwise
+// need (lanes x cells) of them.
+void GridOcclusion::build_overlap_aliases() {
+  const std::vector<std::vector<Alias>> pairs = overlap_pairs(overlap_candidates());
+  // Flattened per lane, in lane order (each lane's in its collection order).
+  alias_begin_.push_back(0);
+  for (auto& v : pairs) {
+    for (auto [f, t] : v) {
+      alias_from_.push_back(f);
+      alias_to_.push_back(t);
+    }
+    alias_begin_.push_back(alias_from_.size());
+  }
+}
+
+// Phase 5a: per lane, the other lanes whose bounding boxes meet its own.
+std::vector<std::vector<int>> GridOcclusion::overlap_candidates() const {
+  std::vector<std::vector<int>> cand(grids_.size());
+  std::size_t ncand = 0;
+  for (std::size_t a = 0; a < grids_.size(); ++a)
+    for (std::size_t bb = 0; bb < grids_.size(); ++bb) {
+      if (a == bb) continue;
+      const Box2 &A = net_.lane(static_cast<int>(a)).box, &B = net_.lane(static_cast<int>(bb)).box;
+      if (A.lo.x() <= B.hi.x() && B.lo.x() <= A.hi.x() && A.lo.y() <= B.hi.y() && B.lo.y() <= A.hi.y()) {
+        cand[a].push_back(static_cast<int>(bb));
+        if (++ncand > cfg_.max_cells) throw overlap_over_budget(file_, cfg_.max_cells, "candidate pairs");
+      }
+    }
+  return cand;
+}
+
+// Phase 5b: in parallel per lane, each cell's weight (area / covering lanes)
+// and its aliases: the cells of candidate lanes that hold its centre.
+std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(
+    const std::vector<std::vector<int>>& cand) {
+  std::atomic<std::size_t> nalias{0};
+  std::vector<std::vector<Alias>> pairs(grids_.size());
+  TsanLoop alias_loop;
+  alias_loop.fork();
+  tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
+    TsanLoop::Task task(alias_loop);
+    const LaneGrid& g = grids_[gi];
+    for (int gr = 0; gr < g.rows; ++gr)
+      for (int gc = 0; gc < g.cols; ++gc) {
+        if (nalias.load(std::memory_order_relaxed) > cfg_.max_cells) return;  // over budget: the error follows
+        const std::size_t i = g.cell0 + static_cast<std::size_t>(gr) * g.cols + gc;
+        const Vec2 p = Vec2(cx_[i], cy_[i]) + origin_;
+        int m = 1;
+        for (int o : cand[gi]) {
+          const Lane& ol = net_.lane(o);
+          if (!ol.contains(p)) continue;
+          auto fp = ol.frame.project(p);
+          if (!fp) continue;
+          const LaneGrid& og = grids_[static_cast<std::size_t>(o)];
+          const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);
+          const double w = ol.frame.width(fp->s);
+          const int c = std::clamp(static_cast<int>((fp->d / w + 1.0) * 0.5 * og.cols), 0, og.cols - 1);
+          // Past the budget, stop collecting (the error follows the loop).
+          if (nalias.fetch_add(1, std::memory_order_relaxed) >= cfg_.max_cells) break;
+          pairs[gi].push_back({bit_index(g, gr, gc), bit_index(og, r, c)});
+          ++m;
+        }
+        weight_[i] = area_[i] / static_cast<float>(m);
+      }
+  });
+  alias_loop.join();
+  if (nalias.load() > cfg_.max_cells) throw overlap_over_budget(file_, cfg_.max_cells, "overlap links");
+  return pairs;
+}
+
+// Phase 6: invalid cells carry no weight. Row totals, for rows whose bits are
+// all set; row circles (centre of the row's cell centres and the farthest of
+// them), for the range test of a step.
+void GridOcclusion::build_row_totals() {
+  row_total_.assign(static_cast<std::size_t>(std::accumulate(grids_.begin(), grids_.end(), std::size_t{0},
+                                                             [](std::size_t n, const LaneGrid& g) { return n + g.rows; })),
+                    0.0);
+  row0_.clear();
+  row_circle_.assign(3 * row_total_.size(), 0.0f);
+  std::size_t rt = 0;
+  for (const LaneGrid& g : grids_) {
+    row0_.push_back(rt);
+    for (int r = 0; r < g.rows; ++r, ++rt) {
+      const std::size_t c0 = g.cell0 + static_cast<std::size_t>(r) * g.cols;
+      double mx = 0, my = 0;
+      for (int c = 0; c < g.cols; ++c) {
+        float& w = weight_[c0 + c];
+        if (!valid(g, r, c)) w = 0.0f;
+        row_total_[rt] += w;
+        mx += cx_[c0 + c];
+        my += cy_[c0 + c];
+      }
+      mx /= g.cols;
+      my /= g.cols;
+      double rad = 0;
+      for (int c = 0; c < g.cols; ++c) rad = std::max(rad, std::hypot(cx_[c0 + c] - mx, cy_[c0 + c] - my));
+      row_circle_[3 * rt] = static_cast<float>(mx);
+      row_circle_[3 * rt + 1] = static_cast<float>(my);
+      row_circle_[3 * rt + 2] = static_cast<float>(rad) + kRowReachSlackM;
+    }
+  }
+}
+
+// Phase 7: flow between lanes, successors (and predecessors of walkable
+// lanes), then indexed by receiving lane (stable: per lane in build order).
+void GridOcclusion::build_links() {
+  for (const LaneGrid& g : grids_) {
+    const Lane& l = net_.lane(g.lane);
+    for (int s : l.successors) add_link(g, s, false);
+    if (l.walkable)
+      for (int p : l.predecessors) add_link(g, p, true);
+  }
+  std::stable_sort(links_.begin(), links_.end(), [](const Link& a, const Link& b) { return a.to < b.to; });
+  links_in_begin_.assign(grids_.size() + 1, 0);
+  for (const Link& k : links_) ++links_in_begin_[static_cast<std::size_t>(k.to) + 1];
+  for (std::size_t i = 1; i < links_in_begin_.size(); ++i) links_in_begin_[i] += links_in_begin_[i - 1];
+}
+
+// Phase 7a: one link's column map, by fraction of the width at the joint:
+// column j of `g` enters the columns of `to` that its width fraction spans.
+void GridOcclusion::add_link(const LaneGrid& g, int to, bool backward) {
+  const LaneGrid& t = grids_[static_cast<std::size_t>(to)];
+  Link k{g.lane, to, backward, link_masks_.size()};
+  link_masks_.resize(link_masks_.size() + static_cast<std::size_t>(g.cols) * t.words, 0);
+  for (int j = 0; j < g.cols; ++j) {
+    const int c0 = j * t.cols / g.cols;
+    const int c1 = std::max(c0, ((j + 1) * t.cols + g.cols - 1) / g.cols - 1);
+    for (int c = c0; c <= c1 && c < t.cols; ++c)
+      link_masks_[k.mask0 + static_cast<std::size_t>(j) * t.words + c / 64] |= u64{1} << (c % 64);
+  }
+  links_.push_back(k);
+}
+
+// Phase 8: tracking buffers sized for the largest shift any update can make.
+void GridOcclusion::size_tracking_buffers(std::size_t words) {
+  double vmax = 0, dsmin = std::numeric_limits<double>::infinity();
+  for (const LaneGrid& g : grids_) {
+    vmax = std::max(vmax, g.speed_mps);
+    dsmin = std::min(dsmin, g.ds_m);
+  }
+  // A shift of 2 * (longest lane) rows fills every row downstream of an
+  // occluded one and every row of a successor's entry, exactly as any longer
+  // shift would: cap there (a huge dt or speed limit must not size buffers).
+  int max_rows = 0;
+  for (const LaneGrid& g : grids_) max_rows = std::max(max_rows, g.rows);
+  const double shift = grids_.empty() ? 0.0 : std::ceil(vmax * dt_s_ * cfg_.update_every / dsmin) + 1.0;
+  max_shift_ = static_cast<int>(std::min(shift, 2.0 * max_rows + 1.0));
+  overflow0_.resize(grids_.size());
+  std::size_t ow = 0;
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
+    overflow0_[i] = ow;
+    ow += static_cast<std::size_t>(max_shift_) * grids_[i].words;
+  }
+  // 64 cells per word: the tracking buffers get the same budget as the cells.
+  if (ow > cfg_.max_cells / 64 + words)
+    throw InputError(file_, 0, "tracking buffers for a shift of " + std::to_string(max_shift_) +
+                                   " rows per update exceed the max_cells budget; lower update_every or the speeds");
+  overflow_fwd_.assign(ow, 0);
+  overflow_bwd_.assign(ow, 0);
+  remainder_.assign(grids_.size(), 0.0);
+  shift_rows_.assign(grids_.size(), 0);
+  lane_sums_.assign(grids_.size(), 0.0);
+  lane_sums_all_.assign(grids_.size(), 0.0);
+}
+
+// Phase 9: the polar depth buffer (squared depth per angular bin) and the
+// owner of each bin's nearest edge.
+void GridOcclusion::size_depth_buffer() {
+  depth2_.assign(static_cast<std::size_t>(kernels::bins_for(static_cast<float>(cfg_.sensor_range_m),
+                                                            static_cast<float>(0.5 * cfg_.resolution_m))),
+                 0.0f);
+  owner_.assign(depth2_.size(), -1);
+}
+
+GridOcclusion::~GridOcclusion() = default;
+
+bool GridOcclusion::point_visible(const Vec2& world) const {
+  if (view_.bins == 0) return false;
+  const Vec2 p = world - origin_;
+  return kernels::point_visible(depth2_, view_, static_cast<float>(p.x()), static_cast<float>(p.y()));
+}
+
+std::array<Vec2, 4> GridOcclusion::cell_corners(const LaneGrid& g, int r, int c) const {
+  const Lane& l = net_.lane(g.lane);
+  const double s0 = r * g.ds_m, s1 = (r + 1) * g.ds_m;
+  const double f0 = 2.0 * c / g.cols - 1.0, f1 = 2.0 * (c + 1) / g.cols - 1.0;
+  const double w0 = l.frame.width(s0), w1 = l.frame.width(s1);
+  return {l.frame.point(s0, f0 * w0), l.frame.point(s1, f0 * w1), l.frame.point(s1, f1 * w1),
+          l.frame.point(s0, f1 * w0)};
+}
+
+
+void GridOcclusion::reset() {
+  initialised_ = false;
+  std::fill(remainder_.begin(), remainder_.end(), 0.0);
+}
+
+double GridOcclusion::road_area_m2() const {
+  double a = 0;
+  for (float w : weight_) a += w;
+  return a;
+}
+
+bool GridOcclusion::parallel() const { return cx_.size() >= kParallelCellThreshold; }
+
+// Steps: (1) polar depth buffer of the occluders, (2) visible and in-range
+// cells per lane, (3) tracking, (4) union areas, (5) visible targets.
+// Allocation-free: every buffer was sized by the constructor.
+void GridOcclusion::compute(int step, const EgoState& ego, const Outlines& occluders, const Outlines& targets,
+                            StepResult& res) {
+  const kernels::PolarView v = build_depth_buffer(ego, occluders);
+  visible_cells(ego, v);
+  update_tracking(step);
+  sum_areas(res);
+  mark_visible_targets(targets, v);
+}
+
+// Step 1: the sensor's polar view and, per angular bin, the squared depth of
+// the nearest occluder edge (static segments, then this step's outlines).
+kernels::PolarView GridOcclusion::build_depth_buffer(const EgoState& ego, const Outlines& occluders) {
+  const Vec2 s = ego.position - origin_;
+  kernels::PolarView v;
+  v.sx = static_cast<float>(s.x());
+  v.sy = static_cast<float>(s.y());
+  v.bins = static_cast<int>(depth2_.size());
+  v.range_m = static_cast<float>(cfg_.sensor_range_m);
+  v.hx = static_cast<float>(std::cos(ego.orientation_rad));
+  v.hy = static_cast<float>(std::sin(ego.orientation_rad));
+  v.cos_half_fov = cfg_.sensor_fov_deg >= 360.0 ? -2.0f
+                                                 : static_cast<float>(std::cos(0.5 * cfg_.sensor_fov_deg * M_PI / 180.0));
+  kernels::depth_clear(depth2_, v);
+  view_ = v;
+  for (const Segment& g : static_segments_)
+    kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, -1);
+  // Outlines that bound no region (not usable()) are skipped. Scenario files
+  // cannot produce them (the reader rejects such numbers); this guards
+  // callers that fill Outlines themselves.
+  for (const Segment& g : occluders.segments)
+    if (usable(g)) kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, g.owner);
+  for (const Circle& c : occluders.circles)
+    if (usable(c)) kernels::depth_add_circle(depth2_, owner_, v, c.cx, c.cy, c.radius_m, c.owner);
+  return v;
+}
+
+// Step 2: visible_ and in_range_ per lane, in parallel over lanes.
+void GridOcclusion::visible_cells(const EgoState& ego, const kernels::PolarView& v) {
+  const double range = cfg_.sensor_range_m;
+  for_lanes(threads_->arena, grids_.size(), parallel(),
+            [&](std::size_t i) { lane_visible_cells(i, ego.position, range, v); });
+}
+
+// Step 2, one lane: a cell is visible when its centre is in range, in the field
+// of view and not behind the depth of its bin (kernels::visibility_cells).
+// Phase 1: a lane whose box is out of range is cleared; Phase 2: only rows
+// that may reach into the sensor disc are tested, the others cleared;
+// Phase 3: the test, then only valid cells count.
+void GridOcclusion::lane_visible_cells(std::size_t i, const Vec2& e, double range, const kernels::PolarView& v) {
+  const LaneGrid& g = grids_[i];
+  const Box2& b = net_.lane(g.lane).box;
+  const double dx = std::max({b.lo.x() - e.x(), 0.0, e.x() - b.hi.x()});
+  const double dy = std::max({b.lo.y() - e.y(), 0.0, e.y() - b.hi.y()});
+  u64* vis = visible_.data() + g.word0;
+  u64* inr = in_range_.data() + g.word0;
+  // Phase 1: the whole lane is out of range.
+  if (dx * dx + dy * dy > range * range) {
+    std::fill(vis, vis + g.nwords(), 0);
+    std::fill(inr, inr + g.nwords(), 0);
+    return;
+  }
+  // Phase 2: the rows that may be in range (long lanelets are mostly out).
+  const auto [lo, hi] = rows_in_reach(i, v);
+  if (hi < lo) {
+    std::fill(vis, vis + g.nwords(), 0);
+    std::fill(inr, inr + g.nwords(), 0);
+    return;
+  }
+  const std::size_t w_lo = static_cast<std::size_t>(lo) * g.words, w_hi = static_cast<std::size_t>(hi + 1) * g.words;
+  std::fill(vis, vis + w_lo, 0);
+  std::fill(inr, inr + w_lo, 0);
+  std::fill(vis + w_hi, vis + g.nwords(), 0);
+  std::fill(inr + w_hi, inr + g.nwords(), 0);
+  // Phase 3: the cell test on those rows, then only valid cells.
+  const std::size_t c_lo = g.cell0 + static_cast<std::size_t>(lo) * g.cols;
+  kernels::visibility_cells(v, depth2_, cx_.data() + c_lo, cy_.data() + c_lo, hi + 1 - lo, g.cols, g.words,
+                            vis + w_lo, inr + w_lo);
+  const u64* val = valid_.data() + g.word0;
+  for (std::size_t w = 0; w < g.nwords(); ++w) {
+    vis[w] &= val[w];
+    inr[w] &= val[w];
+  }
+}
+
+// The first and last row of lane i whose circle (centre of its cell centres,
+// radius to the farthest) meets the sensor disc: centre within range + radius.
+GridOcclusion::RowSpan GridOcclusion::rows_in_reach(std::size_t i, const kernels::PolarView& v) const {
+  const LaneGrid& g = grids_[i];
+  const float* rc = row_circle_.data() + 3 * row0_[i];
+  const float sx = v.sx, sy = v.sy, rng = v.range_m;
+  int lo = g.rows, hi = -1;
+  for (int r = 0; r < g.rows; ++r) {
+    const float ddx = rc[3 * r] - sx, ddy = rc[3 * r + 1] - sy, reach = rng + rc[3 * r + 2];
+    if (ddx * ddx + ddy * ddy <= reach * reach) {
+      lo = std::min(lo, r);
+      hi = r;
+    }
+  }
+  return {lo, hi};
+}
+
+// Step 3: the tracked occluded set. Without tracking or history it is what is
+// not visible; on an update step it propagates; otherwise it only loses what
+// is seen now.
+void GridOcclusion::update_tracking(int step) {
+  const bool update = tracking_update_due(step);
+  if (!cfg_.tracking || !initialised_) {
+    for (std::size_t w = 0; w < occluded_.size(); ++w) occluded_[w] = valid_[w] & ~visible_[w];
+    initialised_ = true;
+  } else if (update) {
+    propagate(dt_s_ * cfg_.update_every);
+  } else {
+    kernels::and_not_and(occluded_.data(), visible_.data(), valid_.data(), occluded_.size());
+  }
+}
+
+// Step 3, update: hidden road users move at most the lane's speed along s,
+// into connected lanes and across at the lateral speed (docs/occlusion-tracking.md).
+void GridOcclusion::propagate(double dt_s) {
+  const bool par = parallel();
+  // Phase 1: dilate each lane along s; what passes an end goes to overflow.
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
+    const LaneGrid& g = grids_[i];
+    // Fronts move by ceil of the travelled distance in rows, carrying the
+    // (non-positive) remainder: never behind the continuous front, never more
+    // than one row ahead, and no drift over any number of steps.
+    const double travel = remainder_[i] + g.speed_mps * dt_s;
+    // Clamped in double, before the conversion to int.
+    const double kd = std::ceil(travel / g.ds_m - 1e-9);
+    const int k = static_cast<int>(std::clamp(kd, 0.0, static_cast<double>(max_shift_)));
+    // At the cap the lane saturates (see the constructor): no remainder to keep.
+    remainder_[i] = kd > max_shift_ ? 0.0 : travel - k * g.ds_m;
+    shift_rows_[i] = k;
+    const u64* occ = occluded_.data() + g.word0;
+    u64* out = scratch_.data() + g.word0;
+    kernels::dilate_forward(occ, g.rows, g.words, k, out, overflow_fwd_.data() + overflow0_[i]);
+    if (g.both_ways) {
+      u64* tmp = effective_.data() + g.word0;
+      kernels::dilate_backward(occ, g.rows, g.words, k, tmp, overflow_bwd_.data() + overflow0_[i]);
+      for (std::size_t w = 0; w < g.nwords(); ++w) out[w] |= tmp[w];
+    }
+  });
+  // Phase 2: each lane takes in what its neighbours pushed over their ends.
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) { take_in_overflow(i); });
+  // Phase 3: lateral spread, then what is seen now is not occluded.
+  // At most max_columns: a wider spread fills every row anyway.
+  const int k_lat = cfg_.lateral_speed_mps > 0
+                        ? static_cast<int>(std::min(std::ceil(cfg_.lateral_speed_mps * dt_s / cfg_.resolution_m),
+                                                    static_cast<double>(cfg_.max_columns)))
+                        : 0;
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
+    const LaneGrid& g = grids_[i];
+    u64* out = scratch_.data() + g.word0;
+    kernels::spread_lateral(out, g.rows, g.words, g.cols, k_lat);
+    u64* occ = occluded_.data() + g.word0;
+    for (std::size_t w = 0; w < g.nwords(); ++w) occ[w] = out[w];
+    kernels::and_not_and(occ, visible_.data() + g.word0, valid_.data() + g.word0, g.nwords());
+  });
+}
+
+// Propagation phase 2, one receiving lane: for each incoming link, overflow
+// row o of the sending lane enters row o from the joint; each set column
+// sets the receiving columns of its link mask.
+void GridOcclusion::take_in_overflow(std::size_t i) {
+  const LaneGrid& t = grids_[i];
+  u64* out = scratch_.data() + t.word0;
+  for (std::size_t li = links_in_begin_[i]; li < links_in_begin_[i + 1]; ++li) {
+    const Link& k = links_[li];
+    const LaneGrid& f = grids_[static_cast<std::size_t>(k.from)];
+    const u64* ov = (k.backward ? overflow_bwd_ : overflow_fwd_).data() + overflow0_[static_cast<std::size_t>(k.from)];
+    const int depth = std::min(shift_rows_[static_cast<std::size_t>(k.from)], t.rows);
+    for (int o = 0; o < depth; ++o) {
+      const u64* src = ov + static_cast<std::size_t>(o) * f.words;
+      const int tr = k.backward ? t.rows - 1 - o : o;
+      u64* dst = out + static_cast<std::size_t>(tr) * t.words;
+      for (int w = 0; w < f.words; ++w) {
+        u64 x = src[w];
+        while (x) {
+          const int j = w * 64 + std::countr_zero(x);
+          x &= x - 1;
+          const u64* m = link_masks_.data() + k.mask0 + static_cast<std::size_t>(j) * t.words;
+          for (int tw = 0; tw < t.words; ++tw) dst[tw] |= m[tw];
+        }
+      }
+    }
+  }
+}
+
+// Step 4: visible area, the memoryless baseline (not visible now, counted
+// like the tracked set) and the tracked occluded area. Lane sums are added
+// in lane order: the same result for any thread count.
+void GridOcclusion::sum_areas(StepResult& res) {
+  for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) {
+    const LaneGrid& g = grids_[i];
+    lane_sums_[i] = kernels::weighted_sum(visible_.data() + g.word0, weight_.data() + g.cell0, g.rows, g.cols, g.words,
+                                          row_total_.data() + row0_[i]);
+  });
+  for (double x : lane_sums_) res.visible_area_m2 += x;
+  for (std::size_t w = 0; w < occluded_.size(); ++w) scratch_[w] = valid_[w] & ~visible_[w];
+  res.memoryless_occluded_area_m2 = effective_sums(scratch_, false).in_range_m2;  // (not needed road-wide)
+  const AreaPair occluded = effective_sums(occluded_);
+  res.occluded_area_m2 = occluded.in_range_m2;
+  res.occluded_area_all_m2 = occluded.all_m2;
+}
+
+// Step 4, one set: per lane, its bits OR the bits of the cells overlapping
+// them (aliases), then weighted sums in range and road-wide.
+GridOcclusion::AreaPair GridOcclusion::effective_sums(const std::vector<std::uint64_t>& bits, bool whole_road) {
+  for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) {
+    const LaneGrid& g = grids_[i];
+    u64* e = effective_.data() + g.word0;
+    const u64* o = bits.data() + g.word0;
+    for (std::size_t w = 0; w < g.nwords(); ++w) e[w] = o[w];
+    // Each alias writes only into this lane's words: lanes stay independent.
+    for (std::size_t k = alias_begin_[i]; k < alias_begin_[i + 1]; ++k) {
+      const std::uint64_t to = alias_to_[k], from = alias_from_[k];
+      if ((bits[to / 64] >> (to % 64)) & 1u) effective_[from / 64] |= u64{1} << (from % 64);
+    }
+    const float* w = weight_.data() + g.cell0;
+    const double* rt = row_total_.data() + row0_[i];
+    lane_sums_[i] = kernels::weighted_sum_and(e, in_range_.data() + g.word0, w, g.rows, g.cols, g.words, rt);
+    lane_sums_all_[i] = whole_road ? kernels::weighted_sum(e, w, g.rows, g.cols, g.words, rt) : 0.0;
+  });
+  AreaPair a;
+  for (std::size_t i = 0; i < grids_.size(); ++i) {  // fixed order: same result for any thread count
+    a.in_range_m2 += lane_sums_[i];
+    a.all_m2 += lane_sums_all_[i];
+  }
+  return a;
+}
+
+// Step 5: a target is visible when some part of its outline is not behind
+// the depth (a segment is skipped once its owner is visible).
+void GridOcclusion::mark_visible_targets(const Outlines& targets, const kernels::PolarView& v) {
+  for (const Segment& g : targets.segments)
+    if (!already_visible(g.owner) && usable(g) && kernels::segment_visible(depth2_, v, g.ax, g.ay, g.bx, g.by))
+      mark_visible(g.owner);
+  for (const Circle& c : targets.circles)
+    if (usable(c) && kernels::circle_visible(depth2_, v, c.cx, c.cy, c.radius_m)) mark_visible(c.owner);
+}
+
+}  // namespace umbra

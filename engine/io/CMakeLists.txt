@@ -1,0 +1,9 @@
+# engine/io: readers and writers of files: CommonRoad XML, YAML configuration, OctoMap, ego CSV.
+target_sources(umbra_io PRIVATE
+  src/commonroad_reader.cpp
+  src/config_yaml.cpp
+  src/ego_csv.cpp
+  src/octomap.cpp
+)
+target_include_directories(umbra_io PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -1,0 +1,216 @@
+#include "umbra/config_yaml.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "umbra/error.hpp"
+
+namespace umbra {
+namespace {
+
+struct Field {
+  const char* key;
+  const char* doc;
+  std::function<std::string(const EngineConfig&)> get;
+  std::function<void(EngineConfig&, const YAML::Node&)> set;
+};
+
+// The shortest text that reads back as the same double (round-trips through --config exactly).
+std::string shortest(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+template <class T>
+Field field(const char* key, const char* doc, T EngineConfig::*m) {
+  return {key, doc,
+          [m](const EngineConfig& c) {
+            std::ostringstream os;
+            os.precision(17);  // round-trips through --config exactly
+            if constexpr (std::is_same_v<T, bool>) os << (c.*m ? "true" : "false");
+            else if constexpr (std::is_floating_point_v<T>) os << shortest(c.*m);
+            else os << c.*m;
+            return os.str();
+          },
+          [m](EngineConfig& c, const YAML::Node& n) { c.*m = n.as<T>(); }};
+}
+
+// A field anywhere inside EngineConfig: `ref` maps a config to the member.
+template <class T, class Ref>
+Field field_at(const char* key, const char* doc, Ref ref) {
+  return {key, doc,
+          [ref](const EngineConfig& c) {
+            std::ostringstream os;
+            os.precision(17);
+            const T& v = ref(const_cast<EngineConfig&>(c));
+            if constexpr (std::is_same_v<T, bool>) {
+              os << (v ? "true" : "false");
+            } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+              os << "[";
+              for (std::size_t i = 0; i < v.size(); ++i) os << (i ? ", " : "") << shortest(v[i]);
+              os << "]";
+            } else if constexpr (std::is_floating_point_v<T>) {
+              os << shortest(v);
+            } else {
+              os << v;
+            }
+            return os.str();
+          },
+          [ref](EngineConfig& c, const YAML::Node& n) { ref(c) = n.as<T>(); }};
+}
+
+#define UMBRA_SAFETY_FIELD(key, doc) \
+  field_at<decltype(SafetyConfig::key)>(#key, doc, [](EngineConfig& c) -> auto& { return c.safety.key; })
+#define UMBRA_CLASS_FIELDS(cls, name)                                                                              \
+  field_at<double>(#cls "_length_m", name " phantom: body length (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.length_m; }), \
+  field_at<double>(#cls "_width_m", name " phantom: body width (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.width_m; }),   \
+  field_at<double>(#cls "_speed_mps", name " phantom: initial speed (m/s)", [](EngineConfig& c) -> auto& { return c.safety.cls.speed_mps; }), \
+  field_at<double>(#cls "_fit_length_m", name " phantom: occluded rectangle it needs, length (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.fit_length_m; }), \
+  field_at<double>(#cls "_fit_width_m", name " phantom: occluded rectangle it needs, width (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.fit_width_m; }), \
+  field_at<double>(#cls "_min_area_m2", name " phantom: smallest occluded region (m2)", [](EngineConfig& c) -> auto& { return c.safety.cls.min_area_m2; })
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> f = {
+      field("resolution_m", "lane grid cell size (m)", &EngineConfig::resolution_m),
+      field("sensor_range_m", "sensor disc radius (m)", &EngineConfig::sensor_range_m),
+      field("sensor_fov_deg", "field of view around the ego heading (deg); 360 = all around", &EngineConfig::sensor_fov_deg),
+      field("sensor_height_m", "sensor height for OctoMap occluders (m)", &EngineConfig::sensor_height_m),
+      field("occluder_band_m", "OctoMap voxels within +- this of the sensor height occlude (m)", &EngineConfig::occluder_band_m),
+      field("bicycles_occlude", "whether bicycles block the view", &EngineConfig::bicycles_occlude),
+      field("tracking", "occlusion tracking (false: occluded = not visible now)", &EngineConfig::tracking),
+      field("update_every", "tracking update every K steps, dt = K * scenario dt", &EngineConfig::update_every),
+      field("speed_urban_mps", "propagation speed on urban lanelets (m/s)", &EngineConfig::speed_urban_mps),
+      field("speed_sidewalk_mps", "on sidewalks and crosswalks, both directions (m/s)", &EngineConfig::speed_sidewalk_mps),
+      field("speed_country_mps", "on country roads (m/s)", &EngineConfig::speed_country_mps),
+      field("speed_highway_mps", "on highways and interstates (m/s)", &EngineConfig::speed_highway_mps),
+      field("speed_other_mps", "on lanelets of any other type (m/s)", &EngineConfig::speed_other_mps),
+      field("speed_from_limit", "use a lanelet's speed limit where it has one", &EngineConfig::speed_from_limit),
+      field("lateral_speed_mps", "spread across the lane (m/s)", &EngineConfig::lateral_speed_mps),
+      field("max_cells", "budget: most lane grid cells a scenario may need", &EngineConfig::max_cells),
+      field("max_columns", "budget: most cells across one lane", &EngineConfig::max_columns),
+      field("threads", "worker threads, 0 = all cores", &EngineConfig::threads),
+      field("polygon_road_buffer_m", "polygon variant: obstacles are visible within this of the road (m)", &EngineConfig::polygon_road_buffer_m),
+      field("polygon_min_area_m2", "polygon variant: tracked occluded pieces of at most this area are dropped (m2)", &EngineConfig::polygon_min_area_m2),
+      field("polygon_chain_length_m", "polygon variant: lane chains merge successors until at least this long (m)", &EngineConfig::polygon_chain_length_m),
+      field("polygon_sensor_vertices", "polygon variant: vertices of the sensor disc polygon", &EngineConfig::polygon_sensor_vertices),
+      field("polygon_circle_vertices", "polygon variant: vertices of an obstacle circle's polygon", &EngineConfig::polygon_circle_vertices),
+      field("polygon_buffer_quadrant_segments", "polygon variant: segments per quarter circle of the tracking buffer", &EngineConfig::polygon_buffer_quadrant_segments),
+      field("polygon_max_chains", "polygon variant budget: most lane chains a road network may have", &EngineConfig::polygon_max_chains),
+      UMBRA_SAFETY_FIELD(aoi_time_s, "area of interest: length along the path = max(this * ego speed, aoi_min_length_m) (s)"),
+      UMBRA_SAFETY_FIELD(aoi_min_length_m, "area of interest: shortest length along the path (m)"),
+      UMBRA_SAFETY_FIELD(aoi_half_width_m, "area of interest: distance from the path (m)"),
+      UMBRA_SAFETY_FIELD(min_occluded_area_m2, "occluded regions smaller than this spawn no phantom (m2)"),
+      UMBRA_SAFETY_FIELD(route_depth, "successors followed from a phantom's lanelet to the path (0..2)"),
+      UMBRA_SAFETY_FIELD(max_pedestrians, "most pedestrian phantoms"),
+      UMBRA_SAFETY_FIELD(max_vehicles, "most vehicle phantoms (cars, bicycles, trucks together)"),
+      UMBRA_SAFETY_FIELD(spawn_cars, "spawn car phantoms"),
+      UMBRA_SAFETY_FIELD(spawn_bicycles, "spawn bicycle phantoms"),
+      UMBRA_SAFETY_FIELD(spawn_trucks, "spawn truck phantoms"),
+      UMBRA_CLASS_FIELDS(car, "car"),
+      UMBRA_CLASS_FIELDS(bicycle, "bicycle"),
+      UMBRA_CLASS_FIELDS(truck, "truck"),
+      UMBRA_SAFETY_FIELD(pedestrian_speed_mps, "pedestrian phantom speed toward the path (m/s)"),
+      UMBRA_SAFETY_FIELD(pedestrian_length_m, "pedestrian body depth (m)"),
+      UMBRA_SAFETY_FIELD(pedestrian_width_m, "pedestrian body width (m)"),
+      UMBRA_SAFETY_FIELD(pedestrian_obstacle_range_m, "pedestrians behind visible static obstacles this close to the ego (m)"),
+      UMBRA_SAFETY_FIELD(pedestrian_offset_m, "pedestrian spawn point this far past the obstacle's silhouette corner (m)"),
+      UMBRA_SAFETY_FIELD(horizon_s, "prediction horizon (s)"),
+      UMBRA_SAFETY_FIELD(end_speed_factors, "vehicle phantom profiles: end speed = factor * initial speed"),
+      UMBRA_SAFETY_FIELD(max_predictions_per_agent, "most predictions per phantom (paths x profiles)"),
+      UMBRA_SAFETY_FIELD(variance0_m2, "prediction position variance at step 0 (m2)"),
+      UMBRA_SAFETY_FIELD(variance_growth_per_step, "variance factor per prediction step"),
+      UMBRA_SAFETY_FIELD(track_timeout_s, "obstacles out of sight are predicted this long (s)"),
+      UMBRA_SAFETY_FIELD(max_tracked, "most obstacles tracked out of sight"),
+      UMBRA_SAFETY_FIELD(ego_length_m, "ego length (m)"),
+      UMBRA_SAFETY_FIELD(ego_width_m, "ego width (m)"),
+      UMBRA_SAFETY_FIELD(margin_length_m, "added to the ego length for the collision box (m)"),
+      UMBRA_SAFETY_FIELD(margin_width_m, "added to the ego width for the collision box (m)"),
+      UMBRA_SAFETY_FIELD(ego_mass_kg, "ego mass (kg)"),
+      UMBRA_SAFETY_FIELD(max_distance_m, "agents farther than this from the ego centre: probability 0 (m)"),
+      UMBRA_SAFETY_FIELD(r_max, "reject a trajectory whose max risk exceeds this"),
+      UMBRA_SAFETY_FIELD(harm_max, "or whose harm at the most probable collision exceeds this"),
+      UMBRA_SAFETY_FIELD(harm_probability_min, "that harm counts when the probability exceeds this"),
+      UMBRA_SAFETY_FIELD(pedestrian_mass_kg, "pedestrian mass (kg)"),
+      UMBRA_SAFETY_FIELD(bicycle_mass_kg, "bicycle and rider mass (kg)"),
+      UMBRA_SAFETY_FIELD(motorcycle_mass_kg, "motorcycle mass (kg)"),
+      UMBRA_SAFETY_FIELD(bus_mass_kg, "bus mass (kg)"),
+      UMBRA_SAFETY_FIELD(truck_mass_kg, "truck mass (kg)"),
+      UMBRA_SAFETY_FIELD(max_trajectories, "budget: most trajectories one assess() call takes"),
+  };
+  return f;
+}
+
+}  // namespace
+
+std::string config_to_yaml(const EngineConfig& c) {
+  std::ostringstream os;
+  os << "# umbra engine configuration: every parameter, its default and unit.\n";
+  for (const Field& f : fields()) os << f.key << ": " << f.get(c) << "  # " << f.doc << "\n";
+  return os.str();
+}
+
+namespace {
+// A configuration is a few hundred bytes; anything far larger is not one (and
+// must not be read whole into memory).
+constexpr std::size_t kMaxConfigBytes = 1u << 20;
+}  // namespace
+
+EngineConfig config_from_yaml_string(const std::string& text, const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, e.mark.line + 1, "malformed YAML: " + e.msg);
+  }
+  EngineConfig c;
+  if (root.IsNull()) return c;
+  if (!root.IsMap()) throw InputError(path, root.Mark().line + 1, "the configuration must be a mapping of key: value");
+  for (auto it = root.begin(); it != root.end(); ++it) {
+    const int line = it->first.Mark().line + 1;
+    if (!it->first.IsScalar()) throw InputError(path, line, "a parameter name must be a plain word");
+    const std::string key = it->first.as<std::string>();
+    const Field* f = nullptr;
+    for (const Field& x : fields())
+      if (key == x.key) f = &x;
+    if (!f) throw InputError(path, line, "unknown parameter '" + key + "' (umbra config lists them)");
+    try {
+      f->set(c, it->second);
+    } catch (const YAML::Exception&) {
+      throw InputError(path, line, "bad value for '" + key + "'");
+    }
+  }
+  check_config(c, path);
+  return c;
+}
+
+EngineConfig config_from_yaml_file(const std::string& path) {
+  // Read whole first (bounded), so a file that changes while read is parsed
+  // as whatever was read, and YAML errors keep their line numbers.
+  // Only regular files: a FIFO would block in open() until a writer comes.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw InputError(path, 0, "cannot open configuration file: not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "cannot open configuration file");
+  std::string text;
+  char buf[4096];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    text.append(buf, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxConfigBytes)
+      throw InputError(path, 0, "configuration file is larger than " + std::to_string(kMaxConfigBytes) + " bytes");
+  }
+  if (in.bad()) throw InputError(path, 0, "cannot read configuration file");
+  return config_from_yaml_string(text, path);
+}
+
+}  // namespace umbra

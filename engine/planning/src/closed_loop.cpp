@@ -1,0 +1,487 @@
+#include "umbra/route.hpp"
+#include "umbra/closed_loop.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
+#include "umbra/error.hpp"
+#include "umbra/geometry.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
+
+namespace umbra {
+namespace {
+
+// Without a goal time and obstacles that move, the scenario gives no length.
+constexpr int kDefaultSteps = 200;
+// An added agent moves along its lanelets for at most this long.
+constexpr int kAddedAgentMaxSteps = 2000;
+// Goal without a position: reached this close to the end of the reference path.
+constexpr double kPathEndGoalM = 5.0;
+
+struct Dims {
+  double length_m, width_m;
+};
+Dims dims_of(ObstacleType t) {
+  switch (t) {
+    case ObstacleType::Pedestrian: return {0.36, 0.65};
+    case ObstacleType::Bicycle: return {2.0, 0.9};
+    case ObstacleType::Motorcycle: return {2.2, 0.9};
+    case ObstacleType::Truck: return {9.0, 2.5};
+    case ObstacleType::Bus: return {12.0, 2.5};
+    default: return {4.8, 2.0};
+  }
+}
+
+bool in_goal(const PlanningProblem& pp, const RoadNetwork& net, const Vec2& p) {
+  for (const State& g : pp.goal_states) {
+    for (const ShapePrimitive& s : g.position_shapes) {
+      if (s.kind == ShapePrimitive::Kind::Circle ? (p - s.center).norm() <= s.radius_m
+                                                 : point_in_polygon(primitive_outline(s), p))
+        return true;
+    }
+    for (Id id : g.position_lanelets)
+      if (const auto i = net.index_of(id); i && net.lane(*i).contains(p)) return true;
+    if (g.position && (p - *g.position).norm() < 2.0) return true;
+  }
+  return false;
+}
+
+// Where an added agent starts: the lanelet that holds the point, agrees with
+// a given orientation and has its centre line nearest; (s, d) on it.
+struct AgentStart {
+  int lane = -1;
+  double s_m = 0, d_m = 0;
+};
+AgentStart agent_start(const RoadNetwork& net, const AddedAgent& a) {
+  AgentStart st;
+  double best = 1e300;
+  for (int l : net.lanes_at(a.position)) {
+    const Lane& ln = net.lane(l);
+    const auto f = ln.frame.project(a.position);
+    if (!f) continue;
+    if (a.orientation_rad && std::cos(ln.frame.heading(f->s) - *a.orientation_rad) <= 0) continue;
+    if (a.type != ObstacleType::Pedestrian && ln.walkable) continue;
+    if (std::fabs(f->d) < best) {
+      best = std::fabs(f->d);
+      st = {l, f->s, f->d};
+    }
+  }
+  if (st.lane < 0)
+    throw std::invalid_argument("--add-agent: (" + std::to_string(a.position.x()) + ", " +
+                                std::to_string(a.position.y()) + ") is on no lanelet" +
+                                (a.orientation_rad ? " in that direction" : ""));
+  return st;
+}
+
+// Past the end of lanelet `cur` (s beyond its length): the straightest
+// successor, s reduced by the lengths passed.
+void advance_to_successor(const RoadNetwork& net, int& cur, double& s) {
+  while (s > net.lane(cur).length() && !net.lane(cur).successors.empty()) {
+    const Lane& l = net.lane(cur);
+    int nx = l.successors.front();
+    double turn = 1e9;
+    for (int c : l.successors) {
+      const double dh = std::fabs(wrap_angle(net.lane(c).frame.heading(0) - l.frame.heading(l.length())));
+      if (dh < turn) {
+        turn = dh;
+        nx = c;
+      }
+    }
+    s -= l.length();
+    cur = nx;
+  }
+}
+
+// The agent as a dynamic obstacle: a box of its type's size, moving at
+// constant speed along its lanelets from its step to `end`.
+Obstacle agent_obstacle(const RoadNetwork& net, const AddedAgent& a, const AgentStart& st, Id id, int end,
+                        double dt_s) {
+  Obstacle o;
+  o.id = id;
+  o.role = ObstacleRole::Dynamic;
+  o.type = a.type;
+  const Dims d = dims_of(a.type);
+  ShapePrimitive rect;
+  rect.kind = ShapePrimitive::Kind::Rectangle;
+  rect.length_m = d.length_m;
+  rect.width_m = d.width_m;
+  o.shape = {rect};
+  int cur = st.lane;
+  double s = st.s_m;
+  for (int k = a.step; k <= end; ++k) {
+    advance_to_successor(net, cur, s);
+    const Lane& l = net.lane(cur);
+    const double sc_s = std::min(s, l.length());
+    State state;
+    state.time_step = Interval{static_cast<double>(k), static_cast<double>(k)};
+    state.position = l.frame.point(sc_s, std::clamp(st.d_m, -l.frame.half_width(sc_s), l.frame.half_width(sc_s))) +
+                     std::max(0.0, s - l.length()) * l.frame.tangent(l.length());
+    const double h = a.orientation_rad && k == a.step ? *a.orientation_rad : l.frame.heading(sc_s);
+    state.orientation_rad = Interval{h, h};
+    state.velocity_mps = Interval{a.velocity_mps, a.velocity_mps};
+    if (k == a.step) o.initial_state = state;
+    else o.trajectory.push_back(state);
+    s += a.velocity_mps * dt_s;
+  }
+  return o;
+}
+
+}  // namespace
+
+const char* to_string(DriveMode m) {
+  switch (m) {
+    case DriveMode::Ours: return "ours";
+    case DriveMode::NoTrack: return "notrack";
+    case DriveMode::Baseline: return "baseline";
+    case DriveMode::Omniscient: return "omniscient";
+  }
+  return "ours";
+}
+
+Scenario with_added_agents(Scenario sc, const RoadNetwork& net, const std::vector<AddedAgent>& agents) {
+  Id next_id = 1;
+  for (const Obstacle& o : sc.obstacles) next_id = std::max(next_id, o.id + 1);
+  for (const Lanelet& l : sc.lanelets) next_id = std::max(next_id, l.id + 1);
+  for (const AddedAgent& a : agents) {
+    const AgentStart st = agent_start(net, a);
+    const int last = std::max(sc.last_step(), a.step + 1);
+    const int end = std::min(last, a.step + kAddedAgentMaxSteps);
+    sc.obstacles.push_back(agent_obstacle(net, a, st, next_id++, end, sc.dt_s));
+  }
+  return sc;
+}
+
+namespace {
+
+// The closed loop's state across cycles; run() is the cycle of the header.
+class ClosedLoop {
+ public:
+  ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOptions& o);
+  DriveResult run(const std::function<void(const DriveView&)>& on_step);
+
+ private:
+  void start_state();
+  int step_count() const;
+  DriveStep ego_step(int t) const;
+  void forecast(int t);
+  void note_added_agents(int t);
+  bool collides(int t, const Vec2& pos) const;
+  const TrajectoryBatch* plan(DriveStep& ds, int& pick);
+  void select_candidate(DriveStep& ds, int& pick);
+  void brake_along_path();
+  void copy_chosen(const TrajectoryBatch& from, int pick);
+  void follow(const Vec2& pos, bool replan, const TrajectoryBatch* from);
+
+  const Scenario& sc_;
+  const RoadNetwork& net_;
+  const DriveOptions& o_;
+  const PlanningProblem& pp_;
+  const std::size_t first_added_;
+  const Route route_;
+  EngineConfig cfg_;
+  PlannerConfig pc_;
+  GridOcclusion eng_;
+  std::unique_ptr<SafetyModule> safety_;
+  FrenetPlanner planner_;
+  Replay replay_;
+  FrenetState fs_;
+  double heading_ = 0;
+  int t0_ = 0;
+  std::vector<ObstacleForecast> forecasts_;
+  std::vector<TrajectoryRisk> risks_;
+  TrajectoryBatch chosen_;
+  DriveResult res_;
+  std::vector<FrenetState> plan_frenet_;  // the trajectory being followed
+  int plan_age_ = 0;
+};
+
+EngineConfig mode_config(const DriveOptions& o) {
+  EngineConfig cfg = o.cfg;
+  if (o.mode == DriveMode::NoTrack) cfg.tracking = false;
+  return cfg;
+}
+
+PlannerConfig planner_config(const DriveOptions& o) {
+  PlannerConfig pc = o.planner;
+  pc.horizon_s = o.cfg.safety.horizon_s;
+  return pc;
+}
+
+std::unique_ptr<SafetyModule> safety_for(const DriveOptions& o, const GridOcclusion& eng, const EngineConfig& cfg,
+                                         const Scenario& sc, const Route& route) {
+  if (o.mode == DriveMode::Omniscient) return nullptr;
+  std::unique_ptr<SafetyModule> safety;
+  try {
+    safety = std::make_unique<SafetyModule>(eng, cfg.safety, sc.dt_s, sc.obstacles.size());
+  } catch (const std::invalid_argument& e) {
+    throw InputError(sc.file, 0, e.what());
+  }
+  safety->set_reference(route.reference, route.lanes);
+  return safety;
+}
+
+ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOptions& o)
+    : sc_(sc),
+      net_(net),
+      o_(o),
+      pp_(sc.planning_problems.front()),
+      first_added_(sc.obstacles.size() - o.agents.size()),
+      route_(plan_route(net, pp_, sc.file)),
+      cfg_(mode_config(o)),
+      pc_(planner_config(o)),
+      eng_(net, cfg_, sc.dt_s, sc.file),
+      safety_(safety_for(o, eng_, cfg_, sc, route_)),
+      planner_(net, route_.reference, route_.lanes, pc_, sc.dt_s),
+      replay_(sc, eng_, safety_.get()) {
+  start_state();
+  chosen_.resize(1, planner_.steps());
+  res_.agent_visible_step.assign(o.agents.size(), -1);
+  res_.agent_visible_s_m.assign(o.agents.size(), 0.0);
+  res_.min_velocity_mps = 1e300;
+}
+
+// The planning problem's initial state in the path's frame.
+void ClosedLoop::start_state() {
+  if (!pp_.initial_state.position) throw InputError(sc_.file, pp_.line, "planning problem without initial position");
+  const Vec2 p0 = *pp_.initial_state.position;
+  const Route& r = route_;
+  heading_ = pp_.initial_state.orientation_rad ? pp_.initial_state.orientation_rad->mid() : r.reference.heading(0);
+  const double v0 = pp_.initial_state.velocity_mps ? pp_.initial_state.velocity_mps->mid() : 0.0;
+  const auto f0 = r.reference.project(p0);
+  if (!f0) throw InputError(sc_.file, pp_.line, "the initial position is off the reference path");
+  fs_.s = f0->s;
+  fs_.d = f0->d;
+  const double rel = wrap_angle(heading_ - r.reference.heading(f0->s));
+  fs_.s_d = v0 * std::cos(rel);
+  fs_.d_d = v0 * std::sin(rel);
+  t0_ = pp_.initial_state.time_step ? static_cast<int>(pp_.initial_state.time_step->lo) : 0;
+}
+
+// Until the scenario's end (or the goal's latest time), at most o.steps.
+int ClosedLoop::step_count() const {
+  int steps = sc_.last_step() > t0_ ? sc_.last_step() - t0_ : kDefaultSteps;
+  for (const State& g : pp_.goal_states)
+    if (g.time_step) steps = std::max(steps, static_cast<int>(g.time_step->hi) - t0_);
+  if (o_.steps >= 0) steps = std::min(steps, o_.steps);
+  return steps;
+}
+
+DriveStep ClosedLoop::ego_step(int t) const {
+  DriveStep ds;
+  ds.step = t;
+  ds.time_s = t * sc_.dt_s;
+  ds.s_m = fs_.s;
+  const Vec2 pos = route_.reference.point(fs_.s, fs_.d);
+  ds.x = pos.x();
+  ds.y = pos.y();
+  ds.orientation_rad = heading_;
+  ds.velocity_mps = std::max(0.0, std::hypot(fs_.s_d, fs_.d_d));
+  ds.acceleration_mps2 = fs_.s_dd;
+  return ds;
+}
+
+// What the planner knows: visible obstacles at constant velocity;
+// omniscient: all, with their true future.
+void ClosedLoop::forecast(int t) {
+  const std::span<const Observation> obs = replay_.observations();
+  forecasts_.clear();
+  for (std::size_t i = 0; i < sc_.obstacles.size(); ++i) {
+    const Obstacle& ob = sc_.obstacles[i];
+    const auto pose = ob.pose_at(t);
+    if (!pose) continue;
+    const bool known = o_.mode == DriveMode::Omniscient || obs[i].visible;
+    if (!known) continue;
+    ObstacleForecast f;
+    f.length_m = obs[i].length_m;
+    f.width_m = obs[i].width_m;
+    const Vec2 offset = obs[i].position - pose->position;  // centre of a polygon's box
+    for (int j = 0; j < planner_.steps(); ++j) {
+      if (o_.mode == DriveMode::Omniscient) {
+        const auto pj = ob.pose_at(t + j);
+        const auto& use = pj ? *pj : *pose;
+        f.centre.push_back(use.position + offset);
+        f.heading_rad.push_back(use.orientation_rad);
+      } else {
+        const double dist = (ob.role == ObstacleRole::Dynamic ? pose->velocity_mps : 0.0) * j * sc_.dt_s;
+        f.centre.push_back(obs[i].position +
+                           dist * Vec2(std::cos(pose->orientation_rad), std::sin(pose->orientation_rad)));
+        f.heading_rad.push_back(pose->orientation_rad);
+      }
+    }
+    forecasts_.push_back(std::move(f));
+  }
+}
+
+void ClosedLoop::note_added_agents(int t) {
+  const std::span<const Observation> obs = replay_.observations();
+  for (std::size_t a = 0; a < o_.agents.size(); ++a)
+    if (res_.agent_visible_step[a] < 0 && obs[first_added_ + a].visible) {
+      res_.agent_visible_step[a] = t;
+      res_.agent_visible_s_m[a] = fs_.s;
+    }
+}
+
+// Collision of the ego box with a real obstacle now.
+bool ClosedLoop::collides(int t, const Vec2& pos) const {
+  const std::span<const Observation> obs = replay_.observations();
+  bool hit = false;
+  for (std::size_t i = 0; i < sc_.obstacles.size(); ++i) {
+    if (!sc_.obstacles[i].pose_at(t) || obs[i].length_m <= 0) continue;
+    if (boxes_overlap(pos, heading_, pc_.ego_length_m, pc_.ego_width_m, obs[i].position, obs[i].orientation_rad,
+                      obs[i].length_m, obs[i].width_m))
+      hit = true;
+  }
+  return hit;
+}
+
+// The feasible candidates through the risk check (baseline: the cheapest).
+void ClosedLoop::select_candidate(DriveStep& ds, int& pick) {
+  const TrajectoryBatch& fb = planner_.feasible();
+  if (safety_) {
+    risks_.resize(static_cast<std::size_t>(fb.count));
+    safety_->assess(fb, risks_);
+  }
+  if (safety_ && o_.mode != DriveMode::Baseline) {
+    const Selection sel = safety_->select(fb, risks_);
+    pick = sel.index;
+    ds.fallback = sel.fallback;
+  } else {
+    pick = 0;
+  }
+  if (safety_) ds.max_risk = risks_[static_cast<std::size_t>(pick)].max_risk;
+}
+
+// Nothing drivable at all: brake along the path at the limit.
+void ClosedLoop::brake_along_path() {
+  plan_frenet_.assign(static_cast<std::size_t>(planner_.steps()), fs_);
+  for (int j = 1; j < planner_.steps(); ++j) {
+    FrenetState& n = plan_frenet_[static_cast<std::size_t>(j)];
+    const FrenetState& p = plan_frenet_[static_cast<std::size_t>(j - 1)];
+    n.s_dd = p.s_d > 0 ? -pc_.max_decel_mps2 : 0.0;
+    n.s_d = std::max(0.0, p.s_d + n.s_dd * sc_.dt_s);
+    n.s = p.s + 0.5 * (p.s_d + n.s_d) * sc_.dt_s;
+    n.d_d = n.d_dd = 0;
+  }
+}
+
+// A new plan: the chosen candidate, the planner's hardest brake, or a brake
+// along the path. Returns the batch the chosen trajectory came from (null
+// for the brake along the path), `pick` its index there.
+const TrajectoryBatch* ClosedLoop::plan(DriveStep& ds, int& pick) {
+  planner_.plan(fs_, forecasts_);
+  const TrajectoryBatch& fb = planner_.feasible();
+  ds.candidates = fb.count + planner_.rejected().count;
+  ds.feasible = fb.count;
+  const TrajectoryBatch* from = nullptr;
+  const auto steps = static_cast<std::size_t>(planner_.steps());
+  if (fb.count > 0) {
+    select_candidate(ds, pick);
+    from = &fb;
+    plan_frenet_.assign(steps, {});
+    for (int j = 0; j < planner_.steps(); ++j) plan_frenet_[static_cast<std::size_t>(j)] = planner_.frenet(pick, j);
+  } else if (planner_.has_fallback()) {
+    ds.fallback = true;
+    from = &planner_.fallback_batch();
+    pick = 0;
+    plan_frenet_.assign(steps, {});
+    for (int j = 0; j < planner_.steps(); ++j) plan_frenet_[static_cast<std::size_t>(j)] = planner_.fallback_frenet(j);
+    if (safety_) {
+      risks_.resize(1);
+      safety_->assess(*from, risks_);
+      ds.max_risk = risks_[0].max_risk;
+    }
+  } else {
+    ds.fallback = true;
+    brake_along_path();
+  }
+  if (from) copy_chosen(*from, pick);
+  plan_age_ = 0;
+  return from;
+}
+
+void ClosedLoop::copy_chosen(const TrajectoryBatch& from, int pick) {
+  for (int j = 0; j < planner_.steps(); ++j) {
+    const std::size_t src = static_cast<std::size_t>(pick) * from.steps + j, dst = static_cast<std::size_t>(j);
+    chosen_.x[dst] = from.x[src];
+    chosen_.y[dst] = from.y[src];
+    chosen_.orientation_rad[dst] = from.orientation_rad[src];
+    chosen_.velocity_mps[dst] = from.velocity_mps[src];
+  }
+}
+
+// Follow the plan one step; the plan ends after replan_every steps.
+void ClosedLoop::follow(const Vec2& pos, bool replan, const TrajectoryBatch* from) {
+  ++plan_age_;
+  const std::size_t next = static_cast<std::size_t>(std::min(plan_age_, planner_.steps() - 1));
+  const FrenetState nf = plan_frenet_[next];
+  if (from || !replan) {
+    const Vec2 np = route_.reference.point(nf.s, nf.d);
+    if ((np - pos).norm() > 1e-6) heading_ = std::atan2(np.y() - pos.y(), np.x() - pos.x());
+  }
+  fs_ = nf;
+  if (plan_age_ >= o_.replan_every) plan_frenet_.clear();
+}
+
+DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step) {
+  const int steps = step_count();
+  for (int k = 0; k < steps; ++k) {
+    const int t = t0_ + k;
+    const auto c0 = std::chrono::steady_clock::now();
+    DriveStep ds = ego_step(t);
+    const Vec2 pos(ds.x, ds.y);
+    replay_.step(t, EgoState{pos, heading_, ds.velocity_mps});  // perception and the safety update
+    forecast(t);
+    note_added_agents(t);
+    ds.collision = collides(t, pos);
+    const bool replan = plan_frenet_.empty() || plan_age_ >= o_.replan_every;
+    int pick = -1;
+    const TrajectoryBatch* from = replan ? plan(ds, pick) : nullptr;
+    if (!replan && !res_.steps.empty()) {  // following the last plan: its figures still hold
+      const DriveStep& last = res_.steps.back();
+      ds.max_risk = last.max_risk;
+      ds.candidates = last.candidates;
+      ds.feasible = last.feasible;
+      ds.fallback = last.fallback;
+    }
+    if (safety_) {
+      ds.phantoms = safety_->phantom_count();
+      ds.tracked = safety_->tracked_count();
+    }
+    ds.step_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
+    res_.steps.push_back(ds);
+    res_.min_velocity_mps = std::min(res_.min_velocity_mps, ds.velocity_mps);
+    if (on_step)
+      on_step(DriveView{o_.mode, sc_, net_, eng_, safety_.get(), planner_, chosen_,
+                        replan && from == &planner_.feasible() ? pick : -1, res_.steps.back(),
+                        route_.reference.vertices()});
+    if (ds.collision) {
+      res_.collision = true;
+      res_.collision_step = t;
+      break;
+    }
+    if (in_goal(pp_, net_, pos) || (!route_.reaches_goal && fs_.s >= route_.reference.length() - kPathEndGoalM)) {
+      res_.goal_reached = true;
+      break;
+    }
+    follow(pos, replan, from);
+  }
+  if (res_.steps.empty()) res_.min_velocity_mps = 0;
+  return std::move(res_);
+}
+
+}  // namespace
+
+DriveResult drive(const Scenario& base, const DriveOptions& o, const std::function<void(const DriveView&)>& on_step) {
+  if (base.planning_problems.empty()) throw InputError(base.file, 0, "no planning problem: nothing to drive");
+  const RoadNetwork net(base);
+  const Scenario sc = with_added_agents(base, net, o.agents);
+  ClosedLoop loop(sc, net, o);
+  return loop.run(on_step);
+}
+
+}  // namespace umbra

@@ -1,0 +1,42 @@
+// Small planar geometry helpers shared by the engine.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <vector>
+
+#include "umbra/scenario.hpp"
+
+namespace umbra {
+
+// Even-odd point-in-polygon test; the polygon may be open or closed.
+bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p);
+// Signed area (CCW positive) of a simple polygon.
+double signed_area(const std::vector<Vec2>& poly);
+// Vertices of a shape primitive in world frame (rectangles: 4 corners CCW;
+// polygons: as given; circles: not applicable, returns the centre only).
+std::vector<Vec2> primitive_outline(const ShapePrimitive& p);
+double wrap_angle(double a);
+// A rectangle's corners, counter-clockwise from the rear right: centre
+// -/+ half the length along the heading, -/+ half the width across. The one
+// rectangle of umbra: occluders, obstacle boxes, drawings.
+std::array<Vec2, 4> box_corners(const Vec2& centre, double heading_rad, double length_m, double width_m);
+// An obstacle as one oriented box (world frame).
+struct OrientedBox {
+  Vec2 centre{0, 0};
+  double heading_rad = 0, length_m = 0, width_m = 0;
+};
+// The box of an obstacle's shape at a pose. CommonRoad gives an obstacle's
+// shape in the obstacle's own frame: a primitive's centre and orientation
+// are offsets from the state's position and orientation, so the box's centre
+// is position + R(orientation) * centre and a rectangle's heading is
+// orientation + its own orientation. The first primitive decides: a
+// rectangle is its own box, a circle the square around it (heading of the
+// pose), a polygon its axis-aligned bounding box in the obstacle's frame.
+// Absent for an empty shape or a polygon without points.
+std::optional<OrientedBox> obstacle_box(const Shape& shape, const Vec2& position, double orientation_rad);  // to (-pi, pi]
+// Whether two rectangles (centre, heading, length, width) overlap: separating
+// axes, O(1).
+bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2);
+
+}  // namespace umbra

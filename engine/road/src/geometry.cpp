@@ -1,0 +1,96 @@
+#include "umbra/geometry.hpp"
+
+#include <cmath>
+
+namespace umbra {
+
+bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p) {
+  bool in = false;
+  const std::size_t n = poly.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec2& a = poly[i];
+    const Vec2& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y())) {
+      const double x = (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x();
+      if (p.x() < x) in = !in;
+    }
+  }
+  return in;
+}
+
+double signed_area(const std::vector<Vec2>& poly) {
+  double a = 0;
+  const std::size_t n = poly.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++)
+    a += poly[j].x() * poly[i].y() - poly[i].x() * poly[j].y();
+  return 0.5 * a;
+}
+
+std::vector<Vec2> primitive_outline(const ShapePrimitive& p) {
+  switch (p.kind) {
+    case ShapePrimitive::Kind::Rectangle: {
+      const std::array<Vec2, 4> q = box_corners(p.center, p.orientation_rad, p.length_m, p.width_m);
+      return {q.begin(), q.end()};
+    }
+    case ShapePrimitive::Kind::Polygon: return p.points;
+    case ShapePrimitive::Kind::Circle: return {p.center};
+  }
+  return {};
+}
+
+std::array<Vec2, 4> box_corners(const Vec2& centre, double heading_rad, double length_m, double width_m) {
+  const double c = std::cos(heading_rad), s = std::sin(heading_rad);
+  const Vec2 u(c * length_m / 2, s * length_m / 2), v(-s * width_m / 2, c * width_m / 2);
+  return {centre - u - v, centre + u - v, centre + u + v, centre - u + v};
+}
+
+std::optional<OrientedBox> obstacle_box(const Shape& shape, const Vec2& position, double orientation_rad) {
+  if (shape.empty()) return std::nullopt;
+  const ShapePrimitive& p = shape.front();
+  OrientedBox b;
+  Vec2 offset = p.center;  // in the obstacle's frame
+  b.heading_rad = orientation_rad;
+  switch (p.kind) {
+    case ShapePrimitive::Kind::Rectangle:
+      b.length_m = p.length_m;
+      b.width_m = p.width_m;
+      b.heading_rad += p.orientation_rad;
+      break;
+    case ShapePrimitive::Kind::Circle: b.length_m = b.width_m = 2 * p.radius_m; break;
+    case ShapePrimitive::Kind::Polygon: {
+      if (p.points.empty()) return std::nullopt;
+      Vec2 lo = p.points.front(), hi = lo;
+      for (const Vec2& q : p.points) {
+        lo = lo.cwiseMin(q);
+        hi = hi.cwiseMax(q);
+      }
+      offset = 0.5 * (lo + hi);
+      b.length_m = hi.x() - lo.x();
+      b.width_m = hi.y() - lo.y();
+      break;
+    }
+  }
+  const double c = std::cos(orientation_rad), s = std::sin(orientation_rad);
+  b.centre = position + Vec2(c * offset.x() - s * offset.y(), s * offset.x() + c * offset.y());
+  return b;
+}
+
+double wrap_angle(double a) {
+  a = std::remainder(a, 2.0 * M_PI);
+  if (a <= -M_PI) a += 2.0 * M_PI;
+  return a;
+}
+
+bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2) {
+  const Vec2 ax[4] = {{std::cos(h1), std::sin(h1)}, {-std::sin(h1), std::cos(h1)},
+                      {std::cos(h2), std::sin(h2)}, {-std::sin(h2), std::cos(h2)}};
+  const Vec2 d = c2 - c1;
+  for (const Vec2& n : ax) {
+    const double r1 = 0.5 * l1 * std::fabs(n.dot(ax[0])) + 0.5 * w1 * std::fabs(n.dot(ax[1]));
+    const double r2 = 0.5 * l2 * std::fabs(n.dot(ax[2])) + 0.5 * w2 * std::fabs(n.dot(ax[3]));
+    if (std::fabs(n.dot(d)) > r1 + r2) return false;
+  }
+  return true;
+}
+
+}  // namespace umbra

@@ -1,0 +1,65 @@
+// umbra.Scenario (a CommonRoad scenario) and umbra.read_commonroad.
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bindings.hpp"
+#include "convert.hpp"
+#include "umbra/commonroad.hpp"
+#include "umbra/error.hpp"
+#include "umbra/geometry.hpp"
+#include "umbra/replay.hpp"
+
+namespace umbra {
+namespace py_binding {
+namespace {
+
+py::tuple initial_state(const Scenario& s) {
+  if (s.planning_problems.empty()) throw InputError(s.file, 0, "no planning problem");
+  const State& st = s.planning_problems.front().initial_state;
+  if (!st.position) throw InputError(s.file, st.line, "the initial state has no position");
+  return py::make_tuple(st.position->x(), st.position->y(), st.orientation_rad ? st.orientation_rad->mid() : 0.0,
+                        st.velocity_mps ? st.velocity_mps->mid() : 0.0);
+}
+
+// The obstacles with a pose at `step` and a box (obstacle_box(): shape
+// offsets applied), as scenario_observations() gives them to the safety
+// module; those without a pose or a box (an empty shape, a polygon without
+// points) are left out.
+py::list obstacles_at(const Scenario& s, int step) {
+  std::vector<Observation> obs;
+  scenario_observations(s, step, {}, obs);
+  py::list out;
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    const Obstacle& o = s.obstacles[i];
+    if (o.pose_at(step) && obstacle_box(o.shape, Vec2::Zero(), 0.0)) out.append(observation_dict(obs[i]));
+  }
+  return out;
+}
+
+}  // namespace
+
+void bind_scenario(py::module_& m) {
+  py::class_<Scenario, std::shared_ptr<Scenario>>(m, "Scenario", "A CommonRoad scenario (read_commonroad)")
+      .def_readonly("file", &Scenario::file)
+      .def_readonly("version", &Scenario::version)
+      .def_readonly("benchmark_id", &Scenario::benchmark_id)
+      .def_readonly("dt", &Scenario::dt_s)
+      .def_readonly("warnings", &Scenario::warnings)
+      .def_property_readonly("lanelet_count", [](const Scenario& s) { return s.lanelets.size(); })
+      .def_property_readonly("obstacle_count", [](const Scenario& s) { return s.obstacles.size(); })
+      .def_property_readonly("planning_problem_count", [](const Scenario& s) { return s.planning_problems.size(); })
+      .def("last_step", &Scenario::last_step)
+      .def("initial_state", &initial_state, "The first planning problem's initial state (x, y, orientation, velocity)")
+      .def("obstacles_at", &obstacles_at, py::arg("step"),
+           "Obstacles with a pose at the step as dicts for Engine.step (slot = obstacle index; the first shape "
+           "primitive as a box)");
+
+  m.def("read_commonroad", [](const std::string& path) { return std::make_shared<Scenario>(read_commonroad_file(path)); },
+        py::arg("path"), "Read a CommonRoad XML file (2020a or 2018b); raises InputError 'FILE:LINE: what'");
+}
+
+}  // namespace py_binding
+}  // namespace umbra
