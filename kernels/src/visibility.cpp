@@ -72,13 +72,24 @@ inline float min_dist2(float ax, float ay, float dx, float dy, float t0, float t
   return px * px + py * py;
 }
 
-inline bool bin_in_fov(const PolarView& v, int b) {
-  if (v.cos_half_fov < -1.0f) return true;
+// The cosine a bin centre's bearing must reach to count as in the field of
+// view: half a bin of slack (a bin spans at most 8/B rad), added to the half
+// angle, so a bin partly inside the field of view counts and one wholly
+// outside does not. (The slack was once added to the cosine, which widens the
+// field of view by up to sqrt(16/B) rad near 0 and 180 deg and let targets
+// wholly outside it count as seen.) -2 for a 360 deg view.
+inline float fov_bin_threshold(const PolarView& v) {
+  if (v.cos_half_fov < -1.0f) return -2.0f;
+  const float half = std::acos(std::clamp(v.cos_half_fov, -1.0f, 1.0f)) + 4.0f / static_cast<float>(v.bins);
+  return half >= static_cast<float>(M_PI) ? -2.0f : std::cos(half);
+}
+
+inline bool bin_in_fov(const PolarView& v, int b, float threshold) {
+  if (threshold < -1.0f) return true;
   float ux, uy;
   diamond_dir((static_cast<float>(b) + 0.5f) * kDiamondTurn / static_cast<float>(v.bins), ux, uy);
   const float n = std::sqrt(ux * ux + uy * uy);
-  // Half a bin of slack: a bin partly inside the field of view counts.
-  return (ux * v.hx + uy * v.hy) / n >= v.cos_half_fov - 8.0f / static_cast<float>(v.bins);
+  return (ux * v.hx + uy * v.hy) / n >= threshold;
 }
 
 }  // namespace
@@ -171,9 +182,10 @@ bool segment_visible(std::span<const float> depth2, const PolarView& v, float ax
   float p0, p1;
   if (!segment_span(ax, ay, bx, by, p0, p1)) return false;
   const float dx = bx - ax, dy = by - ay;
+  const float fov = fov_bin_threshold(v);
   bool vis = false;
   for_bins(v, p0, p1, [&](int b, float lo, float hi) {
-    if (vis || !bin_in_fov(v, b)) return;
+    if (vis || !bin_in_fov(v, b, fov)) return;
     const float t0 = lo == p0 ? 0.0f : ray_t(ax, ay, dx, dy, lo);
     const float t1 = hi == p1 ? 1.0f : ray_t(ax, ay, dx, dy, hi);
     const float d2 = min_dist2(ax, ay, dx, dy, t0, t1);
@@ -185,9 +197,10 @@ bool segment_visible(std::span<const float> depth2, const PolarView& v, float ax
 bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx, float cy, float r) {
   cx -= v.sx, cy -= v.sy;
   if (cx * cx + cy * cy <= r * r) return true;
+  const float fov = fov_bin_threshold(v);
   bool vis = false;
   circle_bins(v, cx, cy, r, [&](int b, float d2) {
-    if (!vis && bin_in_fov(v, b))
+    if (!vis && bin_in_fov(v, b, fov))
       vis = d2 < v.range_m * v.range_m && d2 <= depth2[static_cast<std::size_t>(b)] * kSelfSlack;
   });
   return vis;
