@@ -14,6 +14,7 @@ add_executable(umbra_tests
   test_faults.cpp
   test_embed.cpp
   test_obstacle_box.cpp
+  test_replay.cpp
   test_kernel_bitgrid.cpp
   test_kernel_visibility.cpp
 )
@@ -63,3 +64,7 @@ if(UMBRA_BUILD_PYTHON)
   set_tests_properties(python_tests PROPERTIES ENVIRONMENT
     "PYTHONPATH=$<TARGET_FILE_DIR:umbra_python>;UMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR};UMBRA_BINARY=$<TARGET_FILE:umbra>;UMBRA_SHARED_DIR=${UMBRA_SHARED_DIR};MPLBACKEND=Agg")
 endif()
+# Code checks (docs/design.md, "Code"): every function within its length
+# limit (pmccabe), every source formatted (.clang-format).
+add_test(NAME function_length COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})

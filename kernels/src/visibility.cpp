@@ -102,14 +102,20 @@ void depth_clear(std::span<float> depth2, const PolarView& v) {
   std::fill(depth2.begin(), depth2.end(), v.range_m * v.range_m);
 }
 
+// Method: a z-buffer in polar coordinates. For every bin the segment spans,
+// the part of the segment inside the bin (parameters t0..t1 where it crosses
+// the bin's bounding rays) has a closed-form nearest distance, which lowers
+// the bin's depth. O(bins spanned).
 void depth_add_segment(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v, float ax,
                        float ay, float bx, float by, std::int32_t id) {
+  // Phase 1: the segment in sensor coordinates and its diamond-angle span.
   ax -= v.sx, ay -= v.sy, bx -= v.sx, by -= v.sy;
   float p0, p1;
   if (!segment_span(ax, ay, bx, by, p0, p1)) return;
   const float dx = bx - ax, dy = by - ay;
   const float reach2 = v.range_m * v.range_m;
   if (min_dist2(ax, ay, dx, dy, 0.0f, 1.0f) >= reach2) return;
+  // Phase 2: per bin, the nearest point of the clipped part lowers the depth.
   for_bins(v, p0, p1, [&](int b, float lo, float hi) {
     const float t0 = lo == p0 ? 0.0f : ray_t(ax, ay, dx, dy, lo);
     const float t1 = hi == p1 ? 1.0f : ray_t(ax, ay, dx, dy, hi);
@@ -230,6 +236,10 @@ inline std::uint64_t pack8(const std::uint8_t* f) {
 constexpr int kChunkCells = 1024;
 }  // namespace
 
+// Method: per cell centre, its bin by diamond angle and a compare with the
+// bin's depth (a gather), in flat chunks so the loop vectorises; then the
+// byte flags are packed into the row bitsets. Scratch: two chunk-sized byte
+// buffers on the stack, no allocation.
 void visibility_cells(const PolarView& v, std::span<const float> depth2, const float* cx, const float* cy,
                       int rows, int cols, int words, std::uint64_t* visible, std::uint64_t* in_range) {
   const float per = static_cast<float>(v.bins) / kDiamondTurn;
@@ -252,6 +262,7 @@ void visibility_cells(const PolarView& v, std::span<const float> depth2, const f
       const float* y = cy + first + static_cast<std::size_t>(done);
       std::uint8_t* vv = vis;
       std::uint8_t* ii = inr;
+      // Phase 1: visible and in-range flags of the chunk's cells (SIMD).
 #pragma omp simd
       for (int k = 0; k < n; ++k) {
         const float dx = x[k] - sx, dy = y[k] - sy;
@@ -262,7 +273,7 @@ void visibility_cells(const PolarView& v, std::span<const float> depth2, const f
         ii[k] = static_cast<std::uint8_t>(r2 < range2);
       }
       for (int k = n; k < n + 8; ++k) vv[k] = ii[k] = 0;
-      // Flags to bits, row by row (a chunk holds whole rows unless a row is wider than the chunk).
+      // Phase 2: flags to bits, row by row (a chunk holds whole rows unless a row is wider than the chunk).
       for (int k = 0; k < n;) {
         const int cell = done + k;
         const int r = r0 + cell / cols, c = cell % cols;

@@ -471,14 +471,17 @@ void draw_agents(cairo_t* cr, const WorldToImage& map, const FrameScene& scene) 
   }
 }
 
+// One row of the frame legend.
+enum class Swatch { Fill, Outlined, Dashed };
+struct LegendEntry {
+  const char* label;
+  Rgba fill;
+  Rgba outline;
+  Swatch kind;
+};
+
 void draw_frame_legend(cairo_t* cr, int width_px) {
-  enum class Swatch { Fill, Outlined, Dashed };
-  struct Entry {
-    const char* label;
-    Rgba fill;
-    Rgba outline;
-    Swatch kind;
-  };
+  using Entry = LegendEntry;
   const Entry entries[] = {
       {"visible", kVisibleCell, kVisibleCell, Swatch::Fill},
       {"occluded", kOccludedCell, kOccludedCell, Swatch::Fill},

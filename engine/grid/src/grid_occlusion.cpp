@@ -112,7 +112,7 @@ GridOcclusion::GridTotals GridOcclusion::size_grids() {
     g.rows = std::max(1, static_cast<int>(rows));
     g.ds_m = l.length() / g.rows;
     double max_w = 0;
-    for (int r = 0; r <= g.rows; ++r) max_w = std::max(max_w, 2.0 * l.frame.width(r * g.ds_m));
+    for (int r = 0; r <= g.rows; ++r) max_w = std::max(max_w, 2.0 * l.frame.half_width(r * g.ds_m));
     const double cols = std::ceil(max_w / res);
     if (cols > cfg_.max_columns)
       throw InputError(file_, 0, "lanelet " + std::to_string(l.id) + " is " + std::to_string(max_w) +
@@ -161,7 +161,7 @@ void GridOcclusion::fill_cells() {
     const Lane& l = net_.lane(g.lane);
     for (int r = 0; r < g.rows; ++r) {
       const double s = (r + 0.5) * g.ds_m;
-      const double w = l.frame.width(s);
+      const double w = l.frame.half_width(s);
       for (int c = 0; c < g.cols; ++c) {
         const std::size_t i = g.cell0 + static_cast<std::size_t>(r) * g.cols + c;
         const double d = (2.0 * (c + 0.5) / g.cols - 1.0) * w;
@@ -239,7 +239,7 @@ std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(
           if (!fp) continue;
           const LaneGrid& og = grids_[static_cast<std::size_t>(o)];
           const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);
-          const double w = ol.frame.width(fp->s);
+          const double w = ol.frame.half_width(fp->s);
           const int c = std::clamp(static_cast<int>((fp->d / w + 1.0) * 0.5 * og.cols), 0, og.cols - 1);
           // Past the budget, stop collecting (the error follows the loop).
           if (nalias.fetch_add(1, std::memory_order_relaxed) >= cfg_.max_cells) break;
@@ -370,7 +370,7 @@ std::array<Vec2, 4> GridOcclusion::cell_corners(const LaneGrid& g, int r, int c)
   const Lane& l = net_.lane(g.lane);
   const double s0 = r * g.ds_m, s1 = (r + 1) * g.ds_m;
   const double f0 = 2.0 * c / g.cols - 1.0, f1 = 2.0 * (c + 1) / g.cols - 1.0;
-  const double w0 = l.frame.width(s0), w1 = l.frame.width(s1);
+  const double w0 = l.frame.half_width(s0), w1 = l.frame.half_width(s1);
   return {l.frame.point(s0, f0 * w0), l.frame.point(s1, f0 * w1), l.frame.point(s1, f1 * w1),
           l.frame.point(s0, f1 * w0)};
 }

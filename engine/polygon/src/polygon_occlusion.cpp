@@ -309,7 +309,7 @@ struct PolygonOcclusion::Geos {
           const auto f = l.frame.project(w);
           if (!f) continue;
           const double s = std::clamp(f->s, 0.0, l.length());
-          const double excess = std::max({-f->s, f->s - l.length(), std::abs(f->d) - l.frame.width(s)});
+          const double excess = std::max({-f->s, f->s - l.length(), std::abs(f->d) - l.frame.half_width(s)});
           if (excess <= kOnLaneTolM) {
             if (c.s0_m[k] + s < best_s) {
               best_s = c.s0_m[k] + s;
@@ -337,8 +337,8 @@ struct PolygonOcclusion::Geos {
       if (s > p.s_m) ss.push_back(s);
     if (ss.size() < 2) ss.push_back(l.length());
     std::vector<Vec2> ring;
-    for (double s : ss) ring.push_back(l.frame.point(s, l.frame.width(s) + kRungPadM) - origin);
-    for (auto it = ss.rbegin(); it != ss.rend(); ++it) ring.push_back(l.frame.point(*it, -(l.frame.width(*it) + kRungPadM)) - origin);
+    for (double s : ss) ring.push_back(l.frame.point(s, l.frame.half_width(s) + kRungPadM) - origin);
+    for (auto it = ss.rbegin(); it != ss.rend(); ++it) ring.push_back(l.frame.point(*it, -(l.frame.half_width(*it) + kRungPadM)) - origin);
     Geom part = intersection(polygon(ring), lane[static_cast<std::size_t>(c.lanes[p.k])]);
     const Geom& rest = suffix[ci][p.k];
     return is_empty(rest) ? std::move(part) : unite(part, rest);

@@ -49,10 +49,9 @@ RoadNetwork& RoadNetwork::operator=(RoadNetwork&&) noexcept = default;
 bool Lane::contains(const Vec2& p) const { return box.contains(p) && point_in_polygon(polygon, p); }
 bool Lane::has_type(LaneletType t) const { return std::find(types.begin(), types.end(), t) != types.end(); }
 
-RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>()) {
-  lanes_.reserve(sc.lanelets.size());
-  for (std::size_t i = 0; i < sc.lanelets.size(); ++i)
-    index_->by_id.emplace(sc.lanelets[i].id, static_cast<int>(i));
+namespace {
+// Lengths bound memory and time (kMaxLaneletLengthM, kMaxTotalLengthM).
+void check_lengths(const Scenario& sc) {
   double total_m = 0;
   for (const Lanelet& l : sc.lanelets) {
     const double len = std::max(polyline_length(l.left_bound), polyline_length(l.right_bound));
@@ -64,57 +63,84 @@ RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>())
       throw InputError(sc.file, l.line, "the lanelets are more than " + std::to_string(kMaxTotalLengthM) +
                                             " m long in all, beyond the limit");
   }
+}
+
+// The frame joins points at equal arc-length fractions of both bounds (see
+// LaneFrame); a lanelet without length or width has none.
+LaneFrame lane_frame(const Scenario& sc, const Lanelet& l) {
+  LaneFrame frame;
+  try {
+    frame = LaneFrame(l.left_bound, l.right_bound);
+  } catch (const std::invalid_argument&) {
+    throw InputError(sc.file, l.line,
+                     "lanelet " + std::to_string(l.id) + " is degenerate: its centre line has zero length");
+  }
+  double max_w = 0;
+  for (double s = 0; s <= frame.length(); s += kSampleStepM) max_w = std::max(max_w, frame.half_width(s));
+  max_w = std::max(max_w, frame.half_width(frame.length()));
+  if (max_w < 1e-3) throw InputError(sc.file, l.line, "lanelet " + std::to_string(l.id) + " is degenerate: zero width");
+  return frame;
+}
+
+void set_polygon_and_box(const Lanelet& l, Lane& lane) {
+  lane.polygon = l.left_bound;
+  lane.polygon.insert(lane.polygon.end(), l.right_bound.rbegin(), l.right_bound.rend());
+  lane.box.lo = lane.box.hi = lane.polygon.front();
+  for (const Vec2& p : lane.polygon) {
+    lane.box.lo = lane.box.lo.cwiseMin(p);
+    lane.box.hi = lane.box.hi.cwiseMax(p);
+  }
+}
+}  // namespace
+
+RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>()) {
+  lanes_.reserve(sc.lanelets.size());
+  for (std::size_t i = 0; i < sc.lanelets.size(); ++i)
+    index_->by_id.emplace(sc.lanelets[i].id, static_cast<int>(i));
+  check_lengths(sc);
   bounds_.lo = Vec2::Constant(std::numeric_limits<double>::infinity());
   bounds_.hi = -bounds_.lo;
   for (std::size_t i = 0; i < sc.lanelets.size(); ++i) {
-    const Lanelet& l = sc.lanelets[i];
-    Lane lane;
-    lane.id = l.id;
-    lane.index = static_cast<int>(i);
-    lane.types = l.types;
-    lane.walkable = l.walkable();
-    lane.speed_limit_mps = l.speed_limit_mps;
-    // The frame joins points at equal arc-length fractions of both bounds
-    // (see LaneFrame).
-    try {
-      lane.frame = LaneFrame(l.left_bound, l.right_bound);
-    } catch (const std::invalid_argument&) {
-      throw InputError(sc.file, l.line,
-                       "lanelet " + std::to_string(l.id) + " is degenerate: its centre line has zero length");
-    }
-    double max_w = 0;
-    for (double s = 0; s <= lane.frame.length(); s += kSampleStepM) max_w = std::max(max_w, lane.frame.width(s));
-    max_w = std::max(max_w, lane.frame.width(lane.frame.length()));
-    if (!lane.frame.one_to_one())
-      warnings_.push_back(InputError::format(
-          sc.file, l.line, "lanelet " + std::to_string(l.id) + ": bounds fold back or cross in " +
-                               std::to_string(lane.frame.folded_segments()) + " place(s)"));
-    if (max_w < 1e-3)
-      throw InputError(sc.file, l.line, "lanelet " + std::to_string(l.id) + " is degenerate: zero width");
-    lane.polygon = l.left_bound;
-    lane.polygon.insert(lane.polygon.end(), l.right_bound.rbegin(), l.right_bound.rend());
-    lane.box.lo = lane.box.hi = lane.polygon.front();
-    for (const Vec2& p : lane.polygon) {
-      lane.box.lo = lane.box.lo.cwiseMin(p);
-      lane.box.hi = lane.box.hi.cwiseMax(p);
-    }
-    bounds_.lo = bounds_.lo.cwiseMin(lane.box.lo);
-    bounds_.hi = bounds_.hi.cwiseMax(lane.box.hi);
-    auto idx = [&](Id id) { return index_->by_id.at(id); };
-    for (Id s : l.successors) lane.successors.push_back(idx(s));
-    for (Id p : l.predecessors) lane.predecessors.push_back(idx(p));
-    if (l.adjacent_left) {
-      lane.left = idx(l.adjacent_left->id);
-      lane.left_same_direction = l.adjacent_left->same_direction;
-    }
-    if (l.adjacent_right) {
-      lane.right = idx(l.adjacent_right->id);
-      lane.right_same_direction = l.adjacent_right->same_direction;
-    }
-    lanes_.push_back(std::move(lane));
+    lanes_.push_back(make_lane(sc, i));
+    bounds_.lo = bounds_.lo.cwiseMin(lanes_.back().box.lo);
+    bounds_.hi = bounds_.hi.cwiseMax(lanes_.back().box.hi);
   }
-  // Files often list a link on one side only: make successor/predecessor
-  // symmetric so the graph can be walked both ways.
+  make_links_symmetric();
+  if (lanes_.empty()) bounds_ = Box2{};
+  build_index();
+}
+
+Lane RoadNetwork::make_lane(const Scenario& sc, std::size_t i) {
+  const Lanelet& l = sc.lanelets[i];
+  Lane lane;
+  lane.id = l.id;
+  lane.index = static_cast<int>(i);
+  lane.types = l.types;
+  lane.walkable = l.walkable();
+  lane.speed_limit_mps = l.speed_limit_mps;
+  lane.frame = lane_frame(sc, l);
+  if (!lane.frame.one_to_one())
+    warnings_.push_back(InputError::format(sc.file, l.line,
+                                           "lanelet " + std::to_string(l.id) + ": bounds fold back or cross in " +
+                                               std::to_string(lane.frame.folded_segments()) + " place(s)"));
+  set_polygon_and_box(l, lane);
+  auto idx = [&](Id id) { return index_->by_id.at(id); };
+  for (Id s : l.successors) lane.successors.push_back(idx(s));
+  for (Id p : l.predecessors) lane.predecessors.push_back(idx(p));
+  if (l.adjacent_left) {
+    lane.left = idx(l.adjacent_left->id);
+    lane.left_same_direction = l.adjacent_left->same_direction;
+  }
+  if (l.adjacent_right) {
+    lane.right = idx(l.adjacent_right->id);
+    lane.right_same_direction = l.adjacent_right->same_direction;
+  }
+  return lane;
+}
+
+// Files often list a link on one side only: make successor/predecessor
+// symmetric so the graph can be walked both ways.
+void RoadNetwork::make_links_symmetric() {
   for (Lane& a : lanes_) {
     for (int s : a.successors) {
       auto& p = lanes_[static_cast<std::size_t>(s)].predecessors;
@@ -131,12 +157,15 @@ RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>())
     std::sort(a.successors.begin(), a.successors.end());
     std::sort(a.predecessors.begin(), a.predecessors.end());
   }
-  if (lanes_.empty()) bounds_ = Box2{};
-  // Spatial index over centre-line samples.
+}
+
+// Spatial index over centre-line samples every kSampleStepM.
+void RoadNetwork::build_index() {
   double max_half_width = 0;
   for (const Lane& lane : lanes_) {
     for (const Vec2& p : densify(lane.frame.centre(), kSampleStepM)) {
-      max_half_width = std::max(max_half_width, lane.frame.project(p) ? lane.frame.width(lane.frame.project(p)->s) : 0.0);
+      max_half_width =
+          std::max(max_half_width, lane.frame.project(p) ? lane.frame.half_width(lane.frame.project(p)->s) : 0.0);
       index_->cloud.pts.push_back(p);
       index_->cloud.lane.push_back(lane.index);
     }

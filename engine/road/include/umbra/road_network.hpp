@@ -67,6 +67,11 @@ class RoadNetwork {
 
  private:
   struct Index;
+  // Construction steps: one lane from its lanelet (frame, polygon, links by
+  // index), links made symmetric, the spatial index.
+  Lane make_lane(const Scenario& sc, std::size_t i);
+  void make_links_symmetric();
+  void build_index();
   std::vector<Lane> lanes_;
   Box2 bounds_;
   std::vector<std::string> warnings_;

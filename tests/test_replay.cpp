@@ -1,0 +1,126 @@
+// Replay (engine/replay) and the OcclusionModel contract that both models
+// share: the pipeline equals the hand-wired steps it replaces, allocates
+// nothing for the grid in steady state, and both models check the ego and
+// skip unusable outlines the same way.
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "test_util.hpp"
+#include "umbra/commonroad.hpp"
+#include "umbra/ego_path.hpp"
+#include "umbra/error.hpp"
+#include "umbra/grid_occlusion.hpp"
+#include "umbra/polygon_occlusion.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/road_network.hpp"
+#include "umbra/safety.hpp"
+
+extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
+
+namespace umbra {
+namespace {
+
+// The bundled T-junction: a parked truck, a crossing car, a planning problem.
+struct Rig {
+  Scenario sc = read_commonroad_file(test::default_scenario());
+  RoadNetwork net{sc};
+  EgoPath ego = ego_along_route(sc, net);
+};
+
+TEST(Replay, EqualsTheHandWiredPipeline) {
+  Rig r;
+  EngineConfig cfg;
+  cfg.threads = 1;
+  GridOcclusion a(r.net, cfg, r.sc.dt_s), b(r.net, cfg, r.sc.dt_s);
+  SafetyModule sa(a, cfg.safety, r.sc.dt_s, r.sc.obstacles.size()), sb(b, cfg.safety, r.sc.dt_s, r.sc.obstacles.size());
+  const ReferencePath ref = ego_reference(r.sc, r.net, r.ego, true);
+  sa.set_reference(ref.frame, ref.lanes);
+  sb.set_reference(ref.frame, ref.lanes);
+  Replay replay(r.sc, a, &sa);
+  b.set_obstacle_capacity(r.sc.obstacles.size());
+  Outlines occ, targets;
+  std::vector<Observation> obs;
+  int seen = 0, phantoms = 0;
+  for (std::size_t k = 0; k < r.ego.states.size() && k < 80; ++k) {
+    const int t = r.ego.steps[k];
+    const StepResult& got = replay.step(t, r.ego.states[k]);
+    scenario_occluders(r.sc, t, b.origin(), cfg.bicycles_occlude, occ, targets);
+    const StepResult want = b.step(t, r.ego.states[k], occ, targets);
+    scenario_observations(r.sc, t, b.visible_obstacle(), obs);
+    sb.update(t, r.ego.states[k], obs);
+    ASSERT_EQ(got.visible_area_m2, want.visible_area_m2) << t;
+    ASSERT_EQ(got.occluded_area_m2, want.occluded_area_m2) << t;
+    ASSERT_EQ(got.occluded_area_all_m2, want.occluded_area_all_m2) << t;
+    ASSERT_EQ(got.visible_obstacles, want.visible_obstacles) << t;
+    ASSERT_EQ(replay.observations().size(), obs.size());
+    for (std::size_t i = 0; i < obs.size(); ++i) ASSERT_EQ(replay.observations()[i].visible, obs[i].visible) << t;
+    ASSERT_EQ(sa.phantom_count(), sb.phantom_count()) << t;
+    ASSERT_EQ(sa.tracked_count(), sb.tracked_count()) << t;
+    seen += got.visible_obstacles;
+    phantoms += sa.phantom_count();
+  }
+  // The comparison must have covered visible obstacles and phantoms.
+  EXPECT_GT(seen, 0);
+  EXPECT_GT(phantoms, 0);
+}
+
+TEST(Replay, GridStepAllocatesNothingInSteadyState) {
+  Rig r;
+  EngineConfig cfg;
+  cfg.threads = 1;
+  GridOcclusion model(r.net, cfg, r.sc.dt_s);
+  SafetyModule safety(model, cfg.safety, r.sc.dt_s, r.sc.obstacles.size());
+  const ReferencePath ref = ego_reference(r.sc, r.net, r.ego, true);
+  safety.set_reference(ref.frame, ref.lanes);
+  Replay replay(r.sc, model, &safety);
+  constexpr std::size_t kWarmup = 5, kSteps = 40;
+  ASSERT_GT(r.ego.states.size(), kWarmup + kSteps);
+  for (std::size_t k = 0; k < kWarmup; ++k) replay.step(r.ego.steps[k], r.ego.states[k]);
+  const long before = g_allocations.load();
+  for (std::size_t k = kWarmup; k < kWarmup + kSteps; ++k) replay.step(r.ego.steps[k], r.ego.states[k]);
+  EXPECT_EQ(g_allocations.load() - before, 0);
+}
+
+// Both models through the interface: the same ego check (message and type),
+// and outlines that bound no region are skipped, not errors.
+TEST(OcclusionModel, BothModelsCheckTheEgoAndSkipUnusableOutlines) {
+  Rig r;
+  EngineConfig cfg;
+  cfg.threads = 1;
+  std::vector<std::unique_ptr<OcclusionModel>> models;
+  models.push_back(std::make_unique<GridOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
+  models.push_back(std::make_unique<PolygonOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  Outlines none, bad;
+  bad.segments.push_back({nan, 0, 1, 1, 0});
+  bad.circles.push_back({0, 0, -1, 0});
+  const EgoState ego = r.ego.states.front();
+  for (auto& m : models) {
+    m->set_obstacle_capacity(1);
+    try {
+      m->step(0, EgoState{Vec2(std::nan(""), 0), 0, 0}, none, none);
+      ADD_FAILURE() << m->variant() << " accepted a NaN ego";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("t.xml: step 0: ego state"), std::string::npos) << e.what();
+    }
+    const StepResult clean = m->step(0, ego, none, none);
+    m->reset();
+    const StepResult skipped = m->step(0, ego, bad, bad);
+    EXPECT_EQ(skipped.visible_area_m2, clean.visible_area_m2) << m->variant();
+    EXPECT_EQ(skipped.visible_obstacles, 0) << m->variant();
+    EXPECT_GT(clean.visible_area_m2, 0) << m->variant();
+  }
+  EXPECT_STREQ(models[0]->variant(), "grid");
+  EXPECT_STREQ(models[1]->variant(), "polygon");
+  EXPECT_EQ(models[0]->origin(), models[1]->origin());  // one Outlines feeds both
+  EXPECT_GT(models[0]->cell_count(), 0u);
+  EXPECT_EQ(models[1]->cell_count(), 0u);
+}
+
+}  // namespace
+}  // namespace umbra
