@@ -259,7 +259,7 @@ struct SafetyModule::Impl {
     const double len = l.length();
     if (s <= len) {
       heading = l.frame.heading(std::max(0.0, s));
-      return l.frame.point(std::max(0.0, s), std::clamp(d, -l.frame.width(std::max(0.0, s)), l.frame.width(std::max(0.0, s))));
+      return l.frame.point(std::max(0.0, s), std::clamp(d, -l.frame.half_width(std::max(0.0, s)), l.frame.half_width(std::max(0.0, s))));
     }
     heading = l.frame.heading(len);
     return l.frame.point(len, 0.0) + (s - len) * l.frame.tangent(len);
@@ -786,12 +786,12 @@ bool SafetyModule::Impl::fit(const Lane& lane, const LaneGrid& g, int lo, int hi
   for (int r = hi; r - nl + 1 >= lo; --r) {
     and_rows(g, r - nl + 1, r);
     const double sc = (r + 1 - 0.5 * nl) * g.ds_m;
-    const double col_w = 2.0 * lane.frame.width(sc) / g.cols;
+    const double col_w = 2.0 * lane.frame.half_width(sc) / g.cols;
     const int nw = std::max(1, static_cast<int>(std::ceil(fw / col_w - 1e-9)));
     if (nw > g.cols) return false;
     const int best_c = fit_column(g, nw, k.right);
     if (best_c < 0) continue;
-    const double dc = (2.0 * (best_c + 0.5 * nw) / g.cols - 1.0) * lane.frame.width(sc);
+    const double dc = (2.0 * (best_c + 0.5 * nw) / g.cols - 1.0) * lane.frame.half_width(sc);
     const Vec2 p = lane.frame.point(sc, dc);
     const double h = lane.frame.heading(sc);
     if (touches_visible(observations, p, h, fl, fw)) continue;
@@ -866,7 +866,7 @@ void SafetyModule::add_walkable_candidate(int li, std::span<const Observation> o
   for (int r = nl - 1; r < g.rows; ++r) {
     m.and_rows(g, r - nl + 1, r);
     const double sc = (r + 1 - 0.5 * nl) * g.ds_m;
-    const double col_w = 2.0 * lane.frame.width(sc) / g.cols;
+    const double col_w = 2.0 * lane.frame.half_width(sc) / g.cols;
     const int nw = std::max(1, static_cast<int>(std::ceil(pl / col_w - 1e-9)));
     int run = 0;
     for (int c = 0; c < g.cols; ++c) {
@@ -876,7 +876,7 @@ void SafetyModule::add_walkable_candidate(int li, std::span<const Observation> o
       const int mid_r = r - nl / 2, mid_c = start + nw / 2;
       const std::size_t cell = g.cell0 + static_cast<std::size_t>(mid_r) * g.cols + static_cast<std::size_t>(mid_c);
       if (!m.in_aoi(cell)) continue;
-      const double dc = (2.0 * (start + 0.5 * nw) / g.cols - 1.0) * lane.frame.width(sc);
+      const double dc = (2.0 * (start + 0.5 * nw) / g.cols - 1.0) * lane.frame.half_width(sc);
       const Vec2 p = lane.frame.point(sc, dc);
       const Vec2 target = m.gamma.point(std::clamp(static_cast<double>(m.cell_gs[cell]), aoi_s0_, aoi_s1_), 0.0);
       const double t = (target - p).norm() / cfg_.pedestrian_speed_mps;

@@ -5,9 +5,9 @@
 // curves, where the normals of the centre line cross inside the lane.
 //
 //   s: arc length along the centre line, in [0, length()]
-//   d: signed offset along the rung, positive to the left, |d| <= width(s)
+//   d: signed offset along the rung, positive to the left, |d| <= half_width(s)
 //
-// Both bounds are exactly d = +-width(s), so grid columns at fixed fractions
+// Both bounds are exactly d = +-half_width(s), so grid columns at fixed fractions
 // of the width tile the lanelet polygon without gaps. point() and project()
 // are exact inverses (closed form per segment: a quadratic). Complexity:
 // point() O(log n); project() O(n) over rungs. Preconditions: the rungs do
@@ -32,7 +32,6 @@ class LaneFrame {
   std::optional<FrenetPoint> project(const Vec2& p) const;
   // Half the lane width at s (half the rung): the offset of either bound.
   double half_width(double s) const;
-  double width(double s) const { return half_width(s); }  // TODO(rename): callers move to half_width
   Vec2 tangent(double s) const;
   double heading(double s) const;
   const std::vector<Vec2>& centre() const { return c_; }
