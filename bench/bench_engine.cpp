@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "umbra/replay.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/polygon_occlusion.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 
 namespace {
 using namespace umbra;
@@ -120,7 +120,8 @@ const int registered = [] {
   std::sort(files.begin() + 1, files.end());
   for (const std::string& f : files)
     for (int threads : {1, 2}) {
-      const std::string name = "BM_EngineStep/" + std::filesystem::path(f).stem().string() + "/threads:" + std::to_string(threads);
+      const std::string name =
+          "BM_EngineStep/" + std::filesystem::path(f).stem().string() + "/threads:" + std::to_string(threads);
       benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, threads, 0.25)->Unit(benchmark::kMicrosecond);
     }
   for (const std::string& f : files) {

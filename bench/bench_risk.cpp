@@ -49,8 +49,8 @@ Predictions scattered(int m, int steps, bool dense) {
   p.isotropic.assign(static_cast<std::size_t>(m), 1);
   p.agent.assign(static_cast<std::size_t>(m), 0);
   std::mt19937 rng(5);
-  std::uniform_real_distribution<double> px(dense ? 0.0 : -40.0, dense ? 20.0 : 60.0), py(dense ? -4.0 : -40.0, dense ? 4.0 : 40.0),
-      ang(-M_PI, M_PI), spd(0, dense ? 1.0 : 10.0);
+  std::uniform_real_distribution<double> px(dense ? 0.0 : -40.0, dense ? 20.0 : 60.0),
+      py(dense ? -4.0 : -40.0, dense ? 4.0 : 40.0), ang(-M_PI, M_PI), spd(0, dense ? 1.0 : 10.0);
   for (int j = 0; j < m; ++j) {
     p.mass_kg[static_cast<std::size_t>(j)] = j % 3 == 0 ? 75.0 : 1500.0;
     p.is_protected[static_cast<std::size_t>(j)] = j % 3 != 0;

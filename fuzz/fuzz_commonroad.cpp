@@ -5,12 +5,12 @@
 #include <cstdint>
 #include <string_view>
 
-#include "umbra/replay.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/replay.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace umbra;
@@ -22,8 +22,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (const PlanningProblem& pp : sc.planning_problems) {
       try {
         plan_route(net, pp, sc.file);
-      } catch (const InputError&) {
-      }
+      } catch (const InputError&) {}
     }
     // Coarse and with a small budget, so that a huge lanelet in the input
     // meets the budget check rather than slow the fuzzer down.
@@ -35,7 +34,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     Replay replay(sc, eng);
     const Vec2 ego = 0.5 * (net.bounds().lo + net.bounds().hi);
     for (int t = 0; t < 2; ++t) replay.step(t, EgoState{ego, 0.3, 5.0});
-  } catch (const InputError&) {
-  }
+  } catch (const InputError&) {}
   return 0;
 }

@@ -8,9 +8,9 @@
 #include <memory>
 #include <string>
 
-#include "umbra/config_yaml.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/config.hpp"
+#include "umbra/config_yaml.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/road_network.hpp"
@@ -50,7 +50,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           !std::isfinite(r.occluded_area_all_m2))
         std::abort();
     }
-  } catch (const InputError&) {
-  }
+  } catch (const InputError&) {}
   return 0;
 }

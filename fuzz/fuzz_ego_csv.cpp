@@ -19,7 +19,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           !std::isfinite(e.velocity_mps) || p.steps[i] < 0 || (i > 0 && p.steps[i] <= p.steps[i - 1]))
         std::abort();
     }
-  } catch (const umbra::InputError&) {
-  }
+  } catch (const umbra::InputError&) {}
   return 0;
 }

@@ -78,8 +78,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     EgoState ego{Vec2(value<double>(in, c.x(), 120), value<double>(in, c.y(), 120)), value<double>(in, 0, 4),
                  value<double>(in, 5, 5)};
     const Vec2 local = ego.position - w.eng->origin();
-    const bool ego_ok = std::abs(local.x()) <= 1e9 && std::abs(local.y()) <= 1e9 && std::isfinite(ego.orientation_rad) &&
-                        std::isfinite(ego.velocity_mps);
+    const bool ego_ok = std::abs(local.x()) <= 1e9 && std::abs(local.y()) <= 1e9 &&
+                        std::isfinite(ego.orientation_rad) && std::isfinite(ego.velocity_mps);
     const Vec2 lc = w.eng->to_local(std::isfinite(ego.position.x() + ego.position.y()) ? ego.position : c);
     fill(in, occ, lc.x(), lc.y(), owners);
     if (in.ConsumeBool()) targets = occ;

@@ -28,8 +28,9 @@ void bind_config(py::module_& m) {
   py::class_<EngineConfig>(m, "EngineConfig", "Engine parameters; from_yaml/to_yaml hold every one")
       .def(py::init<>())
       .def_static("from_yaml", &config_from_yaml_file, py::arg("path"))
-      .def_static("from_yaml_string", [](const std::string& y) { return config_from_yaml_string(y, "<string>"); },
-                  py::arg("yaml"))
+      .def_static(
+          "from_yaml_string", [](const std::string& y) { return config_from_yaml_string(y, "<string>"); },
+          py::arg("yaml"))
       .def("to_yaml", [](const EngineConfig& c) { return config_to_yaml(c); })
       .def_readwrite("resolution_m", &EngineConfig::resolution_m)
       .def_readwrite("sensor_range_m", &EngineConfig::sensor_range_m)

@@ -97,8 +97,8 @@ py::dict agent_dict(const Agent& a, const Predictions& p) {
   auto w = pr.mutable_unchecked<3>();
   for (int j = 0; j < a.predictions; ++j)
     for (int t = 0; t < p.steps; ++t) {
-      const std::size_t k =
-          static_cast<std::size_t>(a.first_prediction + j) * static_cast<std::size_t>(p.steps) + static_cast<std::size_t>(t);
+      const std::size_t k = static_cast<std::size_t>(a.first_prediction + j) * static_cast<std::size_t>(p.steps) +
+                            static_cast<std::size_t>(t);
       w(j, t, 0) = p.x[k];
       w(j, t, 1) = p.y[k];
       w(j, t, 2) = std::atan2(p.sin_h[k], p.cos_h[k]);
@@ -163,14 +163,17 @@ void bind_engine(py::module_& m) {
           [](PyEngine& e, const Array& points, const std::vector<int>& lanes) {
             e.eng->set_reference(CurvilinearFrame(points_of(points, "points")), lanes);
           },
-          py::arg("points"), py::arg("lanes") = std::vector<int>{}, "Reference path as an N x 2 array, and its lane indices")
+          py::arg("points"), py::arg("lanes") = std::vector<int>{},
+          "Reference path as an N x 2 array, and its lane indices")
       .def("step", &engine_step, py::arg("ego"), py::arg("obstacles") = py::none(), py::arg("step") = py::none(),
            "One step: ego [x, y, orientation, velocity]; obstacles an N x 5 array [x, y, heading, length, width] "
            "(N x 6 with velocity) or a list of dicts; step: time index (default: the previous one + 1, from 0)")
-      .def("visible_cells", [](PyEngine& e) { return e.cell_arrays(Engine::Cells::Visible); },
-           "Cells seen in the last step: dict of arrays x, y (world, m), area, weight (m2), lane")
-      .def("occluded_cells", [](PyEngine& e) { return e.cell_arrays(Engine::Cells::Occluded); },
-           "Tracked occluded cells after the last step (whole road), same arrays")
+      .def(
+          "visible_cells", [](PyEngine& e) { return e.cell_arrays(Engine::Cells::Visible); },
+          "Cells seen in the last step: dict of arrays x, y (world, m), area, weight (m2), lane")
+      .def(
+          "occluded_cells", [](PyEngine& e) { return e.cell_arrays(Engine::Cells::Occluded); },
+          "Tracked occluded cells after the last step (whole road), same arrays")
       .def("observations", &engine_observations, "The last step's obstacles, with 'visible'")
       .def("phantoms", &engine_phantoms,
            "Agents of the last step (phantoms and obstacles out of sight): dicts with 'predictions', a "

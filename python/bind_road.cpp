@@ -51,7 +51,8 @@ void bind_network(py::module_& m) {
       .def(
           "lane_polygon",
           [](const RoadNetwork& n, int index) {
-            if (index < 0 || static_cast<std::size_t>(index) >= n.size()) throw py::index_error("lane index out of range");
+            if (index < 0 || static_cast<std::size_t>(index) >= n.size())
+              throw py::index_error("lane index out of range");
             return points_array(n.lane(index).polygon);
           },
           py::arg("index"), "Outline of lane `index` (left bound, then right bound reversed), N x 2");

@@ -57,8 +57,9 @@ void bind_scenario(py::module_& m) {
            "Obstacles with a pose at the step as dicts for Engine.step (slot = obstacle index; the first shape "
            "primitive as a box)");
 
-  m.def("read_commonroad", [](const std::string& path) { return std::make_shared<Scenario>(read_commonroad_file(path)); },
-        py::arg("path"), "Read a CommonRoad XML file (2020a or 2018b); raises InputError 'FILE:LINE: what'");
+  m.def(
+      "read_commonroad", [](const std::string& path) { return std::make_shared<Scenario>(read_commonroad_file(path)); },
+      py::arg("path"), "Read a CommonRoad XML file (2020a or 2018b); raises InputError 'FILE:LINE: what'");
 }
 
 }  // namespace py_binding

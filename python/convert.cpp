@@ -31,8 +31,7 @@ AgentType agent_type_from(const std::string& s) {
   for (AgentType t : {AgentType::Pedestrian, AgentType::Bicycle, AgentType::Car, AgentType::Truck, AgentType::Bus,
                       AgentType::Motorcycle})
     if (s == to_string(t)) return t;
-  throw std::invalid_argument("unknown obstacle type '" + s +
-                              "' (pedestrian, bicycle, car, truck, bus or motorcycle)");
+  throw std::invalid_argument("unknown obstacle type '" + s + "' (pedestrian, bicycle, car, truck, bus or motorcycle)");
 }
 
 LaneletType lanelet_type_from(const std::string& s) {
@@ -67,7 +66,8 @@ std::vector<Observation> observations_of_rows(const py::object& obj) {
   const Array a = py::cast<Array>(obj);
   if (a.ndim() == 1 && a.shape(0) == 0) return out;
   if (a.ndim() != 2 || (a.shape(1) != 5 && a.shape(1) != 6))
-    throw std::invalid_argument("obstacles must be an N x 5 array [x, y, heading, length, width] (or N x 6 with velocity)");
+    throw std::invalid_argument(
+        "obstacles must be an N x 5 array [x, y, heading, length, width] (or N x 6 with velocity)");
   auto r = a.unchecked<2>();
   for (py::ssize_t i = 0; i < r.shape(0); ++i) {
     Observation o;
@@ -87,7 +87,8 @@ std::vector<Observation> observations_of_rows(const py::object& obj) {
 Observation observation_of_dict(const py::dict& d, int k) {
   Observation o;
   auto get = [&](const char* key) {
-    if (!d.contains(key)) throw std::invalid_argument(std::string("obstacle ") + std::to_string(k) + ": no key '" + key + "'");
+    if (!d.contains(key))
+      throw std::invalid_argument(std::string("obstacle ") + std::to_string(k) + ": no key '" + key + "'");
     return py::cast<double>(d[key]);
   };
   o.slot = d.contains("slot") ? py::cast<int>(d["slot"]) : k;

@@ -19,11 +19,11 @@
 #include <new>
 #include <string>
 
-#include "umbra/replay.hpp"
-#include "umbra/ego_path.hpp"
 #include "umbra/commonroad.hpp"
+#include "umbra/ego_path.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/replay.hpp"
 #include "umbra/road_network.hpp"
 
 // Counting allocator, as in tests/test_grid_occlusion.cpp: every form of

@@ -6,10 +6,10 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 
 namespace umbra {
 namespace {

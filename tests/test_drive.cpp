@@ -5,13 +5,12 @@
 
 #include <gtest/gtest.h>
 
-#include "umbra/route.hpp"
-#include "umbra/closed_loop.hpp"
-#include "umbra/closed_loop.hpp"
 #include "test_util.hpp"
+#include "umbra/closed_loop.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/planner.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 
 namespace umbra {
 namespace {

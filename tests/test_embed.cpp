@@ -10,11 +10,11 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
-#include "umbra/replay.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/engine.hpp"
 #include "umbra/error.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 
 extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
 

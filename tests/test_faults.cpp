@@ -17,14 +17,14 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
-#include "umbra/octomap.hpp"
-#include "umbra/ego_csv.hpp"
 #include "test_util.hpp"
-#include "umbra/config_yaml.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/config.hpp"
+#include "umbra/config_yaml.hpp"
+#include "umbra/ego_csv.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/octomap.hpp"
 
 namespace umbra {
 namespace {
@@ -138,8 +138,8 @@ TEST(Faults, NotARegularFileIsAClearErrorAndAFifoDoesNotBlock) {
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
     }
-    for (auto f : {+[](const std::string& q) { config_from_yaml_file(q); },
-                   +[](const std::string& q) { read_ego_csv(q); }}) {
+    for (auto f :
+         {+[](const std::string& q) { config_from_yaml_file(q); }, +[](const std::string& q) { read_ego_csv(q); }}) {
       try {
         f(p);
         ADD_FAILURE() << "accepted";
@@ -165,15 +165,13 @@ TEST(Faults, TruncatedOrChangingEgoCsvAndConfigAreInputErrors) {
     try {
       EgoPath p = read_ego_csv(in, "cut.csv");
       EXPECT_LE(p.states.size(), 200u);
-    } catch (const InputError&) {
-    }
+    } catch (const InputError&) {}
   }
   const std::string yaml = config_to_yaml(EngineConfig{});
   for (std::size_t n = 0; n < yaml.size(); n += 5) {
     try {
       config_from_yaml_string(yaml.substr(0, n), "cut.yaml");
-    } catch (const InputError&) {
-    }
+    } catch (const InputError&) {}
   }
   // Both files rewritten and deleted while read.
   const std::string cp = dir + "/ego.csv", yp = dir + "/c.yaml";
@@ -191,12 +189,10 @@ TEST(Faults, TruncatedOrChangingEgoCsvAndConfigAreInputErrors) {
   for (int k = 0; k < 300; ++k) {
     try {
       read_ego_csv(cp);
-    } catch (const InputError&) {
-    }
+    } catch (const InputError&) {}
     try {
       config_from_yaml_file(yp);
-    } catch (const InputError&) {
-    }
+    } catch (const InputError&) {}
   }
   stop = true;
   writer.join();
@@ -227,8 +223,7 @@ TEST(Faults, TruncatedOctoMapIsAnInputErrorOrFewerOutlines) {
     write(dir + "/cut.bt", std::string_view(full).substr(0, n));
     try {
       EXPECT_LE(octomap_segments(dir + "/cut.bt", 1.5, 1.0).size(), all);
-    } catch (const InputError&) {
-    }
+    } catch (const InputError&) {}
   }
   fs::remove_all(dir);
 }
@@ -249,8 +244,8 @@ TEST(Faults, NonFiniteOrFarEgoStateIsRejectedByStep) {
   Small s(kStraight);
   Outlines none;
   for (EgoState e : {EgoState{Vec2(kNaN, 0), 0, 0}, EgoState{Vec2(0, kInf), 0, 0}, EgoState{Vec2(10, 0), kNaN, 0},
-                     EgoState{Vec2(10, 0), -kInf, 0}, EgoState{Vec2(10, 0), 0, kNaN},
-                     EgoState{Vec2(1e300, 0), 0, 0}, EgoState{Vec2(0, -2e9), 0, 0}}) {
+                     EgoState{Vec2(10, 0), -kInf, 0}, EgoState{Vec2(10, 0), 0, kNaN}, EgoState{Vec2(1e300, 0), 0, 0},
+                     EgoState{Vec2(0, -2e9), 0, 0}}) {
     try {
       s.eng.step(0, e, none, none);
       ADD_FAILURE() << "accepted " << e.position.transpose() << " " << e.orientation_rad;
@@ -280,11 +275,12 @@ TEST(Faults, NonFiniteOutlinesAreIgnored) {
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   const Vec2 a = s.eng.to_local(Vec2(20, -1)), b = s.eng.to_local(Vec2(20, 1));
   const float ax = static_cast<float>(a.x()), ay = static_cast<float>(a.y()), by = static_cast<float>(b.y());
-  for (auto seg : std::vector<std::array<float, 4>>{{nan, ay, ax, by}, {ax, inf, ax, by}, {ax, ay, -inf, by},
-                                                     {ax, ay, 3e38f, by}, {ax, ay, ax, nan}}) {
+  for (auto seg : std::vector<std::array<float, 4>>{
+           {nan, ay, ax, by}, {ax, inf, ax, by}, {ax, ay, -inf, by}, {ax, ay, 3e38f, by}, {ax, ay, ax, nan}}) {
     bad.segments.push_back({seg[0], seg[1], seg[2], seg[3], 0});
   }
-  for (auto c : std::vector<std::array<float, 3>>{{nan, ay, 1}, {ax, ay, nan}, {ax, ay, -1}, {ax, ay, 0}, {ax, ay, inf}}) {
+  for (auto c :
+       std::vector<std::array<float, 3>>{{nan, ay, 1}, {ax, ay, nan}, {ax, ay, -1}, {ax, ay, 0}, {ax, ay, inf}}) {
     bad.circles.push_back({c[0], c[1], c[2], 1});
   }
   const EgoState ego{Vec2(5, 0), 0, 5};
@@ -381,7 +377,7 @@ TEST(Faults, BudgetsAreCheckedBeforeAllocating) {
     return "accepted";
   };
   EngineConfig fine;
-  fine.resolution_m = 1e-4;  // ~5e11 cells
+  fine.resolution_m = 1e-4;      // ~5e11 cells
   fine.max_columns = 1'000'000;  // else the columns budget refuses it first
   EXPECT_NE(message(fine).find("max_cells"), std::string::npos);
   EngineConfig far;

@@ -5,9 +5,9 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 
 namespace umbra {
 namespace {
@@ -49,9 +49,7 @@ TEST(Frame, ArcRoundTripAndOffsets) {
   }
 }
 
-TEST(Frame, DegeneratePolylineThrows) {
-  EXPECT_THROW(CurvilinearFrame({{1, 1}, {1, 1}}), std::invalid_argument);
-}
+TEST(Frame, DegeneratePolylineThrows) { EXPECT_THROW(CurvilinearFrame({{1, 1}, {1, 1}}), std::invalid_argument); }
 
 // Round trip world -> (s, d) -> world on the curved lanelets of the shipped
 // scenarios, across each lanelet's width.
@@ -81,8 +79,8 @@ TEST(Frame, RoundTripOnRealCurvedLanelets) {
         ASSERT_TRUE(fp) << file << " lanelet " << l.id;
         Vec2 q = l.frame.point(fp->s, fp->d);
         ASSERT_LT((q - p).norm(), 0.01) << file << " lanelet " << l.id << " s " << s << " d " << d;
-        ASSERT_LT(std::abs(fp->s - s), 0.01) << file << " lanelet " << l.id << " s " << s << " d " << d
-                                             << " got " << fp->s << " " << fp->d;
+        ASSERT_LT(std::abs(fp->s - s), 0.01)
+            << file << " lanelet " << l.id << " s " << s << " d " << d << " got " << fp->s << " " << fp->d;
       }
     }
   }
@@ -148,7 +146,8 @@ TEST(Route, TJunctionLeftTurnReachesGoal) {
   // A left turn: the heading changes by about +90 deg between start and goal.
   const double turn = std::remainder(r.reference.heading(g->s) - r.reference.heading(start->s), 2 * M_PI);
   EXPECT_GT(turn, 1.2);
-  EXPECT_NEAR(r.reference.heading(g->s), sc.planning_problems[0].goal_states[0].position_shapes[0].orientation_rad, 0.25);
+  EXPECT_NEAR(r.reference.heading(g->s), sc.planning_problems[0].goal_states[0].position_shapes[0].orientation_rad,
+              0.25);
   // Smooth: no heading jump above 10 deg between consecutive vertices.
   const auto& v = r.reference.vertices();
   for (std::size_t k = 2; k < v.size(); ++k) {

@@ -11,12 +11,12 @@
 #include <octomap/OcTree.h>
 
 #include "test_util.hpp"
-#include "umbra/octomap.hpp"
-#include "umbra/replay.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/octomap.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 
 // Counting allocator: every operator new in this test binary passes here.
 // (GCC cannot see that these new/delete pairs match.)
@@ -161,9 +161,9 @@ TEST(GridOcclusion, SeedFrontHasNoDrift) {
 TEST(GridOcclusion, OverflowEntersSuccessorAndSidewalksGrowBothWays) {
   EngineConfig cfg;
   cfg.sensor_range_m = 1000;
-  Rig rig(test::straight_scenario({{-100, 2, -2, 2, "urban", 2}, {2, 100, -2, 2, "urban", 0},
-                             {-100, 100, 2, 4, "sidewalk", 0}},
-                            {{0, -19.5, 1, 1}}),
+  Rig rig(test::straight_scenario(
+              {{-100, 2, -2, 2, "urban", 2}, {2, 100, -2, 2, "urban", 0}, {-100, 100, 2, 4, "sidewalk", 0}},
+              {{0, -19.5, 1, 1}}),
           cfg);
   rig.step(0, {0, -30});
   auto [slo0, shi0] = rig.occluded_extent(2);
@@ -223,12 +223,13 @@ TEST(GridOcclusion, UnionAreaOfRealIntersectionsWithin2PercentOfExactPolygonUnio
     RoadNetwork net(sc);
     GridOcclusion eng(net, EngineConfig{}, sc.dt_s);
     double sum = 0;
-    for (const Lane& l : net.lanes()) sum += std::abs(0.5 * [&] {
-      double a = 0;
-      for (std::size_t i = 0, j = l.polygon.size() - 1; i < l.polygon.size(); j = i++)
-        a += l.polygon[j].x() * l.polygon[i].y() - l.polygon[i].x() * l.polygon[j].y();
-      return a;
-    }());
+    for (const Lane& l : net.lanes())
+      sum += std::abs(0.5 * [&] {
+        double a = 0;
+        for (std::size_t i = 0, j = l.polygon.size() - 1; i < l.polygon.size(); j = i++)
+          a += l.polygon[j].x() * l.polygon[i].y() - l.polygon[i].x() * l.polygon[j].y();
+        return a;
+      }());
     const double exact = geos_union_area(net);
     ASSERT_LT(exact, sum * 0.995) << "the scenario should have overlapping lanelets";
     EXPECT_NEAR(eng.road_area_m2(), exact, 0.02 * exact);
@@ -398,14 +399,16 @@ TEST(GridOcclusion, OctoMapWallOccludes) {
   // A wall of voxels at sensor height across the lane at x = 20.
   octomap::OcTree tree(0.2);
   for (double y = -3; y <= 3; y += 0.1)
-    for (double z = 1.0; z <= 2.0; z += 0.1) tree.updateNode(octomap::point3d(20.f, static_cast<float>(y), static_cast<float>(z)), true);
+    for (double z = 1.0; z <= 2.0; z += 0.1)
+      tree.updateNode(octomap::point3d(20.f, static_cast<float>(y), static_cast<float>(z)), true);
   tree.updateInnerOccupancy();
   const std::string path = (std::filesystem::temp_directory_path() / "umbra_wall.bt").string();
   ASSERT_TRUE(tree.writeBinary(path));
   auto segs = octomap_segments(path, 1.5, 1.0);
   ASSERT_FALSE(segs.empty());
   EngineConfig cfg;
-  Rig with(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg), without(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg);
+  Rig with(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg),
+      without(test::straight_scenario({{-10, 100, -2, 2, "urban", 0}}), cfg);
   with.eng->set_static_segments(segs);
   StepResult a = with.step(0, {0, 0}), b = without.step(0, {0, 0});
   EXPECT_NEAR(a.visible_area_m2, 30 * 4, 0.03 * 120);  // x in [-10, 20)

@@ -25,7 +25,7 @@ namespace {
 
 using u64 = std::uint64_t;
 constexpr u64 kCanary = 0xC0FFEE15BADF00DDull;  // fills the words a kernel must not touch
-constexpr int kGuard = 4;                      // canary words after every buffer
+constexpr int kGuard = 4;                       // canary words after every buffer
 
 int words_for(int cols) { return (cols + 63) / 64; }
 
@@ -99,10 +99,8 @@ void check_dilate(const DilateCase& dc, std::mt19937& rng, bool forward) {
   std::vector<u64> in = random_bits(rng, n, dc.p);
   in.resize(n + kGuard, kCanary);  // the kernel must not read these into out
   std::vector<u64> out = with_guard(n), ov = with_guard(no);
-  if (forward)
-    kernels::dilate_forward(in.data(), rows, words, k, out.data(), dc.with_overflow ? ov.data() : nullptr);
-  else
-    kernels::dilate_backward(in.data(), rows, words, k, out.data(), dc.with_overflow ? ov.data() : nullptr);
+  if (forward) kernels::dilate_forward(in.data(), rows, words, k, out.data(), dc.with_overflow ? ov.data() : nullptr);
+  else kernels::dilate_backward(in.data(), rows, words, k, out.data(), dc.with_overflow ? ov.data() : nullptr);
   SCOPED_TRACE(testing::Message() << (forward ? "forward" : "backward") << " rows=" << rows << " words=" << words
                                   << " k=" << k << " overflow=" << dc.with_overflow << " p=" << dc.p);
   // Per bit (column c), the windows above evaluated with the nearest set row
@@ -295,7 +293,8 @@ TEST(KernelBitgrid, AndNotAndMatchesPerBit) {
   std::mt19937 rng(20240605);
   int cases = 0;
   for (int it = 0; it < 300; ++it) {
-    const std::size_t n = it < 4 ? static_cast<std::size_t>(it) : std::uniform_int_distribution<std::size_t>(0, 70)(rng);
+    const std::size_t n =
+        it < 4 ? static_cast<std::size_t>(it) : std::uniform_int_distribution<std::size_t>(0, 70)(rng);
     const std::vector<u64> a0 = random_bits(rng, n, random_density(rng)), b = random_bits(rng, n, random_density(rng)),
                            valid = random_bits(rng, n, random_density(rng));
     std::vector<u64> a = a0;
@@ -336,8 +335,8 @@ struct SumRef {
   int terms = 0;
 };
 
-SumRef reference_sum(const std::vector<u64>& a, const std::vector<u64>* b, const std::vector<float>& weight,
-                     int rows, int cols, int words, const double* row_total) {
+SumRef reference_sum(const std::vector<u64>& a, const std::vector<u64>* b, const std::vector<float>& weight, int rows,
+                     int cols, int words, const double* row_total) {
   SumRef s;
   for (int r = 0; r < rows; ++r) {
     bool full = true;
@@ -450,7 +449,8 @@ TEST(KernelBitgrid, WeightedSumsMatchPerCellLoop) {
           ASSERT_NO_FATAL_FAILURE(check_sums(rng, rows, cols, kind, rt_mode, st));
   // Extra random shapes.
   for (int it = 0; it < 150; ++it) {
-    const int rows = std::uniform_int_distribution<int>(1, 40)(rng), cols = std::uniform_int_distribution<int>(1, 300)(rng);
+    const int rows = std::uniform_int_distribution<int>(1, 40)(rng),
+              cols = std::uniform_int_distribution<int>(1, 300)(rng);
     ASSERT_NO_FATAL_FAILURE(check_sums(rng, rows, cols, it % 2 ? Weights::kDyadic : Weights::kGeneral, it % 3, st));
   }
   EXPECT_GE(st.cases, 400);

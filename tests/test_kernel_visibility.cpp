@@ -111,7 +111,7 @@ struct Scene {
   std::vector<Circ> circs;                      // occluder circles (id = 1000 + index)
   std::vector<Seg> extra_segs;                  // targets that do not occlude
   std::vector<Circ> extra_circs;
-  std::vector<V2> edges;                        // unit bearings of shadow edges (segment ends, tangents)
+  std::vector<V2> edges;  // unit bearings of shadow edges (segment ends, tangents)
   std::vector<float> depth;
   std::vector<std::int32_t> owner;
 };
@@ -349,7 +349,8 @@ void check_depth(const Scene& s, DepthStats& st) {
   std::vector<std::vector<int>> near(static_cast<std::size_t>(B));
   const auto mark = [&](double p0, double p1, int id) {  // p1 >= p0, may exceed 4
     const int b0 = static_cast<int>(std::floor(p0 * B / 4)) - 1, b1 = static_cast<int>(std::floor(p1 * B / 4)) + 1;
-    for (int b = b0; b <= std::min(b1, b0 + B - 1); ++b) near[static_cast<std::size_t>(((b % B) + B) % B)].push_back(id);
+    for (int b = b0; b <= std::min(b1, b0 + B - 1); ++b)
+      near[static_cast<std::size_t>(((b % B) + B) % B)].push_back(id);
   };
   for (std::size_t i = 0; i < s.segs.size(); ++i) {
     V2 a = s.segs[i].a, b = s.segs[i].b;
@@ -375,7 +376,8 @@ void check_depth(const Scene& s, DepthStats& st) {
                       : wedge_min(lo, hi, s.segs[static_cast<std::size_t>(id)]);
   };
   const auto allowance = [&](int id) {  // float error of the occluder's distances
-    return kRel * (id >= 1000 ? s.circs[static_cast<std::size_t>(id - 1000)].scale : s.segs[static_cast<std::size_t>(id)].scale);
+    return kRel * (id >= 1000 ? s.circs[static_cast<std::size_t>(id - 1000)].scale
+                              : s.segs[static_cast<std::size_t>(id)].scale);
   };
   for (int b = 0; b < B; ++b) {
     ++st.bins;
@@ -406,7 +408,8 @@ void check_depth(const Scene& s, DepthStats& st) {
     ASSERT_LE(got, inner_hi) << "bin " << b << " of " << B << " is deeper than its nearest occluder (" << inner << ")";
     // And not shallower than anything in the slightly widened bin.
     st.worst_shallower = std::max(st.worst_shallower, (outer - got) / ((outer - outer_lo) > 0 ? outer - outer_lo : 1));
-    ASSERT_GE(got, outer_lo) << "bin " << b << " of " << B << " is shallower than every occluder in it (" << outer << ")";
+    ASSERT_GE(got, outer_lo) << "bin " << b << " of " << B << " is shallower than every occluder in it (" << outer
+                             << ")";
     // The owner is the occluder that set the depth (or none: still range^2).
     const std::int32_t own = s.owner[static_cast<std::size_t>(b)];
     if (got2 == s.v.range_m * s.v.range_m) {
@@ -428,9 +431,10 @@ TEST(KernelVisibility, DepthBufferIsTheNearestOccluderPerBin) {
     ASSERT_NO_FATAL_FAILURE(check_depth(s, st));
     ++scenes;
   }
-  std::printf("[ depth    ] %d scenes, %ld bins (%ld near occluders, %ld untouched); worst excess over the nearest "
-              "occluder %.3f, worst shortfall %.3f (in units of the float allowance; <= 1 passes)\n",
-              scenes, st.bins, st.touched, st.untouched, st.worst_deeper, st.worst_shallower);
+  std::printf(
+      "[ depth    ] %d scenes, %ld bins (%ld near occluders, %ld untouched); worst excess over the nearest "
+      "occluder %.3f, worst shortfall %.3f (in units of the float allowance; <= 1 passes)\n",
+      scenes, st.bins, st.touched, st.untouched, st.worst_deeper, st.worst_shallower);
 }
 
 // The depth is a minimum: the same for any order of the occluders
@@ -561,8 +565,8 @@ void check_cells(const Scene& s, std::mt19937& rng, int rows, int cols, int word
           ++st.false_visible_beyond_tolerance;
           ADD_FAILURE() << "CONSERVATIVENESS BUG (C1): cell at (" << p.x << ", " << p.y << ") from the sensor, "
                         << "distance " << dist << ", is hidden by exact ray casting but the kernel calls it visible; "
-                        << "its nearest boundary is " << closeness << " x the float allowance away (bins "
-                        << s.v.bins << ")";
+                        << "its nearest boundary is " << closeness << " x the float allowance away (bins " << s.v.bins
+                        << ")";
         }
       }
       if (!kv && ev) {
@@ -582,7 +586,7 @@ TEST(KernelVisibility, CellsAgainstExactRayCasting) {
   std::mt19937 rng(7003);
   // Row layouts: 1 cell, short rows, word boundaries, a row wider than the
   // kernel's 1024-cell chunk, many short rows per chunk.
-  const int kShapes[][2] = {{1, 1}, {1, 7}, {3, 64}, {2, 65}, {5, 130}, {1, 1024},
+  const int kShapes[][2] = {{1, 1},    {1, 7},    {3, 64},  {2, 65},  {5, 130}, {1, 1024},
                             {2, 1025}, {1, 1500}, {40, 37}, {7, 200}, {16, 64}, {9, 9}};
   CellStats st;
   int scenes = 0;
@@ -597,16 +601,17 @@ TEST(KernelVisibility, CellsAgainstExactRayCasting) {
   // Rate of C2's premise among the exactly visible cells (informational).
   std::printf("[ cells    ] %d scenes, %ld cells (%ld uniform); exactly visible %ld, kernel visible %ld\n", scenes,
               st.cells, st.uniform, st.exact_visible, st.kernel_visible);
-  std::printf("[ cells    ] kernel visible but hidden: %ld (%.4f%% of all, %.4f%% of uniform cells), beyond the float "
-              "allowance: %ld; nearest boundary at most %.3g x the allowance away (<= 1 tolerated)\n",
-              st.false_visible, 100.0 * st.false_visible / st.cells,
-              100.0 * st.false_visible_uniform / std::max(1L, st.uniform), st.false_visible_beyond_tolerance,
-              st.worst_closeness_of_false_visible);
-  std::printf("[ cells    ] kernel hidden but visible: %ld (%.3f%% of all, %.3f%% of uniform cells; %ld within a bin "
-              "of a shadow edge), with a clear one-bin wedge: %ld\n",
-              st.false_hidden, 100.0 * st.false_hidden / st.cells,
-              100.0 * st.false_hidden_uniform / std::max(1L, st.uniform), st.false_hidden_near_edge,
-              st.clearly_visible_lost);
+  std::printf(
+      "[ cells    ] kernel visible but hidden: %ld (%.4f%% of all, %.4f%% of uniform cells), beyond the float "
+      "allowance: %ld; nearest boundary at most %.3g x the allowance away (<= 1 tolerated)\n",
+      st.false_visible, 100.0 * st.false_visible / st.cells,
+      100.0 * st.false_visible_uniform / std::max(1L, st.uniform), st.false_visible_beyond_tolerance,
+      st.worst_closeness_of_false_visible);
+  std::printf(
+      "[ cells    ] kernel hidden but visible: %ld (%.3f%% of all, %.3f%% of uniform cells; %ld within a bin "
+      "of a shadow edge), with a clear one-bin wedge: %ld\n",
+      st.false_hidden, 100.0 * st.false_hidden / st.cells, 100.0 * st.false_hidden_uniform / std::max(1L, st.uniform),
+      st.false_hidden_near_edge, st.clearly_visible_lost);
   EXPECT_EQ(st.false_visible_beyond_tolerance, 0);
   EXPECT_EQ(st.clearly_visible_lost, 0);
   EXPECT_GT(st.exact_visible, st.cells / 10);  // the scenes are not all dark
@@ -701,22 +706,16 @@ std::vector<double> critical_bearings(const Scene& s, const Target& t) {
     }
   for (std::size_t i = 0; i < s.segs.size(); ++i) {
     if (static_cast<int>(i) == t.skip_seg) continue;
-    if (t.is_circle)
-      seg_circ_points(s.segs[i], t.k.c, t.k.rad, pts);
-    else
-      seg_seg_points(t.g, s.segs[i], pts);
+    if (t.is_circle) seg_circ_points(s.segs[i], t.k.c, t.k.rad, pts);
+    else seg_seg_points(t.g, s.segs[i], pts);
   }
   for (std::size_t i = 0; i < s.circs.size(); ++i) {
     if (static_cast<int>(i) == t.skip_circ) continue;
-    if (t.is_circle)
-      circ_circ_points(t.k.c, t.k.rad, s.circs[i].c, s.circs[i].rad, pts);
-    else
-      seg_circ_points(t.g, s.circs[i].c, s.circs[i].rad, pts);
+    if (t.is_circle) circ_circ_points(t.k.c, t.k.rad, s.circs[i].c, s.circs[i].rad, pts);
+    else seg_circ_points(t.g, s.circs[i].c, s.circs[i].rad, pts);
   }
-  if (t.is_circle)
-    circ_circ_points(t.k.c, t.k.rad, V2{}, s.range, pts);
-  else
-    seg_circ_points(t.g, V2{}, s.range, pts);
+  if (t.is_circle) circ_circ_points(t.k.c, t.k.rad, V2{}, s.range, pts);
+  else seg_circ_points(t.g, V2{}, s.range, pts);
   for (V2 p : pts)
     if (norm(p) > 0) dirs.push_back(unit(p));
   // Bearings closer than kMerge are one: a piece narrower than that (1e-12
@@ -830,10 +829,8 @@ void check_target(const Scene& s, const Target& t, TargetStats& st) {
   st.exact_visible += ev;
   const auto describe = [&] {
     testing::Message m;
-    if (t.is_circle)
-      m << "circle (" << t.k.c.x << ", " << t.k.c.y << ") r " << t.k.rad;
-    else
-      m << "segment (" << t.g.a.x << ", " << t.g.a.y << ") - (" << t.g.b.x << ", " << t.g.b.y << ")";
+    if (t.is_circle) m << "circle (" << t.k.c.x << ", " << t.k.c.y << ") r " << t.k.rad;
+    else m << "segment (" << t.g.a.x << ", " << t.g.a.y << ") - (" << t.g.b.x << ", " << t.g.b.y << ")";
     m << " from the sensor" << (t.skip_seg >= 0 || t.skip_circ >= 0 ? " (also an occluder)" : "") << ", bins "
       << s.v.bins << ", fov " << (s.full ? 360.0 : 2 * s.half * 180 / kPi) << " deg";
     return m;
@@ -872,12 +869,13 @@ TEST(KernelVisibility, TargetsAgainstExactRayCasting) {
     SCOPED_TRACE(testing::Message() << "scene " << idx);
     check_targets(s, st);
   }
-  std::printf("[ targets  ] %ld targets (%ld circles); exactly visible %ld, kernel visible %ld; kernel visible but "
-              "hidden %ld (%.3f%%, beyond tolerance %ld); kernel hidden but visible %ld (%.3f%%, with a clear "
-              "one-bin wedge %ld)\n",
-              st.targets, st.circles, st.exact_visible, st.kernel_visible, st.false_visible,
-              100.0 * st.false_visible / st.targets, st.false_visible_beyond_tolerance, st.false_hidden,
-              100.0 * st.false_hidden / st.targets, st.clearly_visible_lost);
+  std::printf(
+      "[ targets  ] %ld targets (%ld circles); exactly visible %ld, kernel visible %ld; kernel visible but "
+      "hidden %ld (%.3f%%, beyond tolerance %ld); kernel hidden but visible %ld (%.3f%%, with a clear "
+      "one-bin wedge %ld)\n",
+      st.targets, st.circles, st.exact_visible, st.kernel_visible, st.false_visible,
+      100.0 * st.false_visible / st.targets, st.false_visible_beyond_tolerance, st.false_hidden,
+      100.0 * st.false_hidden / st.targets, st.clearly_visible_lost);
   // KNOWN KERNEL BUG (reported, not fixed here): with a field of view below
   // 360 degrees some targets lying wholly outside it, by more than a bin,
   // are reported visible. bin_in_fov() in kernels/src/visibility.cpp adds its

@@ -9,12 +9,12 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
-#include "umbra/replay.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/polygon_occlusion.hpp"
+#include "umbra/replay.hpp"
+#include "umbra/route.hpp"
 
 namespace umbra {
 namespace {
@@ -303,7 +303,8 @@ TEST(PolygonOcclusion, FrontsMoveByVdtDownstreamOnly) {
 TEST(PolygonOcclusion, DroppedPiecesReinitialiseFromNotVisible) {
   EngineConfig cfg;
   cfg.polygon_min_area_m2 = 1e12;
-  PolyRig rig(test::straight_scenario({{-10, 100, -2, 2, "urban", 2}, {100, 150, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
+  PolyRig rig(
+      test::straight_scenario({{-10, 100, -2, 2, "urban", 2}, {100, 150, -2, 2, "urban", 0}}, {{21, 1.5, 2, 2}}), cfg);
   for (int t = 0; t < 5; ++t) {
     StepResult r = rig.step(t, {2.0 * t, 0});
     EXPECT_NEAR(r.occluded_area_m2, r.memoryless_occluded_area_m2, 1e-6 * r.memoryless_occluded_area_m2) << t;

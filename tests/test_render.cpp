@@ -61,9 +61,7 @@ Quad square(double x, double y, double side) {
   return Quad{{Vec2(x, y), Vec2(x + side, y), Vec2(x + side, y + side), Vec2(x, y + side)}};
 }
 
-std::vector<Vec2> box(double x0, double y0, double x1, double y1) {
-  return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
-}
+std::vector<Vec2> box(double x0, double y0, double x1, double y1) { return {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}; }
 
 class Render : public ::testing::Test {
  protected:
@@ -222,8 +220,7 @@ TEST_F(Render, LinePlotHasTheRequestedSize) {
   }
   lone.y = {std::numeric_limits<double>::quiet_NaN(), 500};
   const std::string path = file("plot.png");
-  write_line_plot_png(path, "occluded area per step", "time [s]", "area [m2]", x, {occluded, visible, lone}, 640,
-                      360);
+  write_line_plot_png(path, "occluded area per step", "time [s]", "area [m2]", x, {occluded, visible, lone}, 640, 360);
   const Png png(path);
   ASSERT_TRUE(png.ok());
   EXPECT_EQ(png.width(), 640);

@@ -27,7 +27,8 @@ TEST(RiskKernels, ExpMatchesLibm) {
 
 TEST(RiskKernels, NormalCdfWithin1e7OfErfc) {
   double worst = 0;
-  for (double x = -12; x <= 12; x += 0.001) worst = std::max(worst, std::fabs(normal_cdf(x) - 0.5 * std::erfc(-x / std::sqrt(2.0))));
+  for (double x = -12; x <= 12; x += 0.001)
+    worst = std::max(worst, std::fabs(normal_cdf(x) - 0.5 * std::erfc(-x / std::sqrt(2.0))));
   EXPECT_LT(worst, 1e-7);
 }
 
@@ -57,8 +58,8 @@ TEST(RiskKernels, BoxProbabilityAgainstNumericalIntegration) {
   for (int k = 0; k < 400; ++k) {
     const double mu = pos(rng), mw = pos(rng), vu = var(rng), vw = var(rng), r = rho(rng);
     const double uw = r * std::sqrt(vu * vw);
-    worst_general = std::max(worst_general, std::fabs(box_probability(mu, mw, vu, uw, vw, a, b) -
-                                                      reference_box(mu, mw, vu, uw, vw, a, b)));
+    worst_general = std::max(
+        worst_general, std::fabs(box_probability(mu, mw, vu, uw, vw, a, b) - reference_box(mu, mw, vu, uw, vw, a, b)));
     worst_diag = std::max(worst_diag, std::fabs(box_probability_diag(mu, mw, std::sqrt(vu), std::sqrt(vw), a, b) -
                                                 reference_box(mu, mw, vu, 0.0, vw, a, b)));
   }
@@ -68,7 +69,8 @@ TEST(RiskKernels, BoxProbabilityAgainstNumericalIntegration) {
   EXPECT_LT(worst_diag, 1e-6);
   EXPECT_LT(worst_general, 1e-5);
   // A nearly singular covariance: the step of the inner CDF sits on a panel edge.
-  EXPECT_NEAR(box_probability(0.3, 0.1, 1.0, 0.999 * 0.5, 0.25, a, b), reference_box(0.3, 0.1, 1.0, 0.4995, 0.25, a, b), 1e-4);
+  EXPECT_NEAR(box_probability(0.3, 0.1, 1.0, 0.999 * 0.5, 0.25, a, b), reference_box(0.3, 0.1, 1.0, 0.4995, 0.25, a, b),
+              1e-4);
   // Centred, tiny variance: all the mass is inside.
   EXPECT_NEAR(box_probability_diag(0, 0, 0.01, 0.01, a, b), 1.0, 1e-9);
   EXPECT_NEAR(box_probability(0, 0, 1e-4, 0, 1e-4, a, b), 1.0, 1e-6);
@@ -105,14 +107,15 @@ TEST(RiskKernels, HarmFollowsTheLogisticModels) {
 // Chebyshev fit, with std::exp).
 double oracle_cdf(double x) {
   const double z = std::fabs(x) / std::sqrt(2.0), t = 1.0 / (1.0 + 0.5 * z);
-  const double e = t * std::exp(-z * z - 1.26551223 +
-                                t * (1.00002368 +
-                                     t * (0.37409196 +
-                                          t * (0.09678418 +
-                                               t * (-0.18628806 +
-                                                    t * (0.27886807 +
-                                                         t * (-1.13520398 +
-                                                              t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))));
+  const double e =
+      t *
+      std::exp(-z * z - 1.26551223 +
+               t * (1.00002368 +
+                    t * (0.37409196 +
+                         t * (0.09678418 +
+                              t * (-0.18628806 +
+                                   t * (0.27886807 +
+                                        t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))));
   return x >= 0 ? 1 - 0.5 * e : 0.5 * e;
 }
 
@@ -136,13 +139,15 @@ OracleOut oracle(const std::vector<double>& ex, const std::vector<double>& ey, c
       prob = std::max(0.0, oracle_cdf((p.half_length_m - u) / sd) - oracle_cdf((-p.half_length_m - u) / sd)) *
              std::max(0.0, oracle_cdf((p.half_width_m - w) / sd) - oracle_cdf((-p.half_width_m - w) / sd));
     // Harm, written out.
-    const double vrel = std::sqrt(std::max(0.0, ev[t] * ev[t] + av[t] * av[t] - 2 * ev[t] * av[t] * std::cos(eh[t] - ah[t])));
+    const double vrel =
+        std::sqrt(std::max(0.0, ev[t] * ev[t] + av[t] * av[t] - 2 * ev[t] * av[t] * std::cos(eh[t] - ah[t])));
     const double dve = vrel * mass / (p.ego_mass_kg + mass), dva = vrel * p.ego_mass_kg / (p.ego_mass_kg + mass);
     const double dist = std::hypot(dx, dy) + 1e-12;
     auto offset = [&](double cosb) { return cosb > std::sqrt(0.5) ? 0.0 : cosb < -std::sqrt(0.5) ? -0.431 : 0.244; };
     const double he = logistic(4.457 - 0.177 * dve - offset((dx * c + dy * s) / dist));
-    const double ha = prot ? logistic(4.457 - 0.177 * dva - offset(-(dx * std::cos(ah[t]) + dy * std::sin(ah[t])) / dist))
-                           : logistic(3.164 - 0.288 * dva);
+    const double ha =
+        prot ? logistic(4.457 - 0.177 * dva - offset(-(dx * std::cos(ah[t]) + dy * std::sin(ah[t])) / dist))
+             : logistic(3.164 - 0.288 * dva);
     const double harm = std::max(he, ha);
     harms.push_back(harm);
     o.max_risk = std::max(o.max_risk, prob * harm);
@@ -167,8 +172,12 @@ TEST(RiskKernels, PairRiskEqualsTheScalarOracle) {
     double x = pos(rng), y = pos(rng), h = ang(rng), v = spd(rng);
     for (int t = 0; t < T; ++t) {
       const int k = i * T + t;
-      tx[k] = x; ty[k] = y; th[k] = h; tv[k] = v;
-      tc[k] = std::cos(h); ts[k] = std::sin(h);
+      tx[k] = x;
+      ty[k] = y;
+      th[k] = h;
+      tv[k] = v;
+      tc[k] = std::cos(h);
+      ts[k] = std::sin(h);
       x += 0.1 * v * std::cos(h);
       y += 0.1 * v * std::sin(h);
       h += 0.02;
@@ -180,16 +189,20 @@ TEST(RiskKernels, PairRiskEqualsTheScalarOracle) {
     prot[j] = j % 3 != 0;
     for (int t = 0; t < T; ++t) {
       const int k = j * T + t;
-      px[k] = x; py[k] = y; ph[k] = h; pv[k] = v;
-      pc[k] = std::cos(h); ps[k] = std::sin(h);
+      px[k] = x;
+      py[k] = y;
+      ph[k] = h;
+      pv[k] = v;
+      pc[k] = std::cos(h);
+      ps[k] = std::sin(h);
       vxx[k] = 0.1 * std::pow(1.05, t);
       x += 0.1 * v * std::cos(h);
       y += 0.1 * v * std::sin(h);
     }
   }
   kernels::TrajectoryView tr{N, T, tx.data(), ty.data(), tc.data(), ts.data(), tv.data()};
-  kernels::PredictionView pr{M, T, px.data(), py.data(), pc.data(), ps.data(), pv.data(), vxx.data(), vxy.data(),
-                             vxx.data(), mass.data(), prot.data(), iso.data()};
+  kernels::PredictionView pr{M,          T,          px.data(),  py.data(),   pc.data(),   ps.data(), pv.data(),
+                             vxx.data(), vxy.data(), vxx.data(), mass.data(), prot.data(), iso.data()};
   kernels::RiskParams p;
   p.half_length_m = 2.754;
   p.half_width_m = 1.305;
@@ -213,9 +226,15 @@ TEST(RiskKernels, PairRiskEqualsTheScalarOracle) {
   pr.isotropic = general.data();
   for (int i = 0; i < N; i += 7)
     for (int j = 0; j < M; ++j)
-      EXPECT_NEAR(kernels::pair_risk(tr, i, pr, j, p).max_risk,
-                  [&] { pr.isotropic = iso.data(); auto r = kernels::pair_risk(tr, i, pr, j, p).max_risk; pr.isotropic = general.data(); return r; }(),
-                  1e-6);
+      EXPECT_NEAR(
+          kernels::pair_risk(tr, i, pr, j, p).max_risk,
+          [&] {
+            pr.isotropic = iso.data();
+            auto r = kernels::pair_risk(tr, i, pr, j, p).max_risk;
+            pr.isotropic = general.data();
+            return r;
+          }(),
+          1e-6);
 }
 
 }  // namespace

@@ -10,12 +10,12 @@
 #include <gtest/gtest.h>
 
 #include "test_util.hpp"
-#include "umbra/replay.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/kernels/risk.hpp"
+#include "umbra/replay.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 #include "umbra/safety.hpp"
 
 extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
@@ -39,7 +39,8 @@ std::string crossing_xml(double cx, double cy, double length, double width, cons
   if (length > 0)
     x += "<staticObstacle id=\"100\"><type>" + type + "</type><shape><rectangle><length>" + std::to_string(length) +
          "</length><width>" + std::to_string(width) + "</width></rectangle></shape><initialState><position>" +
-         pt(cx, cy) + "</position><orientation><exact>1.5707963267948966</exact></orientation><time><exact>0</exact></time>"
+         pt(cx, cy) +
+         "</position><orientation><exact>1.5707963267948966</exact></orientation><time><exact>0</exact></time>"
          "</initialState></staticObstacle>\n";
   return x + "</commonRoad>\n";
 }
@@ -207,7 +208,7 @@ TEST(Phantoms, PedestrianBehindTheStaticObstacleWalksToThePath) {
     ++peds;
     EXPECT_FALSE(rig.eng->point_visible(a.position));
     const std::size_t o = static_cast<std::size_t>(a.first_prediction) * p.steps;
-    EXPECT_LT(std::fabs(p.y[o + p.steps - 1]), std::fabs(p.y[o]));  // closer to the path (y = 0)
+    EXPECT_LT(std::fabs(p.y[o + p.steps - 1]), std::fabs(p.y[o]));                   // closer to the path (y = 0)
     EXPECT_NEAR(std::hypot(p.x[o + 10] - p.x[o], p.y[o + 10] - p.y[o]), 1.4, 1e-9);  // 1.4 m/s for 1 s
   }
   EXPECT_GE(peds, 1);
@@ -247,7 +248,7 @@ TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
   const Predictions& p = rig.safety->predictions();
   const std::size_t o = static_cast<std::size_t>(a->first_prediction) * p.steps;
   EXPECT_NEAR(p.var_xx[o], 0.1 * std::pow(1.05, 10), 1e-9);  // grown since last seen
-  EXPECT_NEAR(p.y[o + 20], -15.0, 0.05);  // 2 s later: 10 m further
+  EXPECT_NEAR(p.y[o + 20], -15.0, 0.05);                     // 2 s later: 10 m further
   for (int t = 11; t <= 20; ++t) step(t, false);
   EXPECT_EQ(rig.safety->tracked_count(), 1);  // 2.0 s: still kept
   step(21, false);
@@ -299,9 +300,10 @@ TEST(Assess, EqualsThePairByPairMaximumAndIsThreadIndependent) {
     s[k] = std::sin(batch.orientation_rad[k]);
   }
   kernels::TrajectoryView tv{N, T, batch.x.data(), batch.y.data(), c.data(), s.data(), batch.velocity_mps.data()};
-  kernels::PredictionView pv{p.count, p.steps, p.x.data(), p.y.data(), p.cos_h.data(), p.sin_h.data(), p.v.data(),
-                             p.var_xx.data(), p.var_xy.data(), p.var_yy.data(), p.mass_kg.data(),
-                             p.is_protected.data(), p.isotropic.data()};
+  kernels::PredictionView pv{p.count,           p.steps,         p.x.data(),       p.y.data(),
+                             p.cos_h.data(),    p.sin_h.data(),  p.v.data(),       p.var_xx.data(),
+                             p.var_xy.data(),   p.var_yy.data(), p.mass_kg.data(), p.is_protected.data(),
+                             p.isotropic.data()};
   kernels::RiskParams rp;
   const SafetyConfig& cfg = a.safety->config();
   rp.half_length_m = 0.5 * (cfg.ego_length_m + cfg.margin_length_m);

@@ -3,8 +3,8 @@
 
 #include <array>
 #include <filesystem>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -13,9 +13,7 @@ namespace umbra::test {
 
 inline std::string shared_scenarios() { return std::string(UMBRA_SHARED_DIR) + "/scenarios"; }
 inline std::string source_dir() { return UMBRA_SOURCE_DIR; }
-inline std::string tjunction() {
-  return shared_scenarios() + "/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml";
-}
+inline std::string tjunction() { return shared_scenarios() + "/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml"; }
 inline std::string default_scenario() { return source_dir() + "/samples/scenarios/umbra_t_junction.xml"; }
 
 // Every CommonRoad file of the shared folder, sorted.
@@ -42,16 +40,17 @@ inline std::vector<std::string> evaluation_scenarios() {
 
 // A scenario of straight lanelets along x, given as "x0 x1 y0 y1 type
 // successor-index" rows, plus optional static boxes "cx cy length width".
-inline std::string straight_scenario(const std::vector<std::tuple<double, double, double, double, std::string, int>>& lanes,
-                              const std::vector<std::array<double, 4>>& boxes = {}) {
+inline std::string straight_scenario(
+    const std::vector<std::tuple<double, double, double, double, std::string, int>>& lanes,
+    const std::vector<std::array<double, 4>>& boxes = {}) {
   std::string x = "<?xml version=\"1.0\"?>\n<commonRoad timeStepSize=\"0.1\" commonRoadVersion=\"2020a\">\n";
   int id = 1;
   auto pt = [](double a, double b) {
     return "<point><x>" + std::to_string(a) + "</x><y>" + std::to_string(b) + "</y></point>";
   };
   for (const auto& [x0, x1, y0, y1, type, succ] : lanes) {
-    x += "<lanelet id=\"" + std::to_string(id) + "\"><leftBound>" + pt(x0, y1) + pt(x1, y1) + "</leftBound><rightBound>" +
-         pt(x0, y0) + pt(x1, y0) + "</rightBound>";
+    x += "<lanelet id=\"" + std::to_string(id) + "\"><leftBound>" + pt(x0, y1) + pt(x1, y1) +
+         "</leftBound><rightBound>" + pt(x0, y0) + pt(x1, y0) + "</rightBound>";
     if (succ > 0) x += "<successor ref=\"" + std::to_string(succ) + "\"/>";
     x += "<laneletType>" + type + "</laneletType></lanelet>\n";
     ++id;
@@ -61,13 +60,14 @@ inline std::string straight_scenario(const std::vector<std::tuple<double, double
     x += "<staticObstacle id=\"" + std::to_string(oid++) + "\"><type>parkedVehicle</type><shape><rectangle><length>" +
          std::to_string(b[2]) + "</length><width>" + std::to_string(b[3]) +
          "</width></rectangle></shape><initialState><position>" + pt(b[0], b[1]) +
-         "</position><orientation><exact>0</exact></orientation><time><exact>0</exact></time></initialState></staticObstacle>\n";
+         "</position><orientation><exact>0</exact></orientation><time><exact>0</exact></time></initialState></"
+         "staticObstacle>\n";
   }
   return x + "</commonRoad>\n";
 }
 
-#define UMBRA_REQUIRE_SHARED()                                                     \
-  if (!std::filesystem::exists(::umbra::test::tjunction()))                        \
+#define UMBRA_REQUIRE_SHARED()                              \
+  if (!std::filesystem::exists(::umbra::test::tjunction())) \
   GTEST_SKIP() << "shared scenarios not found at " << ::umbra::test::shared_scenarios()
 
 }  // namespace umbra::test

@@ -82,9 +82,9 @@ double box_probability(double mu, double mw, double suu, double suw, double sww,
 }
 
 // Inlined into the step loop so that it vectorises.
-[[gnu::always_inline]] inline double harm_of(double ego_v, double ego_cos, double ego_sin, double agent_v, double agent_cos,
-                                            double agent_sin, double dx, double dy, double agent_mass_kg,
-                                            bool agent_protected, const RiskParams& p) {
+[[gnu::always_inline]] inline double harm_of(double ego_v, double ego_cos, double ego_sin, double agent_v,
+                                             double agent_cos, double agent_sin, double dx, double dy,
+                                             double agent_mass_kg, bool agent_protected, const RiskParams& p) {
   const HarmCoefficients& h = p.harm;
   // Closing speed: |v_ego - v_agent| as vectors.
   const double cos_rel = ego_cos * agent_cos + ego_sin * agent_sin;
@@ -107,9 +107,8 @@ double box_probability(double mu, double mw, double suu, double suw, double sww,
   return std::max(harm_ego, agent_protected ? harm_prot : harm_unprot);
 }
 
-double collision_harm(double ego_v, double ego_cos, double ego_sin, double agent_v, double agent_cos,
-                      double agent_sin, double dx, double dy, double agent_mass_kg, bool agent_protected,
-                      const RiskParams& p) {
+double collision_harm(double ego_v, double ego_cos, double ego_sin, double agent_v, double agent_cos, double agent_sin,
+                      double dx, double dy, double agent_mass_kg, bool agent_protected, const RiskParams& p) {
   return harm_of(ego_v, ego_cos, ego_sin, agent_v, agent_cos, agent_sin, dx, dy, agent_mass_kg, agent_protected, p);
 }
 

@@ -1,8 +1,8 @@
 #include "umbra/kernels/visibility.hpp"
 
 #include <algorithm>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 
 namespace umbra::kernels {
 namespace {
@@ -106,8 +106,8 @@ void depth_clear(std::span<float> depth2, const PolarView& v) {
 // the part of the segment inside the bin (parameters t0..t1 where it crosses
 // the bin's bounding rays) has a closed-form nearest distance, which lowers
 // the bin's depth. O(bins spanned).
-void depth_add_segment(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v, float ax,
-                       float ay, float bx, float by, std::int32_t id) {
+void depth_add_segment(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v, float ax, float ay,
+                       float bx, float by, std::int32_t id) {
   // Phase 1: the segment in sensor coordinates and its diamond-angle span.
   ax -= v.sx, ay -= v.sy, bx -= v.sx, by -= v.sy;
   float p0, p1;
@@ -160,8 +160,8 @@ inline void circle_bins(const PolarView& v, float cx, float cy, float r, F&& f) 
 }
 }  // namespace
 
-void depth_add_circle(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v, float cx,
-                      float cy, float r, std::int32_t id) {
+void depth_add_circle(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v, float cx, float cy,
+                      float r, std::int32_t id) {
   cx -= v.sx, cy -= v.sy;
   const float D2 = cx * cx + cy * cy;
   if (D2 <= r * r) {  // the sensor is inside: nothing is visible
@@ -240,8 +240,8 @@ constexpr int kChunkCells = 1024;
 // bin's depth (a gather), in flat chunks so the loop vectorises; then the
 // byte flags are packed into the row bitsets. Scratch: two chunk-sized byte
 // buffers on the stack, no allocation.
-void visibility_cells(const PolarView& v, std::span<const float> depth2, const float* cx, const float* cy,
-                      int rows, int cols, int words, std::uint64_t* visible, std::uint64_t* in_range) {
+void visibility_cells(const PolarView& v, std::span<const float> depth2, const float* cx, const float* cy, int rows,
+                      int cols, int words, std::uint64_t* visible, std::uint64_t* in_range) {
   const float per = static_cast<float>(v.bins) / kDiamondTurn;
   const float range2 = v.range_m * v.range_m;
   // For 360 deg cos_half_fov is -2, so the field-of-view test holds for every

@@ -24,10 +24,10 @@
 #include <thread>
 #include <vector>
 
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/engine.hpp"
 #include "umbra/error.hpp"
+#include "umbra/route.hpp"
 
 #ifndef UMBRA_EMBED_DEFAULT_SCENARIO
 #define UMBRA_EMBED_DEFAULT_SCENARIO "umbra_t_junction.xml"
@@ -95,9 +95,10 @@ double percentile(std::vector<double> v, double q) {
 }
 
 int usage() {
-  std::fputs("usage: embed_loop [SCENARIO] [--steps N] [--rate HZ] [--obstacles N] [--trajectories N] [--threads N] "
-             "[--require-no-alloc]\n",
-             stderr);
+  std::fputs(
+      "usage: embed_loop [SCENARIO] [--steps N] [--rate HZ] [--obstacles N] [--trajectories N] [--threads N] "
+      "[--require-no-alloc]\n",
+      stderr);
   return 1;
 }
 
@@ -164,8 +165,12 @@ std::vector<Mover> place_movers(const RoadNetwork& net, int count) {
 // Per-tick measurements, sized before the loop.
 struct Stats {
   explicit Stats(int steps)
-      : t_step(static_cast<std::size_t>(steps)), t_grid(t_step.size()), t_assess(t_step.size()),
-        t_total(t_step.size()), phantoms(t_step.size()), visible(t_step.size()) {}
+      : t_step(static_cast<std::size_t>(steps)),
+        t_grid(t_step.size()),
+        t_assess(t_step.size()),
+        t_total(t_step.size()),
+        phantoms(t_step.size()),
+        visible(t_step.size()) {}
   std::vector<double> t_step, t_grid, t_assess, t_total;
   std::vector<int> phantoms, visible;
   long allocs_after_first = 0;
@@ -204,9 +209,16 @@ struct Loop {
 };
 
 Loop::Loop(const Options& o)
-    : opt(o), sc(read_commonroad_file(o.scenario)), net(sc), route(ego_route(sc, net)), dt(sc.dt_s),
-      cfg(engine_config(o)), eng(net, cfg, dt, static_cast<std::size_t>(o.obstacles)),
-      movers(place_movers(net, o.obstacles)), obs(movers.size()), T(eng.safety().horizon_steps()),
+    : opt(o),
+      sc(read_commonroad_file(o.scenario)),
+      net(sc),
+      route(ego_route(sc, net)),
+      dt(sc.dt_s),
+      cfg(engine_config(o)),
+      eng(net, cfg, dt, static_cast<std::size_t>(o.obstacles)),
+      movers(place_movers(net, o.obstacles)),
+      obs(movers.size()),
+      T(eng.safety().horizon_steps()),
       risks(static_cast<std::size_t>(o.trajectories)) {
   eng.set_reference(route);
   batch.resize(o.trajectories, T);
@@ -244,7 +256,8 @@ void Loop::report_obstacles(int t) {
 
 void Loop::fill_candidates(const EgoState& ego, double s_now) {
   for (int i = 0; i < opt.trajectories; ++i) {
-    const double a = opt.trajectories > 1 ? -4.0 + 6.0 * static_cast<double>(i / 3) / std::max(1, (opt.trajectories - 1) / 3) : 0.0;
+    const double a =
+        opt.trajectories > 1 ? -4.0 + 6.0 * static_cast<double>(i / 3) / std::max(1, (opt.trajectories - 1) / 3) : 0.0;
     const double d = 0.5 * (i % 3 - 1);
     for (int k = 0; k < T; ++k) {
       const double tk = k * dt;
@@ -292,8 +305,8 @@ void Loop::tick(int t, Stats& st) {
 // counts overruns.
 void run(Loop& loop, Stats& st) {
   const Options& o = loop.opt;
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(o.rate_hz > 0 ? 1.0 / o.rate_hz : 0.0));
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.rate_hz > 0 ? 1.0 / o.rate_hz : 0.0));
   auto next_tick = Clock::now();
   for (int t = 0; t < o.steps; ++t) {
     loop.tick(t, st);
@@ -318,10 +331,11 @@ void report(const Loop& loop, const Stats& st) {
   if (o.rate_hz > 0) std::snprintf(pace, sizeof pace, "%.3g Hz", o.rate_hz);
   std::printf("embed_loop: %s, %d ticks at dt %.3g s (%s), %d threads\n", o.scenario.c_str(), o.steps, loop.dt, pace,
               o.threads);
-  std::printf("bounds: %zu cells (max_cells %zu), widest lane <= %d columns, %d obstacles (4 edges each), "
-              "<= %d agents x %d predictions x %d steps, %d trajectories\n",
-              loop.eng.grid().cell_count(), loop.cfg.max_cells, loop.cfg.max_columns, o.obstacles,
-              loop.eng.safety().max_agents(), s.max_predictions_per_agent, loop.T, o.trajectories);
+  std::printf(
+      "bounds: %zu cells (max_cells %zu), widest lane <= %d columns, %d obstacles (4 edges each), "
+      "<= %d agents x %d predictions x %d steps, %d trajectories\n",
+      loop.eng.grid().cell_count(), loop.cfg.max_cells, loop.cfg.max_columns, o.obstacles,
+      loop.eng.safety().max_agents(), s.max_predictions_per_agent, loop.T, o.trajectories);
   std::printf("%-28s %10s %10s %10s\n", "latency (us)", "p50", "p99", "max");
   auto row = [](const char* name, const std::vector<double>& v) {
     std::printf("%-28s %10.0f %10.0f %10.0f\n", name, percentile(v, 0.5), percentile(v, 0.99),

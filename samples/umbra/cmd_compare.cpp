@@ -11,11 +11,12 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "frames.hpp"
 #include "options.hpp"
 #include "report.hpp"
-#include "umbra/config_yaml.hpp"
-#include "umbra/commonroad.hpp"
 #include "umbra/cell_polygons.hpp"
+#include "umbra/commonroad.hpp"
+#include "umbra/config_yaml.hpp"
 #include "umbra/ego_csv.hpp"
 #include "umbra/ego_path.hpp"
 #include "umbra/error.hpp"
@@ -23,7 +24,6 @@
 #include "umbra/polygon_occlusion.hpp"
 #include "umbra/replay.hpp"
 #include "umbra/road_network.hpp"
-#include "frames.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -184,20 +184,20 @@ int cmd_compare(const Args& args) {
       const double iou_mean = r.steps > 0 ? r.iou_sum / r.steps : 1.0;
       const double iou_min = r.steps > 0 ? r.iou_min : 1.0;
       const double docc = rel_diff(r.grid_occ, r.poly_occ), dvis = rel_diff(r.grid_vis, r.poly_vis);
-      std::printf("%s at %.3g m: %d steps; occluded in range (summed) grid %.1f m2, polygon %.1f m2 (%+.2f%%); "
-                  "visible grid %.1f m2, polygon %.1f m2 (%+.2f%%); IoU mean %.4f, min %.4f; step p50/p99 grid "
-                  "%.0f/%.0f us, polygon %.0f/%.0f us; polygon/grid %.1fx\n",
-                  r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, 100 * docc, r.grid_vis,
-                  r.poly_vis, 100 * dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
+      std::printf(
+          "%s at %.3g m: %d steps; occluded in range (summed) grid %.1f m2, polygon %.1f m2 (%+.2f%%); "
+          "visible grid %.1f m2, polygon %.1f m2 (%+.2f%%); IoU mean %.4f, min %.4f; step p50/p99 grid "
+          "%.0f/%.0f us, polygon %.0f/%.0f us; polygon/grid %.1fx\n",
+          r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, 100 * docc, r.grid_vis, r.poly_vis,
+          100 * dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
       std::fflush(stdout);
       vis_err[si].push_back(100 * std::abs(dvis));
       ratio[si].push_back(sp);
       if (csv) {
         char line[1024];
-        std::snprintf(line, sizeof line,
-                      "%s,%g,%d,%.3f,%.3f,%.6f,%.3f,%.3f,%.6f,%.6f,%.6f,%.1f,%.1f,%.1f,%.1f,%.2f\n",
-                      r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, docc, r.grid_vis,
-                      r.poly_vis, dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
+        std::snprintf(line, sizeof line, "%s,%g,%d,%.3f,%.3f,%.6f,%.3f,%.3f,%.6f,%.6f,%.6f,%.1f,%.1f,%.1f,%.1f,%.2f\n",
+                      r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, docc, r.grid_vis, r.poly_vis,
+                      dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
         csv << line;
       }
     }
@@ -212,9 +212,8 @@ int cmd_compare(const Args& args) {
     render::write_line_plot_png((fs::path(o.out) / "sweep_accuracy.png").string(),
                                 "Grid visible area vs polygon variant (summed over each scenario)", "resolution (m)",
                                 "|relative difference| (%)", o.resolutions, acc);
-    render::write_line_plot_png((fs::path(o.out) / "sweep_speed.png").string(),
-                                "Median step time, polygon / grid", "resolution (m)", "speed ratio", o.resolutions,
-                                spd);
+    render::write_line_plot_png((fs::path(o.out) / "sweep_speed.png").string(), "Median step time, polygon / grid",
+                                "resolution (m)", "speed ratio", o.resolutions, spd);
   }
   if (!o.out.empty())
     std::printf("wrote %s/compare.csv%s\n", o.out.c_str(),

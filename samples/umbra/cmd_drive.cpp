@@ -9,12 +9,12 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "umbra/config_yaml.hpp"
-#include "umbra/closed_loop.hpp"
+#include "frames.hpp"
 #include "options.hpp"
 #include "report.hpp"
-#include "frames.hpp"
+#include "umbra/closed_loop.hpp"
 #include "umbra/commonroad.hpp"
+#include "umbra/config_yaml.hpp"
 #include "umbra/error.hpp"
 
 namespace umbra::cli {
@@ -94,7 +94,8 @@ Cli parse(const Args& args) {
   if (c.d.replan_every < 1) throw UsageError("--replan-every must be at least 1");
   if (!(c.d.planner.desired_speed_mps > 0) || !std::isfinite(c.d.planner.desired_speed_mps))
     throw UsageError("--desired-speed must be a positive number");
-  if (!(c.d.cfg.resolution_m > 0) || !std::isfinite(c.d.cfg.resolution_m)) throw UsageError("--resolution must be positive");
+  if (!(c.d.cfg.resolution_m > 0) || !std::isfinite(c.d.cfg.resolution_m))
+    throw UsageError("--resolution must be positive");
   if (c.frames && c.out.empty()) throw UsageError("--frames needs --out DIR");
   return c;
 }
@@ -111,14 +112,15 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
   fs::create_directories(out);
   std::ofstream csv(fs::path(out) / "steps.csv");
   if (!csv) throw InputError(out, 0, "cannot write steps.csv there");
-  csv << "step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,collision,"
+  csv << "step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,"
+         "collision,"
          "candidates,feasible,fallback,step_us\n";
   std::vector<double> us;
   for (const DriveStep& s : r.steps) {
     char line[400];
-    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f\n", s.step, s.time_s,
-                  s.s_m, s.x, s.y, s.orientation_rad, s.velocity_mps, s.acceleration_mps2, s.max_risk, s.phantoms,
-                  s.tracked, s.collision ? 1 : 0, s.candidates, s.feasible, s.fallback ? 1 : 0, s.step_us);
+    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f\n", s.step,
+                  s.time_s, s.s_m, s.x, s.y, s.orientation_rad, s.velocity_mps, s.acceleration_mps2, s.max_risk,
+                  s.phantoms, s.tracked, s.collision ? 1 : 0, s.candidates, s.feasible, s.fallback ? 1 : 0, s.step_us);
     csv << line;
     us.push_back(s.step_us);
   }
@@ -147,7 +149,8 @@ void print_summary(const std::string& scenario, const DriveOptions& d, const Dri
   std::printf("%s: mode %s, R_max %g, %zu steps, %s, min velocity %.2f m/s, goal %s, step p50 %.0f us, p99 %.0f us",
               scenario.c_str(), to_string(d.mode), d.cfg.safety.r_max, r.steps.size(),
               r.collision ? ("COLLISION at step " + std::to_string(r.collision_step)).c_str() : "no collision",
-              r.min_velocity_mps, r.goal_reached ? "reached" : "not reached", percentile(us, 0.5), percentile(us, 0.99));
+              r.min_velocity_mps, r.goal_reached ? "reached" : "not reached", percentile(us, 0.5),
+              percentile(us, 0.99));
   for (std::size_t i = 0; i < r.agent_visible_step.size(); ++i)
     std::printf("; agent %zu visible at step %d (s = %.1f m)", i + 1, r.agent_visible_step[i], r.agent_visible_s_m[i]);
   std::printf("\n");
@@ -156,33 +159,38 @@ void print_summary(const std::string& scenario, const DriveOptions& d, const Dri
 // A drive frame: the grid, the agents, the candidates the planner rejected
 // (grey), those the risk check rejected (red) and the chosen trajectory.
 void write_drive_frame(const std::string& out, const DriveView& v) {
-      EgoPath ego;
-      ego.steps = {v.step.step};
-      ego.states = {EgoState{Vec2(v.step.x, v.step.y), v.step.orientation_rad, v.step.velocity_mps}};
-      ego.route = v.route;
-      StepResult sr;  // the frame's title numbers come from the engine's cells
-      render::FrameScene f = grid_frame_scene(v.sc, v.net, v.eng, ego, 0, sr);
-      if (v.safety) add_safety_layers(f, *v.safety);
-      const TrajectoryBatch& rj = v.planner.rejected();
-      for (int i = 0; i < rj.count; ++i) {
-        std::vector<Vec2> p;
-        for (int t = 0; t < rj.steps; ++t) p.emplace_back(rj.x[static_cast<std::size_t>(i) * rj.steps + t], rj.y[static_cast<std::size_t>(i) * rj.steps + t]);
-        f.rejected_paths.push_back(std::move(p));
-      }
-      const TrajectoryBatch& fb = v.planner.feasible();
-      for (int i = 0; i < v.chosen_index && i < fb.count; ++i) {
-        std::vector<Vec2> p;
-        for (int t = 0; t < fb.steps; ++t) p.emplace_back(fb.x[static_cast<std::size_t>(i) * fb.steps + t], fb.y[static_cast<std::size_t>(i) * fb.steps + t]);
-        f.risky_paths.push_back(std::move(p));
-      }
-      for (int t = 0; t < v.chosen.steps; ++t) f.chosen_path.emplace_back(v.chosen.x[static_cast<std::size_t>(t)], v.chosen.y[static_cast<std::size_t>(t)]);
-      char title[200];
-      std::snprintf(title, sizeof title, "%s  step %d  t=%.1f s  v=%.1f m/s  risk %.3f  phantoms %d  feasible %d/%d%s%s",
-                    to_string(v.mode), v.step.step, v.step.time_s,
-                    v.step.velocity_mps, v.step.max_risk, v.step.phantoms, v.step.feasible, v.step.candidates,
-                    v.step.fallback ? "  FALLBACK" : "", v.step.collision ? "  COLLISION" : "");
-      f.title = title;
-      write_scene_frame(out, v.step.step, f);
+  EgoPath ego;
+  ego.steps = {v.step.step};
+  ego.states = {EgoState{Vec2(v.step.x, v.step.y), v.step.orientation_rad, v.step.velocity_mps}};
+  ego.route = v.route;
+  StepResult sr;  // the frame's title numbers come from the engine's cells
+  render::FrameScene f = grid_frame_scene(v.sc, v.net, v.eng, ego, 0, sr);
+  if (v.safety) add_safety_layers(f, *v.safety);
+  const TrajectoryBatch& rj = v.planner.rejected();
+  for (int i = 0; i < rj.count; ++i) {
+    std::vector<Vec2> p;
+    for (int t = 0; t < rj.steps; ++t)
+      p.emplace_back(rj.x[static_cast<std::size_t>(i) * rj.steps + t],
+                     rj.y[static_cast<std::size_t>(i) * rj.steps + t]);
+    f.rejected_paths.push_back(std::move(p));
+  }
+  const TrajectoryBatch& fb = v.planner.feasible();
+  for (int i = 0; i < v.chosen_index && i < fb.count; ++i) {
+    std::vector<Vec2> p;
+    for (int t = 0; t < fb.steps; ++t)
+      p.emplace_back(fb.x[static_cast<std::size_t>(i) * fb.steps + t],
+                     fb.y[static_cast<std::size_t>(i) * fb.steps + t]);
+    f.risky_paths.push_back(std::move(p));
+  }
+  for (int t = 0; t < v.chosen.steps; ++t)
+    f.chosen_path.emplace_back(v.chosen.x[static_cast<std::size_t>(t)], v.chosen.y[static_cast<std::size_t>(t)]);
+  char title[200];
+  std::snprintf(title, sizeof title, "%s  step %d  t=%.1f s  v=%.1f m/s  risk %.3f  phantoms %d  feasible %d/%d%s%s",
+                to_string(v.mode), v.step.step, v.step.time_s, v.step.velocity_mps, v.step.max_risk, v.step.phantoms,
+                v.step.feasible, v.step.candidates, v.step.fallback ? "  FALLBACK" : "",
+                v.step.collision ? "  COLLISION" : "");
+  f.title = title;
+  write_scene_frame(out, v.step.step, f);
 }
 
 DriveResult run_one(const std::string& scenario, const DriveOptions& d, const std::string& out, bool frames) {
@@ -214,10 +222,9 @@ void run_table(const std::string& scenario, std::vector<Run>& runs, const std::s
     print_summary(scenario, run.d, run.r);
     double max_risk = 0;
     for (const DriveStep& s : run.r.steps) max_risk = std::max(max_risk, s.max_risk);
-    csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.safety.r_max << "," << run.r.steps.size()
-        << "," << run.r.collision << "," << run.r.collision_step << "," << run.r.min_velocity_mps << ","
-        << run.r.goal_reached << "," << run.r.agent_visible_step[0] << "," << run.r.agent_visible_s_m[0] << ","
-        << max_risk << "\n";
+    csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.safety.r_max << "," << run.r.steps.size() << ","
+        << run.r.collision << "," << run.r.collision_step << "," << run.r.min_velocity_mps << "," << run.r.goal_reached
+        << "," << run.r.agent_visible_step[0] << "," << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
   }
 }
 
@@ -264,8 +271,8 @@ void plots_over_s(const std::vector<Run>& runs, const std::string& out, const st
   render::write_line_plot_png((fs::path(out) / (stem + "_velocity.png")).string(), t, "s along the path (m)",
                               "velocity (m/s)", x, v);
   std::snprintf(t, sizeof t, "%s: risk of the driven trajectory over s", what.c_str());
-  render::write_line_plot_png((fs::path(out) / (stem + "_risk.png")).string(), t, "s along the path (m)",
-                              "max risk", x, rk);
+  render::write_line_plot_png((fs::path(out) / (stem + "_risk.png")).string(), t, "s along the path (m)", "max risk", x,
+                              rk);
 }
 
 // The four modes and the R_max sweep, each with the paper's hidden cyclist.

@@ -236,8 +236,8 @@ void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, std::
     const auto s0 = std::chrono::steady_clock::now();
     ego_path_batch(ego, k, safety->horizon_steps(), own_path);
     safety->assess(own_path, own_risk);
-    safety_us = replay.safety_us() +
-                std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - s0).count();
+    safety_us =
+        replay.safety_us() + std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - s0).count();
     tot.max_risk = std::max(tot.max_risk, own_risk[0].max_risk);
     tot.phantoms_max = std::max(tot.phantoms_max, safety->phantom_count());
   }
@@ -282,10 +282,11 @@ int cmd_run(const Args& args) {
   if (tty) std::fprintf(stderr, "\n");
   const double p50 = percentile(tot.times, 0.5), p99 = percentile(tot.times, 0.99),
                pmax = tot.times.empty() ? 0 : *std::max_element(tot.times.begin(), tot.times.end());
-  std::printf("%s: %s variant, %d steps, %zu lanelets, %zu cells at %.3g m; summed occluded area %.1f m2 in range "
-              "(%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
-              o.scenario.c_str(), o.variant.c_str(), steps, net.size(), model->cell_count(), o.cfg.resolution_m,
-              tot.sum_occ, tot.sum_occ_all, p50, p99, pmax);
+  std::printf(
+      "%s: %s variant, %d steps, %zu lanelets, %zu cells at %.3g m; summed occluded area %.1f m2 in range "
+      "(%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
+      o.scenario.c_str(), o.variant.c_str(), steps, net.size(), model->cell_count(), o.cfg.resolution_m, tot.sum_occ,
+      tot.sum_occ_all, p50, p99, pmax);
   if (!o.out.empty()) {
     write_summary(o, steps, *model, safety != nullptr, tot, p50, p99, pmax);
     std::printf("wrote %s/steps.csv and summary.json%s\n", o.out.c_str(),
@@ -297,7 +298,9 @@ int cmd_run(const Args& args) {
 int cmd_config(const Args& args) {
   for (const std::string& a : args)
     if (a == "-h" || a == "--help") {
-      std::puts("usage: umbra config [--config FILE.yaml]\nPrints every engine parameter with its default (or the file's value) and unit, as YAML.");
+      std::puts(
+          "usage: umbra config [--config FILE.yaml]\nPrints every engine parameter with its default (or the file's "
+          "value) and unit, as YAML.");
       return 0;
     }
   EngineConfig c;

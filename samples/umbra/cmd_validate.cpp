@@ -5,10 +5,10 @@
 #include <string>
 
 #include "commands.hpp"
-#include "umbra/route.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -50,12 +50,10 @@ int cmd_validate(const Args& args) {
         if (l.types.empty()) ++lanelet_types["(no type)"];
         for (LaneletType t : l.types) ++lanelet_types[to_string(t)];
       }
-      for (const Obstacle& o : sc.obstacles)
-        ++obstacle_types[std::string(to_string(o.role)) + " " + to_string(o.type)];
+      for (const Obstacle& o : sc.obstacles) ++obstacle_types[std::string(to_string(o.role)) + " " + to_string(o.type)];
       std::printf("%s\n", file.c_str());
       std::printf("  format %s, benchmark %s, dt %.3g s, %d time steps\n",
-                  sc.version.empty() ? "?" : sc.version.c_str(), sc.benchmark_id.c_str(), sc.dt_s,
-                  sc.last_step() + 1);
+                  sc.version.empty() ? "?" : sc.version.c_str(), sc.benchmark_id.c_str(), sc.dt_s, sc.last_step() + 1);
       std::printf("  lanelets %zu: %s\n", sc.lanelets.size(), join_counts(lanelet_types).c_str());
       std::printf("  traffic signs %zu, traffic lights %zu, intersections %zu\n", sc.traffic_signs.size(),
                   sc.traffic_lights.size(), sc.intersections.size());
@@ -72,8 +70,8 @@ int cmd_validate(const Args& args) {
           route = std::string("none (") + e.what() + ")";
           sc.warnings.push_back(e.what());
         }
-        std::printf("    %lld: %zu goal state(s), route %s\n", static_cast<long long>(pp.id),
-                    pp.goal_states.size(), route.c_str());
+        std::printf("    %lld: %zu goal state(s), route %s\n", static_cast<long long>(pp.id), pp.goal_states.size(),
+                    route.c_str());
       }
       std::printf("  warnings %zu\n", sc.warnings.size());
       for (const std::string& w : sc.warnings) std::printf("    warning: %s\n", w.c_str());

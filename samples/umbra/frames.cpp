@@ -112,7 +112,8 @@ void add_safety_layers(render::FrameScene& f, const SafetyModule& safety) {
     for (int j = a.first_prediction; j < a.first_prediction + a.predictions; ++j) {
       std::vector<Vec2> path;
       for (int t = 0; t < p.steps; ++t) {
-        const std::size_t k = static_cast<std::size_t>(j) * static_cast<std::size_t>(p.steps) + static_cast<std::size_t>(t);
+        const std::size_t k =
+            static_cast<std::size_t>(j) * static_cast<std::size_t>(p.steps) + static_cast<std::size_t>(t);
         path.emplace_back(p.x[k], p.y[k]);
       }
       r.predictions.push_back(std::move(path));

@@ -10,7 +10,7 @@
 namespace umbra::cli {
 
 // variant: "grid" or "polygon" (anything else throws UsageError).
-std::unique_ptr<OcclusionModel> make_model(const std::string& variant, const RoadNetwork& net,
-                                           const EngineConfig& cfg, double dt_s, const std::string& file);
+std::unique_ptr<OcclusionModel> make_model(const std::string& variant, const RoadNetwork& net, const EngineConfig& cfg,
+                                           double dt_s, const std::string& file);
 
 }  // namespace umbra::cli

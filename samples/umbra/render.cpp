@@ -67,19 +67,19 @@ constexpr std::array<Rgba, 8> kSeriesPalette{{
 // ---------------------------------------------------------------- sizes (pixels unless named _m)
 
 constexpr const char* kFontFace = "sans";
-constexpr double kDash[] = {6.0, 4.0};         // on, off
-constexpr double kLegendDash[] = {3.0, 2.0};   // shorter, or a small swatch shows a single dash
+constexpr double kDash[] = {6.0, 4.0};        // on, off
+constexpr double kLegendDash[] = {3.0, 2.0};  // shorter, or a small swatch shows a single dash
 constexpr int kDashCount = 2;
-constexpr double kHairlinePx = 1.0;            // panel outlines, grid, plot frame, ticks
+constexpr double kHairlinePx = 1.0;  // panel outlines, grid, plot frame, ticks
 constexpr double kFullTurn = 2 * std::numbers::pi;
 
 // Frame.
 constexpr int kMinFrameWidthPx = 64;
 constexpr int kMinFrameHeightPx = 200;
-constexpr int kMaxFrameAspect = 4;           // height at most this many widths (very tall views)
+constexpr int kMaxFrameAspect = 4;  // height at most this many widths (very tall views)
 constexpr double kFrameMarginPx = 12;
-constexpr double kMinViewSpanM = 1e-3;       // narrower view axes count as zero-size
-constexpr double kDegenerateViewGrowM = 1.0; // added on each side of a zero-size axis
+constexpr double kMinViewSpanM = 1e-3;        // narrower view axes count as zero-size
+constexpr double kDegenerateViewGrowM = 1.0;  // added on each side of a zero-size axis
 constexpr double kRoadOutlineWidthPx = 0.75;
 constexpr double kRouteWidthPx = 1.2;
 constexpr double kObstacleOutlineWidthPx = 1.0;
@@ -104,7 +104,7 @@ constexpr double kScaleBarFontPx = 12;
 // Line plot.
 constexpr int kMinPlotWidthPx = 160;
 constexpr int kMinPlotHeightPx = 120;
-constexpr double kPlotLeftPx = 72;    // room for y tick numbers and the y label
+constexpr double kPlotLeftPx = 72;  // room for y tick numbers and the y label
 constexpr double kPlotRightPx = 24;
 constexpr double kPlotTopPx = 40;     // room for the title
 constexpr double kPlotBottomPx = 56;  // room for x tick numbers and the x label
@@ -119,10 +119,10 @@ constexpr double kLoneDotRadiusPx = 2.5;  // a point with no finite neighbour, e
 constexpr double kPlotLegendSampleLenPx = 24;
 constexpr int kXTargetTicks = 8;
 constexpr int kYTargetTicks = 6;
-constexpr int kMaxTicks = 100;            // guard against rounding producing endless loops
-constexpr double kRelativeRangePad = 0.1; // a constant series is shown +-10 % of its value
-constexpr double kAbsoluteRangePad = 1.0; // ... or +-1 when that value is 0
-constexpr int kMaxFixedDecimals = 6;      // finer steps switch tick numbers to %g
+constexpr int kMaxTicks = 100;             // guard against rounding producing endless loops
+constexpr double kRelativeRangePad = 0.1;  // a constant series is shown +-10 % of its value
+constexpr double kAbsoluteRangePad = 1.0;  // ... or +-1 when that value is 0
+constexpr int kMaxFixedDecimals = 6;       // finer steps switch tick numbers to %g
 constexpr double kMaxFixedMagnitude = 1e7;
 constexpr double kTickRoundingEps = 1e-9;  // relative, for floor/ceil of tick positions
 
@@ -222,11 +222,13 @@ struct Px {
 // centred in the image.
 struct WorldToImage {
   View view;
-  double scale = 1;   // pixels per metre
-  double ox = 0;      // pixel of the view's left edge
-  double oy = 0;      // pixel of the view's top edge
+  double scale = 1;  // pixels per metre
+  double ox = 0;     // pixel of the view's left edge
+  double oy = 0;     // pixel of the view's top edge
 
-  Px operator()(const Vec2& p) const { return {ox + (p.x() - view.lo.x()) * scale, oy + (view.hi.y() - p.y()) * scale}; }
+  Px operator()(const Vec2& p) const {
+    return {ox + (p.x() - view.lo.x()) * scale, oy + (view.hi.y() - p.y()) * scale};
+  }
 
   // Whether any part of the box [lo, hi] is in the view; false for non-finite boxes.
   bool overlaps(const Vec2& lo, const Vec2& hi) const {
@@ -303,10 +305,8 @@ void add_quads(cairo_t* cr, const WorldToImage& map, const std::vector<Quad>& qu
     const bool ccw = twice_area >= 0;
     for (int i = 0; i < 4; ++i) {
       const Px p = map(q.p[ccw ? i : 3 - i]);
-      if (i == 0)
-        cairo_move_to(cr, p.x, p.y);
-      else
-        cairo_line_to(cr, p.x, p.y);
+      if (i == 0) cairo_move_to(cr, p.x, p.y);
+      else cairo_line_to(cr, p.x, p.y);
     }
     cairo_close_path(cr);
   }
@@ -611,10 +611,8 @@ std::vector<double> tick_values(const Ticks& t) {
 std::string format_tick(double v, double step) {
   const int decimals = std::max(0, static_cast<int>(-std::floor(std::log10(step) + kTickRoundingEps)));
   char buf[48];
-  if (decimals > kMaxFixedDecimals || std::abs(v) >= kMaxFixedMagnitude)
-    std::snprintf(buf, sizeof buf, "%g", v);
-  else
-    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  if (decimals > kMaxFixedDecimals || std::abs(v) >= kMaxFixedMagnitude) std::snprintf(buf, sizeof buf, "%g", v);
+  else std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
   return buf;
 }
 
@@ -655,8 +653,7 @@ void draw_axes(cairo_t* cr, const PlotArea& a, const std::string& x_label, const
     cairo_move_to(cr, a.px(x), a.y1);
     cairo_line_to(cr, a.px(x), a.y1 + kTickLenPx);
     cairo_stroke(cr);
-    show_text(cr, format_tick(x, a.xt.step), a.px(x), a.y1 + kTickLenPx + kTickLabelGapPx, HAlign::Centre,
-              VAlign::Top);
+    show_text(cr, format_tick(x, a.xt.step), a.px(x), a.y1 + kTickLenPx + kTickLabelGapPx, HAlign::Centre, VAlign::Top);
   }
   double widest_y_number = 0;
   for (const double y : ys) {
@@ -675,8 +672,8 @@ void draw_axes(cairo_t* cr, const PlotArea& a, const std::string& x_label, const
   show_text(cr, x_label, (a.x0 + a.x1) / 2,
             a.y1 + kTickLenPx + kTickLabelGapPx + tick_fe.ascent + tick_fe.descent + kAxisLabelGapPx, HAlign::Centre,
             VAlign::Top);
-  const double y_label_x = std::max(
-      kAxisLabelGapPx, a.x0 - kTickLenPx - kTickLabelGapPx - widest_y_number - kAxisLabelGapPx);
+  const double y_label_x =
+      std::max(kAxisLabelGapPx, a.x0 - kTickLenPx - kTickLabelGapPx - widest_y_number - kAxisLabelGapPx);
   cairo_save(cr);
   cairo_translate(cr, y_label_x, (a.y0 + a.y1) / 2);
   cairo_rotate(cr, -std::numbers::pi / 2);
@@ -706,10 +703,8 @@ void draw_series(cairo_t* cr, const PlotArea& a, const std::vector<double>& x, c
         continue;
       }
       last = {a.px(x[i]), a.py(y[i])};
-      if (run++ == 0)
-        cairo_move_to(cr, last.x, last.y);
-      else
-        cairo_line_to(cr, last.x, last.y);
+      if (run++ == 0) cairo_move_to(cr, last.x, last.y);
+      else cairo_line_to(cr, last.x, last.y);
     }
     cairo_stroke(cr);
     for (const Px& p : lone) {
@@ -777,8 +772,8 @@ View view_around(const FrameScene& s, double margin_m) {
 
 void write_frame_png(const std::string& path, const FrameScene& scene, const View& view, int width_px) {
   if (width_px < kMinFrameWidthPx)
-    fail(path, "frame width must be at least " + std::to_string(kMinFrameWidthPx) + " px, got " +
-                   std::to_string(width_px));
+    fail(path,
+         "frame width must be at least " + std::to_string(kMinFrameWidthPx) + " px, got " + std::to_string(width_px));
   const View v = normalised(view, path);
   const int height_px = frame_height(v, width_px);
   const WorldToImage map = fit(v, width_px, height_px);
@@ -822,8 +817,12 @@ void write_line_plot_png(const std::string& path, const std::string& title, cons
     for (std::size_t i = 0; i < n; ++i)
       if (std::isfinite(x[i])) ry.add(s.y[i]);
   }
-  PlotArea area{kPlotLeftPx, kPlotTopPx, width_px - kPlotRightPx, height_px - kPlotBottomPx,
-                nice_ticks(drawable(rx), kXTargetTicks), nice_ticks(drawable(ry), kYTargetTicks)};
+  PlotArea area{kPlotLeftPx,
+                kPlotTopPx,
+                width_px - kPlotRightPx,
+                height_px - kPlotBottomPx,
+                nice_ticks(drawable(rx), kXTargetTicks),
+                nice_ticks(drawable(ry), kYTargetTicks)};
 
   Canvas canvas(path, width_px, height_px);
   cairo_t* cr = canvas.cr();

@@ -22,14 +22,14 @@ struct FrameScene {
   std::vector<std::vector<Vec2>> road_polygons;  // lanelet outlines (closed implicitly)
   std::vector<bool> road_walkable;               // same size: sidewalk/crosswalk drawn lighter
   std::vector<std::vector<Vec2>> obstacles;      // outlines in world coords (circles given as polygons)
-  std::vector<bool> obstacle_visible;            // same size: visible ones drawn solid blue, hidden ones dashed grey outline
-  std::vector<Quad> visible_cells;               // drawn translucent green
-  std::vector<Quad> occluded_cells;              // drawn translucent red
+  std::vector<bool> obstacle_visible;  // same size: visible ones drawn solid blue, hidden ones dashed grey outline
+  std::vector<Quad> visible_cells;     // drawn translucent green
+  std::vector<Quad> occluded_cells;    // drawn translucent red
   // Areas as rings (shells and holes, filled even-odd), e.g. the polygon
   // variant's visible and occluded areas: same colours as the cells.
   std::vector<std::vector<Vec2>> visible_rings;
   std::vector<std::vector<Vec2>> occluded_rings;
-  std::vector<Vec2> route;                       // reference path polyline, thin dashed black
+  std::vector<Vec2> route;  // reference path polyline, thin dashed black
   // Phantoms (magenta) and obstacles tracked out of sight (purple): outline
   // and the mean paths of their predictions (thin lines).
   struct Agent {
@@ -40,13 +40,13 @@ struct FrameScene {
   std::vector<Agent> agents;
   std::vector<std::vector<Vec2>> rejected_paths;  // candidates that fail the planner's checks: thin grey
   std::vector<std::vector<Vec2>> risky_paths;     // feasible candidates rejected by the risk check: thin red
-  std::vector<Vec2> chosen_path;                   // the trajectory driven: thick dark green
-  Vec2 ego_position{0, 0};                       // centre of the ego box
-  double ego_heading_rad = 0;                    // CCW from +x
+  std::vector<Vec2> chosen_path;                  // the trajectory driven: thick dark green
+  Vec2 ego_position{0, 0};                        // centre of the ego box
+  double ego_heading_rad = 0;                     // CCW from +x
   double ego_length_m = 4.5;
-  double ego_width_m = 1.8;                      // ego box, orange, with heading tick
-  double sensor_range_m = 60;                    // thin circle around the ego
-  std::string title;                             // top-left text, e.g. "step 12  t=1.2 s  occluded 812 m2"
+  double ego_width_m = 1.8;    // ego box, orange, with heading tick
+  double sensor_range_m = 60;  // thin circle around the ego
+  std::string title;           // top-left text, e.g. "step 12  t=1.2 s  occluded 812 m2"
 };
 
 // The world rectangle to show (metres). The picture keeps its aspect ratio and

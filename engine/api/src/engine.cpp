@@ -19,8 +19,8 @@ RoadNetwork road_network_from_lanelets(std::vector<Lanelet> lanelets, const std:
     if (!ids.insert(l.id).second) throw InputError(name, 0, "lanelet id " + std::to_string(l.id) + " is used twice");
   auto check = [&](const Lanelet& l, Id ref, const char* what) {
     if (!ids.count(ref))
-      throw InputError(name, 0, "lanelet " + std::to_string(l.id) + ": " + what + " " + std::to_string(ref) +
-                                    " is not a lanelet");
+      throw InputError(
+          name, 0, "lanelet " + std::to_string(l.id) + ": " + what + " " + std::to_string(ref) + " is not a lanelet");
   };
   for (const Lanelet& l : lanelets) {
     if (l.left_bound.size() < 2 || l.right_bound.size() < 2)
@@ -55,8 +55,8 @@ void Engine::set_reference(const CurvilinearFrame& path, const std::vector<int>&
 
 const StepResult& Engine::step(int step, const EgoState& ego, std::span<const Observation> obstacles) {
   if (obstacles.size() > obs_.size())
-    throw std::length_error("step: " + std::to_string(obstacles.size()) + " obstacles, more than max_obstacles = " +
-                            std::to_string(obs_.size()));
+    throw std::length_error("step: " + std::to_string(obstacles.size()) +
+                            " obstacles, more than max_obstacles = " + std::to_string(obs_.size()));
   occ_.clear();
   targets_.clear();
   const Vec2 origin = grid_.origin();
@@ -98,8 +98,8 @@ void Engine::cells(Cells which, std::vector<std::uint32_t>& out) const {
         while (b) {
           const int c = 64 * w + std::countr_zero(b);
           b &= b - 1;
-          out.push_back(static_cast<std::uint32_t>(g.cell0 + static_cast<std::size_t>(r) * static_cast<std::size_t>(g.cols) +
-                                                   static_cast<std::size_t>(c)));
+          out.push_back(static_cast<std::uint32_t>(
+              g.cell0 + static_cast<std::size_t>(r) * static_cast<std::size_t>(g.cols) + static_cast<std::size_t>(c)));
         }
       }
     }

@@ -19,13 +19,14 @@ void check_config(const EngineConfig& c, const std::string& path) {
   positive(c.resolution_m, "resolution_m");
   positive(c.sensor_range_m, "sensor_range_m");
   // Written so that NaN fails too.
-  if (!(c.sensor_fov_deg > 0 && c.sensor_fov_deg <= 360)) throw InputError(path, 0, "sensor_fov_deg must be in (0, 360]");
+  if (!(c.sensor_fov_deg > 0 && c.sensor_fov_deg <= 360))
+    throw InputError(path, 0, "sensor_fov_deg must be in (0, 360]");
   if (!std::isfinite(c.sensor_height_m)) throw InputError(path, 0, "sensor_height_m must be a finite number");
   if (!(c.occluder_band_m >= 0) || !std::isfinite(c.occluder_band_m))
     throw InputError(path, 0, "occluder_band_m must be a finite number >= 0");
   if (c.update_every < 1) throw InputError(path, 0, "update_every must be at least 1");
-  for (double v : {c.speed_urban_mps, c.speed_sidewalk_mps, c.speed_country_mps, c.speed_highway_mps,
-                   c.speed_other_mps, c.lateral_speed_mps})
+  for (double v : {c.speed_urban_mps, c.speed_sidewalk_mps, c.speed_country_mps, c.speed_highway_mps, c.speed_other_mps,
+                   c.lateral_speed_mps})
     if (!(v >= 0) || !std::isfinite(v)) throw InputError(path, 0, "speeds must be finite and not negative");
   if (c.max_cells < 1) throw InputError(path, 0, "max_cells must be at least 1");
   if (c.max_columns < 1) throw InputError(path, 0, "max_columns must be at least 1");

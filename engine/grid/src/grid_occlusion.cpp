@@ -11,10 +11,10 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "tsan_sync.hpp"
 #include "umbra/error.hpp"
 #include "umbra/kernels/bitgrid.hpp"
 #include "umbra/kernels/visibility.hpp"
-#include "tsan_sync.hpp"
 
 namespace umbra {
 namespace {
@@ -38,8 +38,9 @@ std::uint64_t bit_index(const LaneGrid& g, int r, int c) {
 }
 
 InputError overlap_over_budget(const std::string& file, std::size_t max_cells, const char* what) {
-  return InputError(file, 0, std::string("the overlapping lanelets need more than ") + std::to_string(max_cells) +
-                                 " " + what + " (the max_cells budget)");
+  return InputError(file, 0,
+                    std::string("the overlapping lanelets need more than ") + std::to_string(max_cells) + " " + what +
+                        " (the max_cells budget)");
 }
 }  // namespace
 
@@ -72,15 +73,15 @@ struct GridOcclusion::Threads {
 GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
     : OcclusionModel(net, cfg, dt_s, file) {
   threads_ = std::make_unique<Threads>(cfg.threads);
-  check_bin_budget();                  // 1. depth buffer within kMaxBins
-  const GridTotals n = size_grids();   // 2. rows, columns and offsets per lane (max_cells, max_columns)
-  size_cell_arrays(n);                 // 3. flat per-cell arrays and bitsets
-  fill_cells();                        // 4. cell centres, areas, validity
-  build_overlap_aliases();             // 5. overlap weights and aliases (max_cells)
-  build_row_totals();                  // 6. row weight totals and row circles
-  build_links();                       // 7. column maps for flow between lanes
-  size_tracking_buffers(n.words);      // 8. overflow rows for the largest shift (max_cells)
-  size_depth_buffer();                 // 9. polar depth buffer and its owners
+  check_bin_budget();                 // 1. depth buffer within kMaxBins
+  const GridTotals n = size_grids();  // 2. rows, columns and offsets per lane (max_cells, max_columns)
+  size_cell_arrays(n);                // 3. flat per-cell arrays and bitsets
+  fill_cells();                       // 4. cell centres, areas, validity
+  build_overlap_aliases();            // 5. overlap weights and aliases (max_cells)
+  build_row_totals();                 // 6. row weight totals and row circles
+  build_links();                      // 7. column maps for flow between lanes
+  size_tracking_buffers(n.words);     // 8. overflow rows for the largest shift (max_cells)
+  size_depth_buffer();                // 9. polar depth buffer and its owners
 }
 
 // Phase 1: the depth buffer's size follows from range and resolution (see
@@ -88,10 +89,11 @@ GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, do
 void GridOcclusion::check_bin_budget() const {
   const double bins = std::max(64.0, std::ceil(8.0 * cfg_.sensor_range_m / (0.5 * cfg_.resolution_m)));
   if (bins > kMaxBins)
-    throw InputError(file_, 0, "sensor range " + std::to_string(cfg_.sensor_range_m) + " m at resolution " +
-                                   std::to_string(cfg_.resolution_m) + " m needs " +
-                                   std::to_string(static_cast<long long>(bins)) + " angular bins, beyond the limit of " +
-                                   std::to_string(static_cast<long long>(kMaxBins)));
+    throw InputError(file_, 0,
+                     "sensor range " + std::to_string(cfg_.sensor_range_m) + " m at resolution " +
+                         std::to_string(cfg_.resolution_m) + " m needs " +
+                         std::to_string(static_cast<long long>(bins)) + " angular bins, beyond the limit of " +
+                         std::to_string(static_cast<long long>(kMaxBins)));
 }
 
 // Phase 2: size every grid first, so the budget check happens before any big
@@ -106,18 +108,20 @@ GridOcclusion::GridTotals GridOcclusion::size_grids() {
     // check below, not overflow an int.
     const double rows = std::ceil(l.length() / res);
     if (!(rows <= std::min(static_cast<double>(cfg_.max_cells), 1e9)))
-      throw InputError(file_, 0, "lanelet " + std::to_string(l.id) + " alone needs more than " +
-                                     std::to_string(cfg_.max_cells) + " cells at " + std::to_string(res) +
-                                     " m (the max_cells budget); use a coarser resolution or raise the budget");
+      throw InputError(file_, 0,
+                       "lanelet " + std::to_string(l.id) + " alone needs more than " + std::to_string(cfg_.max_cells) +
+                           " cells at " + std::to_string(res) +
+                           " m (the max_cells budget); use a coarser resolution or raise the budget");
     g.rows = std::max(1, static_cast<int>(rows));
     g.ds_m = l.length() / g.rows;
     double max_w = 0;
     for (int r = 0; r <= g.rows; ++r) max_w = std::max(max_w, 2.0 * l.frame.half_width(r * g.ds_m));
     const double cols = std::ceil(max_w / res);
     if (cols > cfg_.max_columns)
-      throw InputError(file_, 0, "lanelet " + std::to_string(l.id) + " is " + std::to_string(max_w) +
-                                     " m wide: " + std::to_string(static_cast<long long>(cols)) +
-                                     " columns, beyond the budget of " + std::to_string(cfg_.max_columns));
+      throw InputError(file_, 0,
+                       "lanelet " + std::to_string(l.id) + " is " + std::to_string(max_w) +
+                           " m wide: " + std::to_string(static_cast<long long>(cols)) +
+                           " columns, beyond the budget of " + std::to_string(cfg_.max_columns));
     g.cols = std::max(1, static_cast<int>(cols));
     g.words = (g.cols + kBitsPerWord - 1) / kBitsPerWord;
     g.cell0 = cells;
@@ -127,9 +131,10 @@ GridOcclusion::GridTotals GridOcclusion::size_grids() {
     cells += g.cells();
     words += g.nwords();
     if (cells > cfg_.max_cells)
-      throw InputError(file_, 0, "the lane grids need more than " + std::to_string(cfg_.max_cells) +
-                                     " cells at " + std::to_string(res) +
-                                     " m (the max_cells budget); use a coarser resolution or raise the budget");
+      throw InputError(file_, 0,
+                       "the lane grids need more than " + std::to_string(cfg_.max_cells) + " cells at " +
+                           std::to_string(res) +
+                           " m (the max_cells budget); use a coarser resolution or raise the budget");
     grids_.push_back(g);
   }
   return {cells, words};
@@ -217,8 +222,7 @@ std::vector<std::vector<int>> GridOcclusion::overlap_candidates() const {
 
 // Phase 5b: in parallel per lane, each cell's weight (area / covering lanes)
 // and its aliases: the cells of candidate lanes that hold its centre.
-std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(
-    const std::vector<std::vector<int>>& cand) {
+std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(const std::vector<std::vector<int>>& cand) {
   std::atomic<std::size_t> nalias{0};
   std::vector<std::vector<Alias>> pairs(grids_.size());
   TsanLoop alias_loop;
@@ -258,9 +262,10 @@ std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(
 // all set; row circles (centre of the row's cell centres and the farthest of
 // them), for the range test of a step.
 void GridOcclusion::build_row_totals() {
-  row_total_.assign(static_cast<std::size_t>(std::accumulate(grids_.begin(), grids_.end(), std::size_t{0},
-                                                             [](std::size_t n, const LaneGrid& g) { return n + g.rows; })),
-                    0.0);
+  row_total_.assign(
+      static_cast<std::size_t>(std::accumulate(grids_.begin(), grids_.end(), std::size_t{0},
+                                               [](std::size_t n, const LaneGrid& g) { return n + g.rows; })),
+      0.0);
   row0_.clear();
   row_circle_.assign(3 * row_total_.size(), 0.0f);
   std::size_t rt = 0;
@@ -339,8 +344,9 @@ void GridOcclusion::size_tracking_buffers(std::size_t words) {
   }
   // 64 cells per word: the tracking buffers get the same budget as the cells.
   if (ow > cfg_.max_cells / 64 + words)
-    throw InputError(file_, 0, "tracking buffers for a shift of " + std::to_string(max_shift_) +
-                                   " rows per update exceed the max_cells budget; lower update_every or the speeds");
+    throw InputError(file_, 0,
+                     "tracking buffers for a shift of " + std::to_string(max_shift_) +
+                         " rows per update exceed the max_cells budget; lower update_every or the speeds");
   overflow_fwd_.assign(ow, 0);
   overflow_bwd_.assign(ow, 0);
   remainder_.assign(grids_.size(), 0.0);
@@ -374,7 +380,6 @@ std::array<Vec2, 4> GridOcclusion::cell_corners(const LaneGrid& g, int r, int c)
   return {l.frame.point(s0, f0 * w0), l.frame.point(s1, f0 * w1), l.frame.point(s1, f1 * w1),
           l.frame.point(s0, f1 * w0)};
 }
-
 
 void GridOcclusion::reset() {
   initialised_ = false;
@@ -412,12 +417,11 @@ kernels::PolarView GridOcclusion::build_depth_buffer(const EgoState& ego, const 
   v.range_m = static_cast<float>(cfg_.sensor_range_m);
   v.hx = static_cast<float>(std::cos(ego.orientation_rad));
   v.hy = static_cast<float>(std::sin(ego.orientation_rad));
-  v.cos_half_fov = cfg_.sensor_fov_deg >= 360.0 ? -2.0f
-                                                 : static_cast<float>(std::cos(0.5 * cfg_.sensor_fov_deg * M_PI / 180.0));
+  v.cos_half_fov =
+      cfg_.sensor_fov_deg >= 360.0 ? -2.0f : static_cast<float>(std::cos(0.5 * cfg_.sensor_fov_deg * M_PI / 180.0));
   kernels::depth_clear(depth2_, v);
   view_ = v;
-  for (const Segment& g : static_segments_)
-    kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, -1);
+  for (const Segment& g : static_segments_) kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, -1);
   // Outlines that bound no region (not usable()) are skipped. Scenario files
   // cannot produce them (the reader rejects such numbers); this guards
   // callers that fill Outlines themselves.
@@ -467,8 +471,8 @@ void GridOcclusion::lane_visible_cells(std::size_t i, const Vec2& e, double rang
   std::fill(inr + w_hi, inr + g.nwords(), 0);
   // Phase 3: the cell test on those rows, then only valid cells.
   const std::size_t c_lo = g.cell0 + static_cast<std::size_t>(lo) * g.cols;
-  kernels::visibility_cells(v, depth2_, cx_.data() + c_lo, cy_.data() + c_lo, hi + 1 - lo, g.cols, g.words,
-                            vis + w_lo, inr + w_lo);
+  kernels::visibility_cells(v, depth2_, cx_.data() + c_lo, cy_.data() + c_lo, hi + 1 - lo, g.cols, g.words, vis + w_lo,
+                            inr + w_lo);
   const u64* val = valid_.data() + g.word0;
   for (std::size_t w = 0; w < g.nwords(); ++w) {
     vis[w] &= val[w];

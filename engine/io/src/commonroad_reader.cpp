@@ -61,8 +61,7 @@ class Reader {
     if (!root) {
       pugi::xml_node first = doc.first_child();
       while (first && first.type() != pugi::node_element) first = first.next_sibling();
-      fail(first, first ? "root element is <" + std::string(first.name()) +
-                              ">, expected <commonRoad>"
+      fail(first, first ? "root element is <" + std::string(first.name()) + ">, expected <commonRoad>"
                         : "no <commonRoad> root element");
     }
     Scenario sc;
@@ -75,8 +74,7 @@ class Reader {
       if (!a) fail(root, "missing timeStepSize attribute (the time step)");
       double dt = 0.0;
       if (!parse_double(a.value(), dt) || !std::isfinite(dt) || dt <= 0.0 || dt > 3600.0)
-        fail(root, "timeStepSize \"" + std::string(a.value()) +
-                       "\" is not a positive time step in seconds");
+        fail(root, "timeStepSize \"" + std::string(a.value()) + "\" is not a positive time step in seconds");
       sc.dt_s = dt;
     }
     for (pugi::xml_node n : root.children()) {
@@ -88,8 +86,7 @@ class Reader {
       else if (tag == "intersection") sc.intersections.push_back(intersection(n));
       else if (tag == "staticObstacle") sc.obstacles.push_back(obstacle(n, ObstacleRole::Static));
       else if (tag == "dynamicObstacle") sc.obstacles.push_back(obstacle(n, ObstacleRole::Dynamic));
-      else if (tag == "environmentObstacle")
-        sc.obstacles.push_back(obstacle(n, ObstacleRole::Environment));
+      else if (tag == "environmentObstacle") sc.obstacles.push_back(obstacle(n, ObstacleRole::Environment));
       else if (tag == "obstacle") sc.obstacles.push_back(obstacle(n, std::nullopt));
       else if (tag == "planningProblem") sc.planning_problems.push_back(planning_problem(n));
       else if (tag == "location" || tag == "scenarioTags" || tag == "phantomObstacle") continue;
@@ -124,26 +121,22 @@ class Reader {
 
   pugi::xml_node need(pugi::xml_node parent, const char* child) const {
     pugi::xml_node c = parent.child(child);
-    if (!c)
-      fail(parent, "<" + std::string(parent.name()) + "> has no <" + child + "> (" +
-                       lower(child) + " missing)");
+    if (!c) fail(parent, "<" + std::string(parent.name()) + "> has no <" + child + "> (" + lower(child) + " missing)");
     return c;
   }
 
   double number(pugi::xml_node n, const char* what) const {
     double v = 0.0;
     std::string_view text = n.text().get();
-    if (!parse_double(text, v))
-      fail(n, std::string(what) + " \"" + std::string(trim(text)) + "\" is not a number");
-    if (!std::isfinite(v)) fail(n, std::string(what) + " \"" + std::string(trim(text)) +
-                                       "\" is not a finite number");
+    if (!parse_double(text, v)) fail(n, std::string(what) + " \"" + std::string(trim(text)) + "\" is not a number");
+    if (!std::isfinite(v)) fail(n, std::string(what) + " \"" + std::string(trim(text)) + "\" is not a finite number");
     return v;
   }
   double coordinate(pugi::xml_node n, const char* what) const {
     double v = number(n, what);
     if (std::abs(v) > limits_.max_abs_coordinate_m)
-      fail(n, std::string(what) + " " + std::string(trim(n.text().get())) +
-                  " is absurd (beyond " + std::to_string(limits_.max_abs_coordinate_m) + " m)");
+      fail(n, std::string(what) + " " + std::string(trim(n.text().get())) + " is absurd (beyond " +
+                  std::to_string(limits_.max_abs_coordinate_m) + " m)");
     return v;
   }
   Vec2 point(pugi::xml_node n) const {
@@ -193,17 +186,18 @@ class Reader {
     std::vector<Vec2> pts;
     for (pugi::xml_node p : b.children("point")) pts.push_back(point(p));
     if (pts.size() < 2)
-      fail(b, "<" + std::string(b.name()) + "> has " + std::to_string(pts.size()) +
-                  " point(s), fewer than 2 points");
+      fail(b, "<" + std::string(b.name()) + "> has " + std::to_string(pts.size()) + " point(s), fewer than 2 points");
     if (pugi::xml_node m = b.child("lineMarking")) marking = line_marking(m);
     return pts;
   }
 
   LineMarking line_marking(pugi::xml_node m) {
-    static const std::map<std::string, LineMarking> k = {
-        {"dashed", LineMarking::Dashed},        {"solid", LineMarking::Solid},
-        {"broad_dashed", LineMarking::BroadDashed}, {"broad_solid", LineMarking::BroadSolid},
-        {"no_marking", LineMarking::NoMarking},   {"unknown", LineMarking::Unknown}};
+    static const std::map<std::string, LineMarking> k = {{"dashed", LineMarking::Dashed},
+                                                         {"solid", LineMarking::Solid},
+                                                         {"broad_dashed", LineMarking::BroadDashed},
+                                                         {"broad_solid", LineMarking::BroadSolid},
+                                                         {"no_marking", LineMarking::NoMarking},
+                                                         {"unknown", LineMarking::Unknown}};
     std::string v = lower(std::string(trim(m.text().get())));
     auto it = k.find(v);
     if (it != k.end()) return it->second;
@@ -212,16 +206,22 @@ class Reader {
   }
 
   LaneletType lanelet_type(pugi::xml_node t) {
-    static const std::map<std::string, LaneletType> k = {
-        {"urban", LaneletType::Urban},           {"country", LaneletType::Country},
-        {"highway", LaneletType::Highway},       {"interstate", LaneletType::Interstate},
-        {"intersection", LaneletType::Intersection}, {"sidewalk", LaneletType::Sidewalk},
-        {"crosswalk", LaneletType::Crosswalk},   {"buslane", LaneletType::BusLane},
-        {"bicyclelane", LaneletType::BicycleLane}, {"driveway", LaneletType::DriveWay},
-        {"maincarriageway", LaneletType::MainCarriageWay},
-        {"accessramp", LaneletType::AccessRamp}, {"exitramp", LaneletType::ExitRamp},
-        {"shoulder", LaneletType::Shoulder},     {"busstop", LaneletType::BusStop},
-        {"unknown", LaneletType::Unknown}};
+    static const std::map<std::string, LaneletType> k = {{"urban", LaneletType::Urban},
+                                                         {"country", LaneletType::Country},
+                                                         {"highway", LaneletType::Highway},
+                                                         {"interstate", LaneletType::Interstate},
+                                                         {"intersection", LaneletType::Intersection},
+                                                         {"sidewalk", LaneletType::Sidewalk},
+                                                         {"crosswalk", LaneletType::Crosswalk},
+                                                         {"buslane", LaneletType::BusLane},
+                                                         {"bicyclelane", LaneletType::BicycleLane},
+                                                         {"driveway", LaneletType::DriveWay},
+                                                         {"maincarriageway", LaneletType::MainCarriageWay},
+                                                         {"accessramp", LaneletType::AccessRamp},
+                                                         {"exitramp", LaneletType::ExitRamp},
+                                                         {"shoulder", LaneletType::Shoulder},
+                                                         {"busstop", LaneletType::BusStop},
+                                                         {"unknown", LaneletType::Unknown}};
     std::string v = lower(std::string(trim(t.text().get())));
     auto it = k.find(v);
     if (it != k.end()) return it->second;
@@ -269,8 +269,7 @@ class Reader {
     for (pugi::xml_node e : n.children("trafficSignElement")) {
       TrafficSignElement el;
       el.sign_id = std::string(trim(need(e, "trafficSignID").text().get()));
-      for (pugi::xml_node a : e.children("additionalValue"))
-        el.additional_values.emplace_back(trim(a.text().get()));
+      for (pugi::xml_node a : e.children("additionalValue")) el.additional_values.emplace_back(trim(a.text().get()));
       s.elements.push_back(std::move(el));
     }
     if (pugi::xml_node p = n.child("position")) {
@@ -349,8 +348,7 @@ class Reader {
       s.kind = ShapePrimitive::Kind::Polygon;
       for (pugi::xml_node pt : p.children("point")) s.points.push_back(point(pt));
       if (s.points.size() > 1 && s.points.front() == s.points.back()) s.points.pop_back();
-      if (s.points.size() < 3)
-        fail(p, "polygon has " + std::to_string(s.points.size()) + " distinct points, needs 3");
+      if (s.points.size() < 3) fail(p, "polygon has " + std::to_string(s.points.size()) + " distinct points, needs 3");
     }
     return s;
   }
@@ -377,8 +375,7 @@ class Reader {
       else if (tag == "position") {
         if (pugi::xml_node pt = c.child("point")) s.position = point(pt);
         s.position_shapes = shape(c, false);
-        for (pugi::xml_node l : c.children("lanelet"))
-          s.position_lanelets.push_back(lanelet_ref(l, "goal position"));
+        for (pugi::xml_node l : c.children("lanelet")) s.position_lanelets.push_back(lanelet_ref(l, "goal position"));
         if (!s.position && !s.position_shapes.empty() && !goal) {
           // Uncertain obstacle position given as a region: use its centre.
           const ShapePrimitive& p = s.position_shapes.front();
@@ -407,17 +404,22 @@ class Reader {
   }
 
   ObstacleType obstacle_type(pugi::xml_node t) {
-    static const std::map<std::string, ObstacleType> k = {
-        {"unknown", ObstacleType::Unknown},       {"car", ObstacleType::Car},
-        {"truck", ObstacleType::Truck},           {"bus", ObstacleType::Bus},
-        {"bicycle", ObstacleType::Bicycle},       {"pedestrian", ObstacleType::Pedestrian},
-        {"priorityvehicle", ObstacleType::PriorityVehicle},
-        {"parkedvehicle", ObstacleType::ParkedVehicle},
-        {"constructionzone", ObstacleType::ConstructionZone},
-        {"train", ObstacleType::Train},           {"roadboundary", ObstacleType::RoadBoundary},
-        {"motorcycle", ObstacleType::Motorcycle}, {"taxi", ObstacleType::Taxi},
-        {"building", ObstacleType::Building},     {"pillar", ObstacleType::Pillar},
-        {"medianstrip", ObstacleType::MedianStrip}};
+    static const std::map<std::string, ObstacleType> k = {{"unknown", ObstacleType::Unknown},
+                                                          {"car", ObstacleType::Car},
+                                                          {"truck", ObstacleType::Truck},
+                                                          {"bus", ObstacleType::Bus},
+                                                          {"bicycle", ObstacleType::Bicycle},
+                                                          {"pedestrian", ObstacleType::Pedestrian},
+                                                          {"priorityvehicle", ObstacleType::PriorityVehicle},
+                                                          {"parkedvehicle", ObstacleType::ParkedVehicle},
+                                                          {"constructionzone", ObstacleType::ConstructionZone},
+                                                          {"train", ObstacleType::Train},
+                                                          {"roadboundary", ObstacleType::RoadBoundary},
+                                                          {"motorcycle", ObstacleType::Motorcycle},
+                                                          {"taxi", ObstacleType::Taxi},
+                                                          {"building", ObstacleType::Building},
+                                                          {"pillar", ObstacleType::Pillar},
+                                                          {"medianstrip", ObstacleType::MedianStrip}};
     std::string v = lower(std::string(trim(t.text().get())));
     auto it = k.find(v);
     if (it != k.end()) return it->second;
@@ -435,8 +437,7 @@ class Reader {
       else if (r == "dynamic") role = ObstacleRole::Dynamic;
       else if (r == "environment") role = ObstacleRole::Environment;
       else {
-        role = n.child("trajectory") || n.child("occupancySet") ? ObstacleRole::Dynamic
-                                                                : ObstacleRole::Static;
+        role = n.child("trajectory") || n.child("occupancySet") ? ObstacleRole::Dynamic : ObstacleRole::Static;
         warn(n, "obstacle role \"" + r + "\" unknown; read as " + to_string(*role));
       }
     }
@@ -501,12 +502,10 @@ class Reader {
   void check_references(const Scenario& sc) {
     std::unordered_map<Id, const Lanelet*> ll;
     for (const Lanelet& l : sc.lanelets)
-      if (!ll.emplace(l.id, &l).second)
-        throw InputError(name_, l.line, "duplicate lanelet id " + std::to_string(l.id));
+      if (!ll.emplace(l.id, &l).second) throw InputError(name_, l.line, "duplicate lanelet id " + std::to_string(l.id));
     std::unordered_set<Id> obs;
     for (const Obstacle& o : sc.obstacles)
-      if (!obs.insert(o.id).second)
-        throw InputError(name_, o.line, "duplicate obstacle id " + std::to_string(o.id));
+      if (!obs.insert(o.id).second) throw InputError(name_, o.line, "duplicate obstacle id " + std::to_string(o.id));
     std::unordered_set<Id> signs, lights;
     for (const TrafficSign& s : sc.traffic_signs)
       if (!signs.insert(s.id).second)
@@ -526,12 +525,12 @@ class Reader {
       const std::string who = "lanelet " + std::to_string(l.id);
       for (Id r : l.traffic_signs)
         if (!signs.count(r))
-          warnings_.push_back(InputError::format(name_, l.line, who + " refers to missing traffic sign " +
-                                                                    std::to_string(r)));
+          warnings_.push_back(
+              InputError::format(name_, l.line, who + " refers to missing traffic sign " + std::to_string(r)));
       for (Id r : l.traffic_lights)
         if (!lights.count(r))
-          warnings_.push_back(InputError::format(name_, l.line, who + " refers to missing traffic light " +
-                                                                    std::to_string(r)));
+          warnings_.push_back(
+              InputError::format(name_, l.line, who + " refers to missing traffic light " + std::to_string(r)));
     }
   }
 
@@ -546,8 +545,7 @@ class Reader {
         if (it == signs.end()) continue;
         for (const TrafficSignElement& e : it->second->elements) {
           std::string id = e.sign_id;
-          bool speed = id == "274" || id == "R2-1" || id == "DEU_274" || id == "USA_R2-1" ||
-                       id.rfind("274", 0) == 0;
+          bool speed = id == "274" || id == "R2-1" || id == "DEU_274" || id == "USA_R2-1" || id.rfind("274", 0) == 0;
           if (!speed || e.additional_values.empty()) continue;
           double v = 0;
           if (parse_double(e.additional_values.front(), v) && std::isfinite(v) && v > 0)
@@ -571,12 +569,11 @@ class Reader {
 
 }  // namespace
 
-Scenario read_commonroad_string(std::string_view xml, const std::string& name,
-                                const ReaderLimits& limits) {
+Scenario read_commonroad_string(std::string_view xml, const std::string& name, const ReaderLimits& limits) {
   if (xml.size() > limits.max_file_bytes)
-    throw InputError(name, 0, "file is " + std::to_string(xml.size()) +
-                                  " bytes, beyond the limit of " +
-                                  std::to_string(limits.max_file_bytes));
+    throw InputError(name, 0,
+                     "file is " + std::to_string(xml.size()) + " bytes, beyond the limit of " +
+                         std::to_string(limits.max_file_bytes));
   LineIndex lines(xml);
   // Entity declarations are how a file makes a parser's memory explode
   // ("billion laughs"); CommonRoad never needs them.
@@ -587,11 +584,8 @@ Scenario read_commonroad_string(std::string_view xml, const std::string& name,
   // No DOCTYPE entity expansion (pugixml never expands custom entities), no
   // processing instructions: nothing in the file can make the parse grow.
   pugi::xml_parse_result res =
-      doc.load_buffer(xml.data(), xml.size(), pugi::parse_default & ~pugi::parse_pi,
-                      pugi::encoding_auto);
-  if (!res)
-    throw InputError(name, lines.line_of(res.offset),
-                     std::string("malformed XML: ") + res.description());
+      doc.load_buffer(xml.data(), xml.size(), pugi::parse_default & ~pugi::parse_pi, pugi::encoding_auto);
+  if (!res) throw InputError(name, lines.line_of(res.offset), std::string("malformed XML: ") + res.description());
   if (xml.find_first_not_of(" \t\r\n") == std::string_view::npos)
     throw InputError(name, 0, "malformed XML: empty file");
   Reader r(name, limits, lines);
@@ -615,8 +609,8 @@ Scenario read_commonroad_file(const std::string& path, const ReaderLimits& limit
   while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
     buf.append(chunk, static_cast<std::size_t>(in.gcount()));
     if (buf.size() > limits.max_file_bytes)
-      throw InputError(path, 0, "file is more than " + std::to_string(limits.max_file_bytes) +
-                                    " bytes, beyond the limit");
+      throw InputError(path, 0,
+                       "file is more than " + std::to_string(limits.max_file_bytes) + " bytes, beyond the limit");
   }
   if (in.bad()) throw InputError(path, 0, "read error");
   return read_commonroad_string(buf, path, limits);

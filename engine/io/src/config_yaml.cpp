@@ -68,28 +68,46 @@ Field field_at(const char* key, const char* doc, Ref ref) {
           [ref](EngineConfig& c, const YAML::Node& n) { ref(c) = n.as<T>(); }};
 }
 
-#define UMBRA_SAFETY_FIELD(key, doc) \
-  field_at<decltype(SafetyConfig::key)>(#key, doc, [](EngineConfig& c) -> auto& { return c.safety.key; })
-#define UMBRA_CLASS_FIELDS(cls, name)                                                                              \
-  field_at<double>(#cls "_length_m", name " phantom: body length (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.length_m; }), \
-  field_at<double>(#cls "_width_m", name " phantom: body width (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.width_m; }),   \
-  field_at<double>(#cls "_speed_mps", name " phantom: initial speed (m/s)", [](EngineConfig& c) -> auto& { return c.safety.cls.speed_mps; }), \
-  field_at<double>(#cls "_fit_length_m", name " phantom: occluded rectangle it needs, length (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.fit_length_m; }), \
-  field_at<double>(#cls "_fit_width_m", name " phantom: occluded rectangle it needs, width (m)", [](EngineConfig& c) -> auto& { return c.safety.cls.fit_width_m; }), \
-  field_at<double>(#cls "_min_area_m2", name " phantom: smallest occluded region (m2)", [](EngineConfig& c) -> auto& { return c.safety.cls.min_area_m2; })
+#define UMBRA_SAFETY_FIELD(key, doc)     \
+  field_at<decltype(SafetyConfig::key)>( \
+      #key, doc, [](EngineConfig & c) -> auto& { return c.safety.key; })
+#define UMBRA_CLASS_FIELDS(cls, name)                                                     \
+  field_at<double>(                                                                       \
+      #cls "_length_m", name " phantom: body length (m)",                                 \
+      [](EngineConfig & c) -> auto& { return c.safety.cls.length_m; }),                   \
+      field_at<double>(                                                                   \
+          #cls "_width_m", name " phantom: body width (m)",                               \
+          [](EngineConfig & c) -> auto& { return c.safety.cls.width_m; }),                \
+      field_at<double>(                                                                   \
+          #cls "_speed_mps", name " phantom: initial speed (m/s)",                        \
+          [](EngineConfig & c) -> auto& { return c.safety.cls.speed_mps; }),              \
+      field_at<double>(                                                                   \
+          #cls "_fit_length_m", name " phantom: occluded rectangle it needs, length (m)", \
+          [](EngineConfig & c) -> auto& { return c.safety.cls.fit_length_m; }),           \
+      field_at<double>(                                                                   \
+          #cls "_fit_width_m", name " phantom: occluded rectangle it needs, width (m)",   \
+          [](EngineConfig & c) -> auto& { return c.safety.cls.fit_width_m; }),            \
+      field_at<double>(                                                                   \
+          #cls "_min_area_m2", name " phantom: smallest occluded region (m2)",            \
+          [](EngineConfig & c) -> auto& { return c.safety.cls.min_area_m2; })
 
-const std::vector<Field>& fields() {
-  static const std::vector<Field> f = {
+// The engine's and the polygon variant's parameters, in the order `umbra
+// config` prints them.
+std::vector<Field> engine_fields() {
+  return {
       field("resolution_m", "lane grid cell size (m)", &EngineConfig::resolution_m),
       field("sensor_range_m", "sensor disc radius (m)", &EngineConfig::sensor_range_m),
-      field("sensor_fov_deg", "field of view around the ego heading (deg); 360 = all around", &EngineConfig::sensor_fov_deg),
+      field("sensor_fov_deg", "field of view around the ego heading (deg); 360 = all around",
+            &EngineConfig::sensor_fov_deg),
       field("sensor_height_m", "sensor height for OctoMap occluders (m)", &EngineConfig::sensor_height_m),
-      field("occluder_band_m", "OctoMap voxels within +- this of the sensor height occlude (m)", &EngineConfig::occluder_band_m),
+      field("occluder_band_m", "OctoMap voxels within +- this of the sensor height occlude (m)",
+            &EngineConfig::occluder_band_m),
       field("bicycles_occlude", "whether bicycles block the view", &EngineConfig::bicycles_occlude),
       field("tracking", "occlusion tracking (false: occluded = not visible now)", &EngineConfig::tracking),
       field("update_every", "tracking update every K steps, dt = K * scenario dt", &EngineConfig::update_every),
       field("speed_urban_mps", "propagation speed on urban lanelets (m/s)", &EngineConfig::speed_urban_mps),
-      field("speed_sidewalk_mps", "on sidewalks and crosswalks, both directions (m/s)", &EngineConfig::speed_sidewalk_mps),
+      field("speed_sidewalk_mps", "on sidewalks and crosswalks, both directions (m/s)",
+            &EngineConfig::speed_sidewalk_mps),
       field("speed_country_mps", "on country roads (m/s)", &EngineConfig::speed_country_mps),
       field("speed_highway_mps", "on highways and interstates (m/s)", &EngineConfig::speed_highway_mps),
       field("speed_other_mps", "on lanelets of any other type (m/s)", &EngineConfig::speed_other_mps),
@@ -98,14 +116,28 @@ const std::vector<Field>& fields() {
       field("max_cells", "budget: most lane grid cells a scenario may need", &EngineConfig::max_cells),
       field("max_columns", "budget: most cells across one lane", &EngineConfig::max_columns),
       field("threads", "worker threads, 0 = all cores", &EngineConfig::threads),
-      field("polygon_road_buffer_m", "polygon variant: obstacles are visible within this of the road (m)", &EngineConfig::polygon_road_buffer_m),
-      field("polygon_min_area_m2", "polygon variant: tracked occluded pieces of at most this area are dropped (m2)", &EngineConfig::polygon_min_area_m2),
-      field("polygon_chain_length_m", "polygon variant: lane chains merge successors until at least this long (m)", &EngineConfig::polygon_chain_length_m),
-      field("polygon_sensor_vertices", "polygon variant: vertices of the sensor disc polygon", &EngineConfig::polygon_sensor_vertices),
-      field("polygon_circle_vertices", "polygon variant: vertices of an obstacle circle's polygon", &EngineConfig::polygon_circle_vertices),
-      field("polygon_buffer_quadrant_segments", "polygon variant: segments per quarter circle of the tracking buffer", &EngineConfig::polygon_buffer_quadrant_segments),
-      field("polygon_max_chains", "polygon variant budget: most lane chains a road network may have", &EngineConfig::polygon_max_chains),
-      UMBRA_SAFETY_FIELD(aoi_time_s, "area of interest: length along the path = max(this * ego speed, aoi_min_length_m) (s)"),
+      field("polygon_road_buffer_m", "polygon variant: obstacles are visible within this of the road (m)",
+            &EngineConfig::polygon_road_buffer_m),
+      field("polygon_min_area_m2", "polygon variant: tracked occluded pieces of at most this area are dropped (m2)",
+            &EngineConfig::polygon_min_area_m2),
+      field("polygon_chain_length_m", "polygon variant: lane chains merge successors until at least this long (m)",
+            &EngineConfig::polygon_chain_length_m),
+      field("polygon_sensor_vertices", "polygon variant: vertices of the sensor disc polygon",
+            &EngineConfig::polygon_sensor_vertices),
+      field("polygon_circle_vertices", "polygon variant: vertices of an obstacle circle's polygon",
+            &EngineConfig::polygon_circle_vertices),
+      field("polygon_buffer_quadrant_segments", "polygon variant: segments per quarter circle of the tracking buffer",
+            &EngineConfig::polygon_buffer_quadrant_segments),
+      field("polygon_max_chains", "polygon variant budget: most lane chains a road network may have",
+            &EngineConfig::polygon_max_chains),
+  };
+}
+
+// The safety module's parameters (SafetyConfig), after the engine's.
+std::vector<Field> safety_fields() {
+  return {
+      UMBRA_SAFETY_FIELD(aoi_time_s,
+                         "area of interest: length along the path = max(this * ego speed, aoi_min_length_m) (s)"),
       UMBRA_SAFETY_FIELD(aoi_min_length_m, "area of interest: shortest length along the path (m)"),
       UMBRA_SAFETY_FIELD(aoi_half_width_m, "area of interest: distance from the path (m)"),
       UMBRA_SAFETY_FIELD(min_occluded_area_m2, "occluded regions smaller than this spawn no phantom (m2)"),
@@ -121,8 +153,10 @@ const std::vector<Field>& fields() {
       UMBRA_SAFETY_FIELD(pedestrian_speed_mps, "pedestrian phantom speed toward the path (m/s)"),
       UMBRA_SAFETY_FIELD(pedestrian_length_m, "pedestrian body depth (m)"),
       UMBRA_SAFETY_FIELD(pedestrian_width_m, "pedestrian body width (m)"),
-      UMBRA_SAFETY_FIELD(pedestrian_obstacle_range_m, "pedestrians behind visible static obstacles this close to the ego (m)"),
-      UMBRA_SAFETY_FIELD(pedestrian_offset_m, "pedestrian spawn point this far past the obstacle's silhouette corner (m)"),
+      UMBRA_SAFETY_FIELD(pedestrian_obstacle_range_m,
+                         "pedestrians behind visible static obstacles this close to the ego (m)"),
+      UMBRA_SAFETY_FIELD(pedestrian_offset_m,
+                         "pedestrian spawn point this far past the obstacle's silhouette corner (m)"),
       UMBRA_SAFETY_FIELD(horizon_s, "prediction horizon (s)"),
       UMBRA_SAFETY_FIELD(end_speed_factors, "vehicle phantom profiles: end speed = factor * initial speed"),
       UMBRA_SAFETY_FIELD(max_predictions_per_agent, "most predictions per phantom (paths x profiles)"),
@@ -146,6 +180,14 @@ const std::vector<Field>& fields() {
       UMBRA_SAFETY_FIELD(truck_mass_kg, "truck mass (kg)"),
       UMBRA_SAFETY_FIELD(max_trajectories, "budget: most trajectories one assess() call takes"),
   };
+}
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> f = [] {
+    std::vector<Field> all = engine_fields();
+    for (Field& x : safety_fields()) all.push_back(std::move(x));
+    return all;
+  }();
   return f;
 }
 

@@ -28,7 +28,8 @@ EgoPath read_ego_csv(const std::string& path) {
 
 EgoPath read_ego_csv(std::istream& in, const std::string& path) {
   std::string line;
-  if (!std::getline(in, line)) throw InputError(path, 1, "empty ego CSV (needs a header step,x,y,orientation,velocity)");
+  if (!std::getline(in, line))
+    throw InputError(path, 1, "empty ego CSV (needs a header step,x,y,orientation,velocity)");
   auto split = [](const std::string& s) {
     std::vector<std::string> out;
     std::stringstream ss(s);

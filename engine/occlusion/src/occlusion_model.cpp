@@ -30,11 +30,10 @@ StepResult OcclusionModel::step(int step, const EgoState& ego, const Outlines& o
   const Vec2 s = ego.position - origin_;
   if (!(std::abs(s.x()) <= kMaxLocalCoordinateM && std::abs(s.y()) <= kMaxLocalCoordinateM) ||
       !std::isfinite(ego.orientation_rad) || !std::isfinite(ego.velocity_mps))
-    throw InputError(file_, 0, "step " + std::to_string(step) + ": ego state (" + std::to_string(ego.position.x()) +
-                                   ", " + std::to_string(ego.position.y()) + ", " +
-                                   std::to_string(ego.orientation_rad) + " rad, " +
-                                   std::to_string(ego.velocity_mps) +
-                                   " m/s) is not finite or more than 1e9 m from the map");
+    throw InputError(file_, 0,
+                     "step " + std::to_string(step) + ": ego state (" + std::to_string(ego.position.x()) + ", " +
+                         std::to_string(ego.position.y()) + ", " + std::to_string(ego.orientation_rad) + " rad, " +
+                         std::to_string(ego.velocity_mps) + " m/s) is not finite or more than 1e9 m from the map");
   StepResult res;
   res.step = step;
   std::fill(visible_obstacle_.begin(), visible_obstacle_.end(), 0);

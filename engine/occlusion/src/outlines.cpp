@@ -17,8 +17,8 @@ void push_segment(Outlines& o, const Vec2& a, const Vec2& b, std::int32_t owner)
 bool usable(const Segment& s) { return usable(s.ax) && usable(s.ay) && usable(s.bx) && usable(s.by); }
 bool usable(const Circle& c) { return usable(c.cx) && usable(c.cy) && c.radius_m > 0 && usable(c.radius_m); }
 
-void add_box(Outlines& o, const Vec2& origin, const Vec2& centre, double heading_rad, double length_m,
-             double width_m, std::int32_t owner) {
+void add_box(Outlines& o, const Vec2& origin, const Vec2& centre, double heading_rad, double length_m, double width_m,
+             std::int32_t owner) {
   const std::array<Vec2, 4> q = box_corners(centre - origin, heading_rad, length_m, width_m);
   for (int k = 0; k < 4; ++k) push_segment(o, q[k], q[(k + 1) % 4], owner);
 }

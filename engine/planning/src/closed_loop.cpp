@@ -1,5 +1,5 @@
-#include "umbra/route.hpp"
 #include "umbra/closed_loop.hpp"
+#include "umbra/route.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -71,8 +71,9 @@ std::vector<LaneChain> lane_chains(const RoadNetwork& net, double max_length_m, 
         if (std::find(path.begin(), path.end(), s) == path.end()) next.push_back(s);
     if (next.empty()) {
       if (out.size() >= max_chains)
-        throw InputError(file, 0, "the road network has more than " + std::to_string(max_chains) +
-                                      " lane chains (the polygon_max_chains budget)");
+        throw InputError(file, 0,
+                         "the road network has more than " + std::to_string(max_chains) +
+                             " lane chains (the polygon_max_chains budget)");
       out.push_back(chain_along(net, path, covered));
     } else {
       for (int s : next) self(self, s, length);
@@ -129,12 +130,12 @@ struct PolygonOcclusion::Geos {
   int quad_segs = 8;
   Geom road, road_buffered;
   const GEOSPreparedGeometry* road_buffered_prep = nullptr;
-  std::vector<Geom> lane;                  // per lanelet, valid, local frame
-  std::vector<Geom> chain;                 // per chain: union of its lanelets
-  std::vector<std::vector<Geom>> suffix;   // per chain and position k: union of lanes after k (may be empty)
-  std::vector<Geom> tracked;               // per chain: occluded set (empty geometry when none)
-  Geom visible;                            // last step: visible road
-  Geom occluded;                           // last step: occluded road (union over chains)
+  std::vector<Geom> lane;                 // per lanelet, valid, local frame
+  std::vector<Geom> chain;                // per chain: union of its lanelets
+  std::vector<std::vector<Geom>> suffix;  // per chain and position k: union of lanes after k (may be empty)
+  std::vector<Geom> tracked;              // per chain: occluded set (empty geometry when none)
+  Geom visible;                           // last step: visible road
+  Geom occluded;                          // last step: occluded road (union over chains)
 
   explicit Geos(const std::string& f) : file(f) {
     ctx = GEOS_init_r();
@@ -230,8 +231,9 @@ struct PolygonOcclusion::Geos {
     std::vector<GEOSGeometry*> raw;
     raw.reserve(parts.size());
     for (Geom& p : parts) raw.push_back(p.release());
-    Geom coll = check(GEOSGeom_createCollection_r(ctx, GEOS_GEOMETRYCOLLECTION, raw.data(), static_cast<unsigned>(raw.size())),
-                      "collection");
+    Geom coll =
+        check(GEOSGeom_createCollection_r(ctx, GEOS_GEOMETRYCOLLECTION, raw.data(), static_cast<unsigned>(raw.size())),
+              "collection");
     return robust([&] { return GEOSUnaryUnion_r(ctx, coll.get()); },
                   [&](double grid) { return GEOSUnaryUnionPrec_r(ctx, coll.get(), grid); }, "unary union");
   }
@@ -303,8 +305,8 @@ struct PolygonOcclusion::Geos {
         const Vec2 w = q + origin;
         for (std::size_t k = 0; k < c.lanes.size(); ++k) {
           const Lane& l = net->lane(c.lanes[k]);
-          if (w.x() < l.box.lo.x() - kRungPadM || w.x() > l.box.hi.x() + kRungPadM || w.y() < l.box.lo.y() - kRungPadM ||
-              w.y() > l.box.hi.y() + kRungPadM)
+          if (w.x() < l.box.lo.x() - kRungPadM || w.x() > l.box.hi.x() + kRungPadM ||
+              w.y() < l.box.lo.y() - kRungPadM || w.y() > l.box.hi.y() + kRungPadM)
             continue;
           const auto f = l.frame.project(w);
           if (!f) continue;
@@ -338,7 +340,8 @@ struct PolygonOcclusion::Geos {
     if (ss.size() < 2) ss.push_back(l.length());
     std::vector<Vec2> ring;
     for (double s : ss) ring.push_back(l.frame.point(s, l.frame.half_width(s) + kRungPadM) - origin);
-    for (auto it = ss.rbegin(); it != ss.rend(); ++it) ring.push_back(l.frame.point(*it, -(l.frame.half_width(*it) + kRungPadM)) - origin);
+    for (auto it = ss.rbegin(); it != ss.rend(); ++it)
+      ring.push_back(l.frame.point(*it, -(l.frame.half_width(*it) + kRungPadM)) - origin);
     Geom part = intersection(polygon(ring), lane[static_cast<std::size_t>(c.lanes[p.k])]);
     const Geom& rest = suffix[ci][p.k];
     return is_empty(rest) ? std::move(part) : unite(part, rest);
@@ -360,7 +363,8 @@ struct PolygonOcclusion::View {
 
 // Construction: the lane chains (budget: polygon_max_chains) and their
 // speeds, then the GEOS state: lanelet and road polygons, chain polygons.
-PolygonOcclusion::PolygonOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
+PolygonOcclusion::PolygonOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s,
+                                   const std::string& file)
     : OcclusionModel(net, cfg, dt_s, file) {
   chains_ = lane_chains(net, cfg.polygon_chain_length_m, cfg.polygon_max_chains, file);
   set_chain_speeds();
@@ -614,12 +618,9 @@ void PolygonOcclusion::track_chains(int step, const View& v, StepResult& res) {
     G.occluded = G.difference(G.road, v.seen);
   } else {
     for (std::size_t i = 0; i < chains_.size(); ++i) {
-      if (!initialised_)
-        G.tracked[i] = G.difference(G.chain[i], v.seen);
-      else if (!update)
-        G.tracked[i] = G.difference(G.tracked[i], v.seen);
-      else
-        grow_tracked(i, v);
+      if (!initialised_) G.tracked[i] = G.difference(G.chain[i], v.seen);
+      else if (!update) G.tracked[i] = G.difference(G.tracked[i], v.seen);
+      else grow_tracked(i, v);
     }
     initialised_ = true;
     std::vector<Geom> all;

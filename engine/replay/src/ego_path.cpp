@@ -20,7 +20,8 @@ EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net) {
   Route r = plan_route(net, pp, sc.file);
   auto start = r.reference.project(*pp.initial_state.position);
   if (!start) throw InputError(sc.file, pp.initial_state.line, "initial state is off the route");
-  const double v = std::max(kMinRouteSpeedMps, pp.initial_state.velocity_mps ? pp.initial_state.velocity_mps->mid() : 0.0);
+  const double v =
+      std::max(kMinRouteSpeedMps, pp.initial_state.velocity_mps ? pp.initial_state.velocity_mps->mid() : 0.0);
   const int t0 = pp.initial_state.time_step ? static_cast<int>(pp.initial_state.time_step->lo) : 0;
   const int n = std::max(1, sc.last_step() - t0 + 1);
   EgoPath e;

@@ -17,7 +17,9 @@ void add_primitive(const ShapePrimitive& p, bool relative, const Obstacle::Pose*
     s = std::sin(pose->orientation_rad);
     t = pose->position;
   }
-  auto world = [&](const Vec2& q) -> Vec2 { return Vec2(t.x() + c * q.x() - s * q.y(), t.y() + s * q.x() + c * q.y()) - origin; };
+  auto world = [&](const Vec2& q) -> Vec2 {
+    return Vec2(t.x() + c * q.x() - s * q.y(), t.y() + s * q.x() + c * q.y()) - origin;
+  };
   auto seg = [&](const Vec2& a, const Vec2& b) {
     out.segments.push_back({static_cast<float>(a.x()), static_cast<float>(a.y()), static_cast<float>(b.x()),
                             static_cast<float>(b.y()), id});

@@ -21,8 +21,7 @@ bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p) {
 double signed_area(const std::vector<Vec2>& poly) {
   double a = 0;
   const std::size_t n = poly.size();
-  for (std::size_t i = 0, j = n - 1; i < n; j = i++)
-    a += poly[j].x() * poly[i].y() - poly[i].x() * poly[j].y();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) a += poly[j].x() * poly[i].y() - poly[i].x() * poly[j].y();
   return 0.5 * a;
 }
 
@@ -82,8 +81,10 @@ double wrap_angle(double a) {
 }
 
 bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2) {
-  const Vec2 ax[4] = {{std::cos(h1), std::sin(h1)}, {-std::sin(h1), std::cos(h1)},
-                      {std::cos(h2), std::sin(h2)}, {-std::sin(h2), std::cos(h2)}};
+  const Vec2 ax[4] = {{std::cos(h1), std::sin(h1)},
+                      {-std::sin(h1), std::cos(h1)},
+                      {std::cos(h2), std::sin(h2)},
+                      {-std::sin(h2), std::cos(h2)}};
   const Vec2 d = c2 - c1;
   for (const Vec2& n : ax) {
     const double r1 = 0.5 * l1 * std::fabs(n.dot(ax[0])) + 0.5 * w1 * std::fabs(n.dot(ax[1]));

@@ -22,8 +22,8 @@ LaneFrame::LaneFrame(const std::vector<Vec2>& left_in, const std::vector<Vec2>& 
   // correspond (rungs 20 m long, or crossing); equal arc-length fractions keep
   // rungs short and ordered. Straight, well-matched lanelets are unchanged.
   const double len = std::max(polyline_length(left_in), polyline_length(right_in));
-  const std::size_t n = std::max({left_in.size(), right_in.size(),
-                                  static_cast<std::size_t>(std::ceil(len / kRungSpacingM)) + 1});
+  const std::size_t n =
+      std::max({left_in.size(), right_in.size(), static_cast<std::size_t>(std::ceil(len / kRungSpacingM)) + 1});
   std::vector<Vec2> left = resample(left_in, n), right = resample(right_in, n);
   for (std::size_t i = 0; i < left.size(); ++i) {
     const Vec2 c = 0.5 * (left[i] + right[i]);
@@ -53,8 +53,8 @@ Vec2 LaneFrame::point(double s, double d) const {
   const double lc = std::clamp(lam, 0.0, 1.0);  // rungs stay fixed past the ends
   const Vec2 h = (1.0 - lc) * h_[i] + lc * h_[i + 1];
   const double w = h.norm();
-  const Vec2 dir = w > 0 ? Vec2(h / w) : Vec2(-(c_[i + 1] - c_[i]).normalized().y(),
-                                             (c_[i + 1] - c_[i]).normalized().x());
+  const Vec2 dir =
+      w > 0 ? Vec2(h / w) : Vec2(-(c_[i + 1] - c_[i]).normalized().y(), (c_[i + 1] - c_[i]).normalized().x());
   return c_[i] + lam * (c_[i + 1] - c_[i]) + d * dir;
 }
 

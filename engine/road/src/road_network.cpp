@@ -33,7 +33,9 @@ struct RoadNetwork::Index {
     std::size_t kdtree_get_point_count() const { return pts.size(); }
     double kdtree_get_pt(std::size_t i, std::size_t dim) const { return pts[i][static_cast<int>(dim)]; }
     template <class B>
-    bool kdtree_get_bbox(B&) const { return false; }
+    bool kdtree_get_bbox(B&) const {
+      return false;
+    }
   };
   using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 2, std::size_t>;
   Cloud cloud;
@@ -56,12 +58,14 @@ void check_lengths(const Scenario& sc) {
   for (const Lanelet& l : sc.lanelets) {
     const double len = std::max(polyline_length(l.left_bound), polyline_length(l.right_bound));
     if (len > kMaxLaneletLengthM)
-      throw InputError(sc.file, l.line, "lanelet " + std::to_string(l.id) + " is " + std::to_string(len) +
-                                            " m long, beyond the limit of " + std::to_string(kMaxLaneletLengthM) + " m");
+      throw InputError(sc.file, l.line,
+                       "lanelet " + std::to_string(l.id) + " is " + std::to_string(len) +
+                           " m long, beyond the limit of " + std::to_string(kMaxLaneletLengthM) + " m");
     total_m += len;
     if (total_m > kMaxTotalLengthM)
-      throw InputError(sc.file, l.line, "the lanelets are more than " + std::to_string(kMaxTotalLengthM) +
-                                            " m long in all, beyond the limit");
+      throw InputError(
+          sc.file, l.line,
+          "the lanelets are more than " + std::to_string(kMaxTotalLengthM) + " m long in all, beyond the limit");
   }
 }
 
@@ -95,8 +99,7 @@ void set_polygon_and_box(const Lanelet& l, Lane& lane) {
 
 RoadNetwork::RoadNetwork(const Scenario& sc) : index_(std::make_unique<Index>()) {
   lanes_.reserve(sc.lanelets.size());
-  for (std::size_t i = 0; i < sc.lanelets.size(); ++i)
-    index_->by_id.emplace(sc.lanelets[i].id, static_cast<int>(i));
+  for (std::size_t i = 0; i < sc.lanelets.size(); ++i) index_->by_id.emplace(sc.lanelets[i].id, static_cast<int>(i));
   check_lengths(sc);
   bounds_.lo = Vec2::Constant(std::numeric_limits<double>::infinity());
   bounds_.hi = -bounds_.lo;

@@ -5,10 +5,10 @@
 #include <limits>
 #include <queue>
 
-#include "umbra/route.hpp"
 #include "umbra/error.hpp"
 #include "umbra/geometry.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 
 namespace umbra {
 namespace {
@@ -193,8 +193,8 @@ Route plan_route(const RoadNetwork& net, const PlanningProblem& pp, const std::s
     if (l.right_same_direction) relax(l.right, kLaneChangeCostM);
   }
   if (reached < 0)
-    throw InputError(file, pp.line, "no route from the initial state of planning problem " +
-                                        std::to_string(pp.id) + " to its goal");
+    throw InputError(file, pp.line,
+                     "no route from the initial state of planning problem " + std::to_string(pp.id) + " to its goal");
   for (int v = reached; v >= 0; v = prev[static_cast<std::size_t>(v)]) r.lanes.push_back(v);
   std::reverse(r.lanes.begin(), r.lanes.end());
   r.reaches_goal = true;

@@ -68,9 +68,7 @@ const char* to_string(ObstacleType t) {
   return "unknown";
 }
 
-bool Lanelet::has_type(LaneletType t) const {
-  return std::find(types.begin(), types.end(), t) != types.end();
-}
+bool Lanelet::has_type(LaneletType t) const { return std::find(types.begin(), types.end(), t) != types.end(); }
 
 int Obstacle::first_step() const {
   int t = initial_state.time_step ? static_cast<int>(initial_state.time_step->lo) : 0;
@@ -119,8 +117,7 @@ Shape Obstacle::footprint_at(int step) const {
   if (auto pose = pose_at(step)) {
     const double c = std::cos(pose->orientation_rad), s = std::sin(pose->orientation_rad);
     auto to_world = [&](const Vec2& p) {
-      return Vec2(pose->position.x() + c * p.x() - s * p.y(),
-                  pose->position.y() + s * p.x() + c * p.y());
+      return Vec2(pose->position.x() + c * p.x() - s * p.y(), pose->position.y() + s * p.x() + c * p.y());
     };
     for (ShapePrimitive p : shape) {
       p.center = to_world(p.center);

@@ -54,7 +54,8 @@ struct RiskAssessor::Scratch {
 RiskAssessor::RiskAssessor(const SafetyConfig& cfg, int threads)
     : cfg_(cfg), scratch_(std::make_unique<Scratch>(threads)) {
   if (cfg.max_trajectories < 1) throw std::invalid_argument("max_trajectories must be at least 1");
-  const std::size_t ts = static_cast<std::size_t>(cfg.max_trajectories) * static_cast<std::size_t>(kernels::kMaxRiskSteps);
+  const std::size_t ts =
+      static_cast<std::size_t>(cfg.max_trajectories) * static_cast<std::size_t>(kernels::kMaxRiskSteps);
   scratch_->tcos.assign(ts, 0.0);
   scratch_->tsin.assign(ts, 0.0);
   scratch_->tbox.assign(static_cast<std::size_t>(cfg.max_trajectories) * 4, 0.0);
@@ -74,7 +75,8 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
     throw std::length_error("assess: trajectories longer than " + std::to_string(kernels::kMaxRiskSteps) + " steps");
   if (out.size() < static_cast<std::size_t>(std::max(0, batch.count)))
     throw std::length_error("assess: output span shorter than the batch");
-  const std::size_t n = static_cast<std::size_t>(std::max(0, batch.count)) * static_cast<std::size_t>(std::max(0, batch.steps));
+  const std::size_t n =
+      static_cast<std::size_t>(std::max(0, batch.count)) * static_cast<std::size_t>(std::max(0, batch.steps));
   if (batch.x.size() < n || batch.y.size() < n || batch.orientation_rad.size() < n || batch.velocity_mps.size() < n)
     throw std::length_error("assess: batch arrays shorter than count * steps");
   Scratch& m = *scratch_;
@@ -83,7 +85,7 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
     m.tsin[k] = std::sin(batch.orientation_rad[k]);
   }
   if (pred.count > 0 && (pred.x.size() < static_cast<std::size_t>(pred.count) * pred.steps ||
-                          pred.agent.size() < static_cast<std::size_t>(pred.count)))
+                         pred.agent.size() < static_cast<std::size_t>(pred.count)))
     throw std::length_error("assess: prediction arrays shorter than count * steps");
   if (static_cast<std::size_t>(pred.count) * 4 > m.pbox.size()) m.pbox.resize(static_cast<std::size_t>(pred.count) * 4);
   for (int j = 0; j < pred.count; ++j)
@@ -93,11 +95,11 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
   for (int i = 0; i < batch.count; ++i)
     bounding_box(batch.x.data(), batch.y.data(), static_cast<std::size_t>(i) * batch.steps, batch.steps,
                  cfg_.max_distance_m, m.tbox.data() + 4 * static_cast<std::size_t>(i));
-  kernels::TrajectoryView tv{batch.count, batch.steps, batch.x.data(), batch.y.data(), m.tcos.data(), m.tsin.data(),
-                             batch.velocity_mps.data()};
-  kernels::PredictionView pv{pred.count, pred.steps, pred.x.data(), pred.y.data(), pred.cos_h.data(),
-                             pred.sin_h.data(), pred.v.data(), pred.var_xx.data(), pred.var_xy.data(),
-                             pred.var_yy.data(), pred.mass_kg.data(), pred.is_protected.data(),
+  kernels::TrajectoryView tv{batch.count,   batch.steps,   batch.x.data(),           batch.y.data(),
+                             m.tcos.data(), m.tsin.data(), batch.velocity_mps.data()};
+  kernels::PredictionView pv{pred.count,           pred.steps,         pred.x.data(),       pred.y.data(),
+                             pred.cos_h.data(),    pred.sin_h.data(),  pred.v.data(),       pred.var_xx.data(),
+                             pred.var_xy.data(),   pred.var_yy.data(), pred.mass_kg.data(), pred.is_protected.data(),
                              pred.isotropic.data()};
   kernels::RiskParams rp;
   rp.half_length_m = 0.5 * (cfg_.ego_length_m + cfg_.margin_length_m);
@@ -146,7 +148,8 @@ Selection select_trajectory(const TrajectoryBatch& batch, std::span<const Trajec
   Selection s;
   const int n = std::min(batch.count, static_cast<int>(risks.size()));
   for (int i = 0; i < n; ++i)
-    if (risks[static_cast<std::size_t>(i)].max_risk <= r_max && risks[static_cast<std::size_t>(i)].max_harm <= harm_max) {
+    if (risks[static_cast<std::size_t>(i)].max_risk <= r_max &&
+        risks[static_cast<std::size_t>(i)].max_harm <= harm_max) {
       s.index = i;
       return s;
     }
@@ -162,6 +165,5 @@ Selection select_trajectory(const TrajectoryBatch& batch, std::span<const Trajec
   }
   return s;
 }
-
 
 }  // namespace umbra

@@ -5,7 +5,6 @@
 #include <limits>
 #include <stdexcept>
 
-
 #include "umbra/geometry.hpp"
 #include "umbra/kernels/risk.hpp"
 
@@ -49,9 +48,7 @@ double mass_of(AgentType t, double length_m, double width_m, const SafetyConfig&
   return std::max(kMinCarMassKg, -1333.5 + 526.9 * std::pow(length_m * width_m, 0.8));
 }
 
-bool protected_type(AgentType t) {
-  return t == AgentType::Car || t == AgentType::Truck || t == AgentType::Bus;
-}
+bool protected_type(AgentType t) { return t == AgentType::Car || t == AgentType::Truck || t == AgentType::Bus; }
 
 // Predictions: the position variance after k steps.
 double prediction_variance(const SafetyConfig& cfg, double k) {
@@ -61,8 +58,7 @@ double prediction_variance(const SafetyConfig& cfg, double k) {
 // Phantom placement: whether a footprint (centre c, heading h, l x w) overlaps a visible obstacle.
 bool touches_visible(std::span<const Observation> observations, const Vec2& c, double h, double l, double w) {
   for (const Observation& ob : observations)
-    if (ob.visible && boxes_overlap(c, h, l, w, ob.position, ob.orientation_rad, ob.length_m, ob.width_m))
-      return true;
+    if (ob.visible && boxes_overlap(c, h, l, w, ob.position, ob.orientation_rad, ob.length_m, ob.width_m)) return true;
   return false;
 }
 
@@ -93,8 +89,14 @@ void silhouette_corners(const Observation& ob, const Vec2& eye, Vec2& lo_corner,
     const Vec2 corner = ob.position + (k & 1 ? 0.5 : -0.5) * ob.length_m * u + (k & 2 ? 0.5 : -0.5) * ob.width_m * v;
     const Vec2 rel = corner - eye;
     const double ang = std::atan2(to_c.x() * rel.y() - to_c.y() * rel.x(), to_c.dot(rel));
-    if (ang < lo_a) { lo_a = ang; lo_corner = corner; }
-    if (ang > hi_a) { hi_a = ang; hi_corner = corner; }
+    if (ang < lo_a) {
+      lo_a = ang;
+      lo_corner = corner;
+    }
+    if (ang > hi_a) {
+      hi_a = ang;
+      hi_corner = corner;
+    }
   }
 }
 
@@ -119,7 +121,8 @@ int checked_horizon_steps(const SafetyConfig& cfg, double dt_s) {
 void check_caps(const SafetyConfig& cfg) {
   if (cfg.max_pedestrians < 0 || cfg.max_vehicles < 0 || cfg.max_tracked < 0 || cfg.max_predictions_per_agent < 1 ||
       cfg.max_trajectories < 1 || cfg.route_depth < 0 || cfg.route_depth > 2)
-    throw std::invalid_argument("safety caps must be non-negative (route_depth <= 2, at least one prediction per agent and trajectory)");
+    throw std::invalid_argument(
+        "safety caps must be non-negative (route_depth <= 2, at least one prediction per agent and trajectory)");
   if (cfg.end_speed_factors.empty()) throw std::invalid_argument("end_speed_factors must not be empty");
 }
 
@@ -195,8 +198,8 @@ struct SafetyModule::Impl {
     int lane, row, col;
     Vec2 position;
     double orientation_rad;
-    double s, d;       // in the lanelet (vehicles)
-    Vec2 target;       // pedestrians: the point of the path they walk to
+    double s, d;  // in the lanelet (vehicles)
+    Vec2 target;  // pedestrians: the point of the path they walk to
   };
 
   CurvilinearFrame gamma;
@@ -209,12 +212,12 @@ struct SafetyModule::Impl {
   // reference path (arc length, distance) and the arc-length hull of the path
   // points within aoi_half_width_m (NaN: none, or not a relevant lane).
   std::vector<float> cell_gs, cell_gd, cell_lo, cell_hi;
-  std::vector<Vec2> gpts;     // the reference path, densified
-  std::vector<double> garc;   // arc length of each gpts vertex
-  std::vector<int> straight_next;        // per lane: the successor with the least turn (-1: none)
+  std::vector<Vec2> gpts;          // the reference path, densified
+  std::vector<double> garc;        // arc length of each gpts vertex
+  std::vector<int> straight_next;  // per lane: the successor with the least turn (-1: none)
   std::vector<Track> tracks;
   std::vector<Candidate> candidates;
-  std::vector<u64> rowmask, acc;         // per-lane scratch: occluded cells in the area of interest
+  std::vector<u64> rowmask, acc;  // per-lane scratch: occluded cells in the area of interest
   std::vector<double> row_area;
   // This update's occluded cells and area of interest (in the cells'
   // precision), set by SafetyModule::set_area_of_interest for the phantom search.
@@ -259,7 +262,8 @@ struct SafetyModule::Impl {
     const double len = l.length();
     if (s <= len) {
       heading = l.frame.heading(std::max(0.0, s));
-      return l.frame.point(std::max(0.0, s), std::clamp(d, -l.frame.half_width(std::max(0.0, s)), l.frame.half_width(std::max(0.0, s))));
+      return l.frame.point(std::max(0.0, s),
+                           std::clamp(d, -l.frame.half_width(std::max(0.0, s)), l.frame.half_width(std::max(0.0, s))));
     }
     heading = l.frame.heading(len);
     return l.frame.point(len, 0.0) + (s - len) * l.frame.tangent(len);
@@ -311,7 +315,8 @@ void SafetyModule::Impl::find_straight_successors(const RoadNetwork& net) {
   }
 }
 
-SafetyModule::SafetyModule(const GridOcclusion& engine, const SafetyConfig& cfg, double dt_s, std::size_t obstacle_slots)
+SafetyModule::SafetyModule(const GridOcclusion& engine, const SafetyConfig& cfg, double dt_s,
+                           std::size_t obstacle_slots)
     : eng_(engine), cfg_(cfg), dt_s_(dt_s), impl_(std::make_unique<Impl>()) {
   steps_ = checked_horizon_steps(cfg, dt_s);
   check_caps(cfg);
@@ -327,7 +332,8 @@ void SafetyModule::size_predictions() {
   agents_.reserve(agents);
   const std::size_t preds = agents * static_cast<std::size_t>(cfg_.max_predictions_per_agent);
   const std::size_t ps = preds * static_cast<std::size_t>(steps_);
-  for (auto* v : {&pred_.x, &pred_.y, &pred_.cos_h, &pred_.sin_h, &pred_.v, &pred_.var_xx, &pred_.var_xy, &pred_.var_yy})
+  for (auto* v :
+       {&pred_.x, &pred_.y, &pred_.cos_h, &pred_.sin_h, &pred_.v, &pred_.var_xx, &pred_.var_xy, &pred_.var_yy})
     v->assign(ps, 0.0);
   pred_.mass_kg.assign(preds, 0.0);
   pred_.is_protected.assign(preds, 0);
@@ -364,7 +370,8 @@ void SafetyModule::Impl::set_route(const RoadNetwork& net, const CurvilinearFram
 
 // set_reference(), step 2: the crossing paths of every lanelet off the route
 // (those with some are the candidate lanes), and the walkable lanes.
-void SafetyModule::Impl::find_crossing_paths(const RoadNetwork& net, const CurvilinearFrame& reference, int route_depth) {
+void SafetyModule::Impl::find_crossing_paths(const RoadNetwork& net, const CurvilinearFrame& reference,
+                                             int route_depth) {
   paths.clear();
   paths_begin.assign(net.size() + 1, 0);
   candidate_lanes.clear();
@@ -389,8 +396,7 @@ void SafetyModule::Impl::add_crossing_paths(const RoadNetwork& net, const Curvil
     if (!first_crossing(net, reference, leaf, p)) continue;
     for (int k = 0; k < p.n; ++k) p.lanes[static_cast<std::size_t>(k)] = leaf[static_cast<std::size_t>(k)];
     bool dup = false;
-    for (std::size_t q = first; q < paths.size(); ++q)
-      dup = dup || (paths[q].lanes == p.lanes && paths[q].n == p.n);
+    for (std::size_t q = first; q < paths.size(); ++q) dup = dup || (paths[q].lanes == p.lanes && paths[q].n == p.n);
     if (dup) continue;
     if (!build_path_frame(net, p)) continue;
     paths.push_back(std::move(p));
@@ -489,8 +495,7 @@ void SafetyModule::Impl::size_scratch(int max_rows, std::size_t max_words) {
   rowmask.assign(static_cast<std::size_t>(max_rows) * max_words, 0);
   acc.assign(max_words, 0);
   row_area.assign(static_cast<std::size_t>(max_rows), 0.0);
-  const std::size_t cand = candidate_lanes.size() * kMaxRegionsPerLane * 3 + walkable_lanes.size() +
-                           tracks.size() + 1;
+  const std::size_t cand = candidate_lanes.size() * kMaxRegionsPerLane * 3 + walkable_lanes.size() + tracks.size() + 1;
   candidates.clear();
   candidates.reserve(cand);
 }
@@ -605,8 +610,8 @@ void SafetyModule::Impl::locate_lane(const RoadNetwork& net, Track& tr) {
 // velocity * t_s into advance()'s `s += dist` (-ffp-contract=fast, FMA) differs
 // between the two call sites, and one shared out-of-line copy would change the
 // last bit of tracked positions.
-[[gnu::always_inline]] inline Vec2 SafetyModule::Impl::tracked_position(const RoadNetwork& net, const Track& tr, int lane, double t_s,
-                                          double& heading) const {
+[[gnu::always_inline]] inline Vec2 SafetyModule::Impl::tracked_position(const RoadNetwork& net, const Track& tr,
+                                                                        int lane, double t_s, double& heading) const {
   const Observation& last = tr.last;
   if (lane >= 0) return advance(net, lane, tr.s, tr.d, last.velocity_mps * t_s, heading);
   heading = last.orientation_rad;
@@ -733,7 +738,8 @@ void SafetyModule::find_vehicle_candidates(std::span<const Observation> observat
 // update(), step 4 for one lane: cross_s of its first path whose crossing
 // lies in the area of interest [s0, s1] (-1: none).
 double SafetyModule::Impl::first_aoi_crossing(int lane, double s0, double s1) const {
-  for (std::size_t p = paths_begin[static_cast<std::size_t>(lane)]; p < paths_begin[static_cast<std::size_t>(lane) + 1]; ++p)
+  for (std::size_t p = paths_begin[static_cast<std::size_t>(lane)]; p < paths_begin[static_cast<std::size_t>(lane) + 1];
+       ++p)
     if (paths[p].cross_gamma_s >= s0 && paths[p].cross_gamma_s <= s1) return paths[p].cross_s;
   return -1;
 }
@@ -833,7 +839,8 @@ int SafetyModule::Impl::fit_column(const LaneGrid& g, int nw, bool right) const 
 // s, length_m long) to the nearest crossing ahead in the area of interest (-1: none).
 double SafetyModule::Impl::crossing_gap(int lane, double s, double length_m, double s0, double s1) const {
   double best = -1;
-  for (std::size_t p = paths_begin[static_cast<std::size_t>(lane)]; p < paths_begin[static_cast<std::size_t>(lane) + 1]; ++p) {
+  for (std::size_t p = paths_begin[static_cast<std::size_t>(lane)]; p < paths_begin[static_cast<std::size_t>(lane) + 1];
+       ++p) {
     const auto& path = paths[p];
     if (path.cross_gamma_s < s0 || path.cross_gamma_s > s1) continue;
     const double gap = path.cross_s - (s + 0.5 * length_m);
@@ -911,8 +918,7 @@ void SafetyModule::add_obstacle_candidate(const Observation& ob, const EgoState&
     const Vec2 radial = (corner - ego.position).normalized();
     Vec2 side(-radial.y(), radial.x());
     if (side.dot(ob.position - corner) < 0) side = -side;
-    const Vec2 p = corner + cfg_.pedestrian_offset_m * radial +
-                   (0.5 * cfg_.pedestrian_width_m + kShadowInsetM) * side;
+    const Vec2 p = corner + cfg_.pedestrian_offset_m * radial + (0.5 * cfg_.pedestrian_width_m + kShadowInsetM) * side;
     if (eng_.point_visible(p)) continue;
     double sn, dist, lo, hi;
     if (!m.near_path(p, cfg_.aoi_half_width_m, sn, dist, lo, hi) || hi < aoi_s0_ || lo > aoi_s1_) continue;
@@ -959,10 +965,8 @@ void SafetyModule::place_phantoms() {
     a.time_to_path_s = c.time_to_path_s;
     a.id = phantom_id(c.lane, c.row, c.col, c.type);
     a.first_prediction = pred_.count;
-    if (ped)
-      place_pedestrian_phantom(a, c.target);
-    else
-      place_vehicle_phantom(a, c.orientation_rad, c.s, c.d);
+    if (ped) place_pedestrian_phantom(a, c.target);
+    else place_vehicle_phantom(a, c.orientation_rad, c.s, c.d);
   }
 }
 
@@ -987,7 +991,9 @@ void SafetyModule::place_pedestrian_phantom(Agent a, const Vec2& target) {
 // crossing path ahead and end speed factor, within max_predictions_per_agent.
 void SafetyModule::place_vehicle_phantom(Agent a, double orientation_rad, double s, double d) {
   const Impl& m = *impl_;
-  const PhantomClass& cls = a.type == AgentType::Car ? cfg_.car : a.type == AgentType::Bicycle ? cfg_.bicycle : cfg_.truck;
+  const PhantomClass& cls = a.type == AgentType::Car       ? cfg_.car
+                            : a.type == AgentType::Bicycle ? cfg_.bicycle
+                                                           : cfg_.truck;
   a.orientation_rad = orientation_rad;
   a.velocity_mps = cls.speed_mps;
   a.length_m = cls.length_m;

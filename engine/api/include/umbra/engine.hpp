@@ -20,11 +20,11 @@
 #include <string>
 #include <vector>
 
-#include "umbra/route.hpp"
 #include "umbra/config.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/outlines.hpp"
 #include "umbra/road_network.hpp"
+#include "umbra/route.hpp"
 #include "umbra/safety.hpp"
 #include "umbra/scenario.hpp"
 

@@ -10,10 +10,10 @@ namespace umbra {
 
 // One kind of vehicle phantom: its body, speed and the space it needs.
 struct PhantomClass {
-  double length_m, width_m;        // body, for the prediction and the drawing
-  double speed_mps;                // initial speed of every profile
+  double length_m, width_m;          // body, for the prediction and the drawing
+  double speed_mps;                  // initial speed of every profile
   double fit_length_m, fit_width_m;  // this rectangle must lie in occluded cells
-  double min_area_m2;              // the occluded region must be at least this large
+  double min_area_m2;                // the occluded region must be at least this large
 };
 
 // Every parameter of the safety assessment, with its default and unit. The
@@ -29,7 +29,7 @@ struct SafetyConfig {
   // Caps: at most this many phantoms of each group (phantoms are ranked by the
   // time they need to reach the reference path; the first ones are kept).
   int max_pedestrians = 3;
-  int max_vehicles = 4;               // cars, bicycles and trucks together
+  int max_vehicles = 4;  // cars, bicycles and trucks together
   bool spawn_cars = true, spawn_bicycles = true, spawn_trucks = false;
   PhantomClass car{4.8, 2.0, 10.0, 5.5, 2.5, 9.0};
   PhantomClass bicycle{2.0, 0.9, 5.0, 2.0, 1.0, 1.7};
@@ -38,7 +38,7 @@ struct SafetyConfig {
   double pedestrian_speed_mps = 1.4;
   double pedestrian_length_m = 0.36, pedestrian_width_m = 0.65;
   double pedestrian_obstacle_range_m = 30.0;  // behind visible static obstacles this close to the ego
-  double pedestrian_offset_m = 0.6;           // spawn point this far past the obstacle's silhouette corner, along the sight line
+  double pedestrian_offset_m = 0.6;  // spawn point this far past the obstacle's silhouette corner, along the sight line
   // Predictions over horizon_s at the scenario dt: vehicle phantoms get one
   // per (path, end-speed factor), at most max_predictions_per_agent; the
   // speed changes linearly from v to factor * v over the horizon.
@@ -62,38 +62,38 @@ struct SafetyConfig {
   double harm_probability_min = 0.01;  // ... when that probability exceeds this
   double pedestrian_mass_kg = 75, bicycle_mass_kg = 90, motorcycle_mass_kg = 250;
   double bus_mass_kg = 13000, truck_mass_kg = 25000;
-  int max_trajectories = 2000;         // budget of one assess() call
+  int max_trajectories = 2000;  // budget of one assess() call
 };
 
 struct EngineConfig {
-  double resolution_m = 0.25;        // lane grid cell size along s and across d
-  double sensor_range_m = 60.0;      // sensor disc radius
-  double sensor_fov_deg = 360.0;     // field of view, centred on the ego heading
-  double sensor_height_m = 1.5;      // for static occluders from an OctoMap
-  double occluder_band_m = 1.0;      // voxels within +- this of the sensor height occlude
-  bool bicycles_occlude = false;     // the reference lets bicycles not occlude
-  bool tracking = true;              // false: occluded = not visible, each step
-  int update_every = 1;              // tracking updates every K steps (dt = K * scenario dt)
+  double resolution_m = 0.25;     // lane grid cell size along s and across d
+  double sensor_range_m = 60.0;   // sensor disc radius
+  double sensor_fov_deg = 360.0;  // field of view, centred on the ego heading
+  double sensor_height_m = 1.5;   // for static occluders from an OctoMap
+  double occluder_band_m = 1.0;   // voxels within +- this of the sensor height occlude
+  bool bicycles_occlude = false;  // the reference lets bicycles not occlude
+  bool tracking = true;           // false: occluded = not visible, each step
+  int update_every = 1;           // tracking updates every K steps (dt = K * scenario dt)
   // Propagation speed of hidden road users by lanelet type (m/s).
   double speed_urban_mps = 20.0 / 3.6;
-  double speed_sidewalk_mps = 1.5;   // sidewalks and crosswalks, both directions
+  double speed_sidewalk_mps = 1.5;  // sidewalks and crosswalks, both directions
   double speed_country_mps = 80.0 / 3.6;
   double speed_highway_mps = 100.0 / 3.6;
   double speed_other_mps = 20.0 / 3.6;
-  bool speed_from_limit = false;     // use a lanelet's speed limit where it has one
-  double lateral_speed_mps = 0.0;    // spread across the lane
+  bool speed_from_limit = false;       // use a lanelet's speed limit where it has one
+  double lateral_speed_mps = 0.0;      // spread across the lane
   std::size_t max_cells = 50'000'000;  // budget: scenarios needing more are rejected
-  int max_columns = 512;             // budget: widest lane in cells
-  int threads = 0;                   // 0: all cores
-  SafetyConfig safety;               // tracked obstacles, phantoms, risk (SafetyModule)
+  int max_columns = 512;               // budget: widest lane in cells
+  int threads = 0;                     // 0: all cores
+  SafetyConfig safety;                 // tracked obstacles, phantoms, risk (SafetyModule)
   // Polygon variant (PolygonOcclusion, docs/polygon-variant.md).
-  double polygon_road_buffer_m = 5.0;       // obstacles count as visible within this of the road (the reference's 5 m)
-  double polygon_min_area_m2 = 1.0;         // tracked occluded pieces of at most this area are dropped
-  double polygon_chain_length_m = 500.0;    // lane chains merge successors until at least this long
-  int polygon_sensor_vertices = 256;        // sensor disc as an inscribed polygon (radius error R * (1 - cos(pi / n)))
-  int polygon_circle_vertices = 64;         // obstacle circles as inscribed polygons
-  int polygon_buffer_quadrant_segments = 8; // segments per quarter circle of the tracking growth's round buffer
-  std::size_t polygon_max_chains = 100'000; // budget: road networks with more lane chains are rejected
+  double polygon_road_buffer_m = 5.0;        // obstacles count as visible within this of the road (the reference's 5 m)
+  double polygon_min_area_m2 = 1.0;          // tracked occluded pieces of at most this area are dropped
+  double polygon_chain_length_m = 500.0;     // lane chains merge successors until at least this long
+  int polygon_sensor_vertices = 256;         // sensor disc as an inscribed polygon (radius error R * (1 - cos(pi / n)))
+  int polygon_circle_vertices = 64;          // obstacle circles as inscribed polygons
+  int polygon_buffer_quadrant_segments = 8;  // segments per quarter circle of the tracking growth's round buffer
+  std::size_t polygon_max_chains = 100'000;  // budget: road networks with more lane chains are rejected
 };
 
 // Throws InputError (naming `file`) when a value is out of its range: not

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "umbra/config.hpp"
-#include "umbra/occlusion_model.hpp"
 #include "umbra/kernels/visibility.hpp"
+#include "umbra/occlusion_model.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/scenario.hpp"
 
@@ -77,8 +77,8 @@ class GridOcclusion final : public OcclusionModel {
   void compute(int step, const EgoState& ego, const Outlines& occluders, const Outlines& targets,
                StepResult& res) override;
   static bool bit(const std::vector<std::uint64_t>& b, const LaneGrid& g, int r, int c) {
-    const std::size_t w = g.word0 + static_cast<std::size_t>(r) * static_cast<std::size_t>(g.words) +
-                          static_cast<std::size_t>(c / 64);
+    const std::size_t w =
+        g.word0 + static_cast<std::size_t>(r) * static_cast<std::size_t>(g.words) + static_cast<std::size_t>(c / 64);
     return (b[w] >> (c % 64)) & 1u;
   }
 
@@ -125,9 +125,9 @@ class GridOcclusion final : public OcclusionModel {
 
   std::vector<LaneGrid> grids_;
   std::vector<float> cx_, cy_, area_, weight_;
-  std::vector<double> row_total_;   // per lane row: the sum of its weights
-  std::vector<std::size_t> row0_;   // per lane: its first row in row_total_ (and row_circle_ / 3)
-  std::vector<float> row_circle_;   // per lane row: centre x, y (local) and radius of its cell centres
+  std::vector<double> row_total_;  // per lane row: the sum of its weights
+  std::vector<std::size_t> row0_;  // per lane: its first row in row_total_ (and row_circle_ / 3)
+  std::vector<float> row_circle_;  // per lane row: centre x, y (local) and radius of its cell centres
   std::vector<std::uint64_t> valid_, visible_, in_range_, occluded_, scratch_, effective_;
   // Overlaps, as bit positions (word * 64 + bit) in the flat bitsets: for k in
   // [alias_begin_[lane], alias_begin_[lane+1]), cell alias_from_[k] of that

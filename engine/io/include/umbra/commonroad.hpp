@@ -21,7 +21,6 @@ struct ReaderLimits {
 
 Scenario read_commonroad_file(const std::string& path, const ReaderLimits& limits = {});
 // `name` is used in messages in place of a file path.
-Scenario read_commonroad_string(std::string_view xml, const std::string& name,
-                                const ReaderLimits& limits = {});
+Scenario read_commonroad_string(std::string_view xml, const std::string& name, const ReaderLimits& limits = {});
 
 }  // namespace umbra

@@ -85,9 +85,7 @@ class OcclusionModel {
   // Whether this step grows the tracked set (tracking on, initialised, and
   // the step on the update_every cadence); otherwise the tracked set only
   // loses what is seen.
-  bool tracking_update_due(int step) const {
-    return cfg_.tracking && initialised_ && step % cfg_.update_every == 0;
-  }
+  bool tracking_update_due(int step) const { return cfg_.tracking && initialised_ && step % cfg_.update_every == 0; }
   bool already_visible(std::int32_t owner) const {
     return owner >= 0 && static_cast<std::size_t>(owner) < visible_obstacle_.size() &&
            visible_obstacle_[static_cast<std::size_t>(owner)];

@@ -47,8 +47,8 @@ bool usable(const Circle& c);
 
 // Appended to `o` in the local frame centred on `origin`.
 // Allocation-free while `o` has capacity.
-void add_box(Outlines& o, const Vec2& origin, const Vec2& centre, double heading_rad, double length_m,
-             double width_m, std::int32_t owner);
+void add_box(Outlines& o, const Vec2& origin, const Vec2& centre, double heading_rad, double length_m, double width_m,
+             std::int32_t owner);
 void add_polygon(Outlines& o, const Vec2& origin, std::span<const Vec2> vertices, std::int32_t owner);
 void add_circle(Outlines& o, const Vec2& origin, const Vec2& centre, double radius_m, std::int32_t owner);
 // Segments (world) in the local frame centred on `origin`, owner -1.

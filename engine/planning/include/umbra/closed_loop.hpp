@@ -15,8 +15,8 @@
 
 #include "umbra/config.hpp"
 #include "umbra/grid_occlusion.hpp"
-#include "umbra/road_network.hpp"
 #include "umbra/planner.hpp"
+#include "umbra/road_network.hpp"
 #include "umbra/safety.hpp"
 #include "umbra/scenario.hpp"
 
@@ -43,22 +43,22 @@ struct AddedAgent {
 
 struct DriveOptions {
   DriveMode mode = DriveMode::Ours;
-  int steps = -1;                 // at most this many steps (-1: until the goal or the scenario's end)
-  int replan_every = 1;           // replanning interval in steps
+  int steps = -1;        // at most this many steps (-1: until the goal or the scenario's end)
+  int replan_every = 1;  // replanning interval in steps
   std::vector<AddedAgent> agents;
-  EngineConfig cfg;               // engine and safety (r_max in cfg.safety)
+  EngineConfig cfg;  // engine and safety (r_max in cfg.safety)
   PlannerConfig planner;
 };
 
 struct DriveStep {
   int step = 0;
   double time_s = 0, s_m = 0, x = 0, y = 0, orientation_rad = 0, velocity_mps = 0, acceleration_mps2 = 0;
-  double max_risk = 0;      // risk of the driven trajectory (0 in omniscient mode)
+  double max_risk = 0;  // risk of the driven trajectory (0 in omniscient mode)
   int phantoms = 0, tracked = 0;
   bool collision = false;
   int candidates = 0, feasible = 0;
-  bool fallback = false;    // nothing passed: the lowest end speed (or the hardest brake)
-  double step_us = 0;       // engine + safety + planning + risk of this cycle
+  bool fallback = false;  // nothing passed: the lowest end speed (or the hardest brake)
+  double step_us = 0;     // engine + safety + planning + risk of this cycle
 };
 
 struct DriveResult {
@@ -78,7 +78,7 @@ struct DriveView {
   const Scenario& sc;
   const RoadNetwork& net;
   const GridOcclusion& eng;
-  const SafetyModule* safety;   // null in omniscient mode
+  const SafetyModule* safety;  // null in omniscient mode
   const FrenetPlanner& planner;
   const TrajectoryBatch& chosen;  // one trajectory
   int chosen_index;               // into planner.feasible(); the ones before it failed the risk check (-1: none)

@@ -21,18 +21,18 @@
 namespace umbra {
 
 struct PlannerConfig {
-  double desired_speed_mps = 10.0;     // highest target speed
-  double speed_step_mps = 1.0;         // target speeds 0, step, ..., desired
-  double horizon_s = 3.0;              // trajectory length (the risk horizon)
-  std::vector<double> end_times_s{1.0, 2.0, 3.0};       // when the target speed and offset are reached
+  double desired_speed_mps = 10.0;                        // highest target speed
+  double speed_step_mps = 1.0;                            // target speeds 0, step, ..., desired
+  double horizon_s = 3.0;                                 // trajectory length (the risk horizon)
+  std::vector<double> end_times_s{1.0, 2.0, 3.0};         // when the target speed and offset are reached
   std::vector<double> lateral_offsets_m{-0.5, 0.0, 0.5};  // end offsets from the reference path
-  double max_accel_mps2 = 3.0;         // longitudinal limits
+  double max_accel_mps2 = 3.0;                            // longitudinal limits
   double max_decel_mps2 = 8.0;
-  double max_curvature_1pm = 0.3;      // path curvature limit
-  double w_jerk = 0.05;                // cost weights: integrated squared jerk (lon + lat),
-  double w_speed = 1.0;                // squared end speed below the desired speed,
-  double w_offset = 2.0;               // mean squared offset from the path
-  double obstacle_margin_m = 0.3;      // added to the ego box for the collision check with obstacles
+  double max_curvature_1pm = 0.3;  // path curvature limit
+  double w_jerk = 0.05;            // cost weights: integrated squared jerk (lon + lat),
+  double w_speed = 1.0;            // squared end speed below the desired speed,
+  double w_offset = 2.0;           // mean squared offset from the path
+  double obstacle_margin_m = 0.3;  // added to the ego box for the collision check with obstacles
   double ego_length_m = 4.508, ego_width_m = 1.61;
 };
 

@@ -45,10 +45,10 @@ class CurvilinearFrame {
 
  private:
   std::size_t segment_at(double s) const;
-  std::vector<Vec2> v_;   // vertices
-  std::vector<double> s_; // arc length at each vertex
-  std::vector<Vec2> n_;   // mitred normal at each vertex (n . segment normal = 1)
-  std::vector<Vec2> t_;   // unit tangent of each segment
+  std::vector<Vec2> v_;    // vertices
+  std::vector<double> s_;  // arc length at each vertex
+  std::vector<Vec2> n_;    // mitred normal at each vertex (n . segment normal = 1)
+  std::vector<Vec2> t_;    // unit tangent of each segment
 };
 
 // Densify a polyline so that no segment is longer than max_step_m (geometry

@@ -34,7 +34,8 @@ struct OrientedBox {
 // rectangle is its own box, a circle the square around it (heading of the
 // pose), a polygon its axis-aligned bounding box in the obstacle's frame.
 // Absent for an empty shape or a polygon without points.
-std::optional<OrientedBox> obstacle_box(const Shape& shape, const Vec2& position, double orientation_rad);  // to (-pi, pi]
+std::optional<OrientedBox> obstacle_box(const Shape& shape, const Vec2& position,
+                                        double orientation_rad);  // to (-pi, pi]
 // Whether two rectangles (centre, heading, length, width) overlap: separating
 // axes, O(1).
 bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2);

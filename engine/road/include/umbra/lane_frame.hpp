@@ -24,7 +24,8 @@ namespace umbra {
 class LaneFrame {
  public:
   LaneFrame() = default;
-  // Both bounds are resampled to a common count by arc length. Throws std::invalid_argument when the centre line has no length.
+  // Both bounds are resampled to a common count by arc length. Throws std::invalid_argument when the centre line has no
+  // length.
   LaneFrame(const std::vector<Vec2>& left, const std::vector<Vec2>& right);
 
   double length() const { return s_.empty() ? 0.0 : s_.back(); }

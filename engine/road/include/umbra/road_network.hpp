@@ -26,13 +26,13 @@ struct Lane {
   Id id = 0;
   int index = 0;
   std::vector<LaneletType> types;
-  bool walkable = false;            // sidewalk or crosswalk: both directions
+  bool walkable = false;  // sidewalk or crosswalk: both directions
   std::optional<double> speed_limit_mps;
-  LaneFrame frame;                  // ruled between the bounds, d > 0 to the left
-  std::vector<Vec2> polygon;        // left bound, then right bound reversed
+  LaneFrame frame;            // ruled between the bounds, d > 0 to the left
+  std::vector<Vec2> polygon;  // left bound, then right bound reversed
   Box2 box;
   std::vector<int> successors, predecessors;
-  int left = -1, right = -1;        // adjacent lanes
+  int left = -1, right = -1;  // adjacent lanes
   bool left_same_direction = true, right_same_direction = true;
   double length() const { return frame.length(); }
   // Offset of either bound from the centre line (the centre is the rung's

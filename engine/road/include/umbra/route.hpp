@@ -14,15 +14,14 @@ namespace umbra {
 // A route for a planning problem: the lanelet sequence and the reference path
 // Γ as one smooth frame.
 struct Route {
-  std::vector<int> lanes;       // lane indices, start to goal
-  CurvilinearFrame reference;   // smooth, along the route's centre lines
-  bool reaches_goal = false;    // false when the goal has no position
+  std::vector<int> lanes;      // lane indices, start to goal
+  CurvilinearFrame reference;  // smooth, along the route's centre lines
+  bool reaches_goal = false;   // false when the goal has no position
 };
 
 // Throws InputError when the initial state lies on no lanelet or no route
 // reaches the goal.
-Route plan_route(const RoadNetwork& net, const PlanningProblem& problem,
-                 const std::string& file = "");
+Route plan_route(const RoadNetwork& net, const PlanningProblem& problem, const std::string& file = "");
 
 // Straightest successor chain from a lane, up to max_length_m.
 std::vector<int> straightest_chain(const RoadNetwork& net, int start, double max_length_m);

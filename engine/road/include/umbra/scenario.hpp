@@ -15,15 +15,42 @@ using Vec2 = Eigen::Vector2d;
 using Id = std::int64_t;
 
 enum class LaneletType {
-  Urban, Country, Highway, Interstate, Intersection, Sidewalk, Crosswalk, BusLane,
-  BicycleLane, DriveWay, MainCarriageWay, AccessRamp, ExitRamp, Shoulder, BusStop,
+  Urban,
+  Country,
+  Highway,
+  Interstate,
+  Intersection,
+  Sidewalk,
+  Crosswalk,
+  BusLane,
+  BicycleLane,
+  DriveWay,
+  MainCarriageWay,
+  AccessRamp,
+  ExitRamp,
+  Shoulder,
+  BusStop,
   Unknown
 };
 enum class LineMarking { Dashed, Solid, BroadDashed, BroadSolid, NoMarking, Unknown };
 enum class ObstacleRole { Static, Dynamic, Environment };
 enum class ObstacleType {
-  Unknown, Car, Truck, Bus, Bicycle, Pedestrian, PriorityVehicle, ParkedVehicle,
-  ConstructionZone, Train, RoadBoundary, Motorcycle, Taxi, Building, Pillar, MedianStrip
+  Unknown,
+  Car,
+  Truck,
+  Bus,
+  Bicycle,
+  Pedestrian,
+  PriorityVehicle,
+  ParkedVehicle,
+  ConstructionZone,
+  Train,
+  RoadBoundary,
+  Motorcycle,
+  Taxi,
+  Building,
+  Pillar,
+  MedianStrip
 };
 
 const char* to_string(LaneletType t);
@@ -57,9 +84,9 @@ using Shape = std::vector<ShapePrimitive>;  // a shape group when size() > 1
 // field out; obstacle states always have time and a point position.
 struct State {
   std::optional<Interval> time_step;
-  std::optional<Vec2> position;           // a point (interval midpoints when given as such)
-  Shape position_shapes;                  // goal regions
-  std::vector<Id> position_lanelets;      // goal given as lanelet references
+  std::optional<Vec2> position;       // a point (interval midpoints when given as such)
+  Shape position_shapes;              // goal regions
+  std::vector<Id> position_lanelets;  // goal given as lanelet references
   std::optional<Interval> orientation_rad;
   std::optional<Interval> velocity_mps;
   std::optional<Interval> acceleration_mps2;
@@ -79,7 +106,7 @@ struct Obstacle {
   ObstacleType type = ObstacleType::Unknown;
   Shape shape;
   State initial_state;
-  std::vector<State> trajectory;       // time-ordered, after the initial state
+  std::vector<State> trajectory;  // time-ordered, after the initial state
   std::vector<Occupancy> occupancy_set;
   int line = 0;
 
@@ -127,9 +154,7 @@ struct Lanelet {
 
   bool has_type(LaneletType t) const;
   // Sidewalks and crosswalks: walkable, in both directions.
-  bool walkable() const {
-    return has_type(LaneletType::Sidewalk) || has_type(LaneletType::Crosswalk);
-  }
+  bool walkable() const { return has_type(LaneletType::Sidewalk) || has_type(LaneletType::Crosswalk); }
 };
 
 struct TrafficSignElement {
@@ -174,7 +199,7 @@ struct PlanningProblem {
 
 struct Scenario {
   std::string file;
-  std::string version;      // "2020a", "2018b", ...
+  std::string version;  // "2020a", "2018b", ...
   std::string benchmark_id;
   double dt_s = 0.1;
   std::vector<Lanelet> lanelets;

@@ -20,8 +20,8 @@ namespace umbra {
 // Agent predictions, structure of arrays: prediction j, step t at j * steps + t.
 struct Predictions {
   int count = 0, steps = 0;
-  std::vector<double> x, y, cos_h, sin_h, v;       // world position (m), heading, speed (m/s)
-  std::vector<double> var_xx, var_xy, var_yy;       // position covariance (m2)
+  std::vector<double> x, y, cos_h, sin_h, v;   // world position (m), heading, speed (m/s)
+  std::vector<double> var_xx, var_xy, var_yy;  // position covariance (m2)
   // Per prediction:
   std::vector<double> mass_kg;
   std::vector<std::uint8_t> is_protected, isotropic;
@@ -37,17 +37,17 @@ struct TrajectoryBatch {
 };
 
 struct TrajectoryRisk {
-  double max_risk = 0;          // max over agents and steps of probability * harm
-  int worst_agent = -1;         // index into agents() of that maximum (-1: none)
+  double max_risk = 0;   // max over agents and steps of probability * harm
+  int worst_agent = -1;  // index into agents() of that maximum (-1: none)
   int worst_step = -1;
-  double max_probability = 0;   // max collision probability over agents and steps
-  double max_harm = 0;          // harm at that most probable collision (0 if it is below harm_probability_min)
-  bool passes = true;           // max_risk <= r_max and max_harm <= harm_max
+  double max_probability = 0;  // max collision probability over agents and steps
+  double max_harm = 0;         // harm at that most probable collision (0 if it is below harm_probability_min)
+  bool passes = true;          // max_risk <= r_max and max_harm <= harm_max
 };
 
 struct Selection {
-  int index = -1;        // into the batch
-  bool fallback = false; // none passed: the one with the lowest end speed
+  int index = -1;         // into the batch
+  bool fallback = false;  // none passed: the one with the lowest end speed
 };
 
 class RiskAssessor {

@@ -15,8 +15,8 @@
 #pragma once
 
 #include <array>
-#include <memory>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -37,14 +37,14 @@ AgentType agent_type_of(ObstacleType t);
 
 // A phantom or an obstacle out of sight, as the risk sees it.
 struct Agent {
-  std::uint64_t id = 0;   // phantoms: from lanelet, row, column and type (same place, same id); tracked: obstacle id
+  std::uint64_t id = 0;  // phantoms: from lanelet, row, column and type (same place, same id); tracked: obstacle id
   AgentType type = AgentType::Car;
   bool phantom = true;
-  Vec2 position{0, 0};    // world, centre
+  Vec2 position{0, 0};  // world, centre
   double orientation_rad = 0, velocity_mps = 0, length_m = 0, width_m = 0;
-  int lane = -1;          // lane index (-1: none)
-  double time_to_path_s = 0;  // phantoms: travel time to the conflict with the reference path
-  double unseen_s = 0;    // tracked: time since last seen
+  int lane = -1;                              // lane index (-1: none)
+  double time_to_path_s = 0;                  // phantoms: travel time to the conflict with the reference path
+  double unseen_s = 0;                        // tracked: time since last seen
   int first_prediction = 0, predictions = 0;  // range in Predictions
 };
 
@@ -88,11 +88,14 @@ class SafetyModule {
 
   // Risk of each trajectory against every prediction of the last update
   // (RiskAssessor::assess; not thread-safe: one call at a time).
-  void assess(const TrajectoryBatch& batch, std::span<TrajectoryRisk> out) const { assessor_->assess(batch, pred_, out); }
+  void assess(const TrajectoryBatch& batch, std::span<TrajectoryRisk> out) const {
+    assessor_->assess(batch, pred_, out);
+  }
   // See select_trajectory(); thresholds from the config when negative.
   Selection select(const TrajectoryBatch& cost_sorted, std::span<const TrajectoryRisk> risks, double r_max = -1,
                    double harm_max = -1) const {
-    return select_trajectory(cost_sorted, risks, r_max < 0 ? cfg_.r_max : r_max, harm_max < 0 ? cfg_.harm_max : harm_max);
+    return select_trajectory(cost_sorted, risks, r_max < 0 ? cfg_.r_max : r_max,
+                             harm_max < 0 ? cfg_.harm_max : harm_max);
   }
 
   const SafetyConfig& config() const { return cfg_; }

@@ -27,7 +27,7 @@ inline double vexp(double x) {
   constexpr double kLog2e = 1.4426950408889634;
   constexpr double kLn2Hi = 0.693147180369123816490;  // ln 2 split so k * kLn2Hi is exact
   constexpr double kLn2Lo = 1.90821492927058770002e-10;
-  constexpr double kShifter = 6755399441055744.0;     // 1.5 * 2^52: adding it rounds to an integer
+  constexpr double kShifter = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
   const double n = x * kLog2e + kShifter;
   const double k = n - kShifter;
   const double r = (x - k * kLn2Hi) - k * kLn2Lo;
@@ -93,16 +93,16 @@ struct HarmCoefficients {
   double unprotected_const = 3.164, unprotected_per_mps = 0.288;
   double protected_const = 4.457, protected_per_mps = 0.177;
   double side_offset = 0.244, rear_offset = -0.431;  // added to the linear term
-  double front_cos = 0.70710678118654752440;        // |bearing| < 45 deg: front
+  double front_cos = 0.70710678118654752440;         // |bearing| < 45 deg: front
 };
 
 // Everything pair_risk() needs besides the two paths.
 struct RiskParams {
-  double half_length_m = 0;   // ego box (footprint enlarged by the margins), along its heading
+  double half_length_m = 0;  // ego box (footprint enlarged by the margins), along its heading
   double half_width_m = 0;
   double ego_mass_kg = 1093;
-  double max_distance_m = 10; // centres farther apart: probability 0
-  double min_variance_m2 = 1e-6;  // floor on variances (a point mass is not integrable)
+  double max_distance_m = 10;          // centres farther apart: probability 0
+  double min_variance_m2 = 1e-6;       // floor on variances (a point mass is not integrable)
   double harm_probability_min = 0.01;  // harm counts for the rejection at probabilities above this
   HarmCoefficients harm;
 };
@@ -122,7 +122,7 @@ struct PredictionView {
   int count = 0, steps = 0;
   const double *x = nullptr, *y = nullptr, *cos_h = nullptr, *sin_h = nullptr, *v = nullptr;
   const double *var_xx = nullptr, *var_xy = nullptr, *var_yy = nullptr;
-  const double* mass_kg = nullptr;            // per prediction
+  const double* mass_kg = nullptr;             // per prediction
   const std::uint8_t* is_protected = nullptr;  // per prediction: car/truck occupants
   const std::uint8_t* isotropic = nullptr;     // per prediction
 };
@@ -145,8 +145,7 @@ PairRisk pair_risk(const TrajectoryView& tr, int i, const PredictionView& pr, in
 
 // Harm of one collision (the per-step formula of pair_risk, exposed for
 // tests and the scalar oracle). (dx, dy): agent minus ego position.
-double collision_harm(double ego_v, double ego_cos, double ego_sin, double agent_v, double agent_cos,
-                      double agent_sin, double dx, double dy, double agent_mass_kg, bool agent_protected,
-                      const RiskParams& p);
+double collision_harm(double ego_v, double ego_cos, double ego_sin, double agent_v, double agent_cos, double agent_sin,
+                      double dx, double dy, double agent_mass_kg, bool agent_protected, const RiskParams& p);
 
 }  // namespace umbra::kernels

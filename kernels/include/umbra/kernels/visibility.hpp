@@ -14,11 +14,11 @@
 namespace umbra::kernels {
 
 struct PolarView {
-  float sx = 0, sy = 0;       // sensor position (same frame as the cells)
-  int bins = 0;               // number of angular bins
-  float range_m = 60;         // sensor range
-  float hx = 1, hy = 0;       // unit heading of the sensor
-  float cos_half_fov = -2;    // cells with cos(bearing - heading) < this are outside (< -1: 360 deg)
+  float sx = 0, sy = 0;     // sensor position (same frame as the cells)
+  int bins = 0;             // number of angular bins
+  float range_m = 60;       // sensor range
+  float hx = 1, hy = 0;     // unit heading of the sensor
+  float cos_half_fov = -2;  // cells with cos(bearing - heading) < this are outside (< -1: 360 deg)
 };
 
 // Smallest bin count so that a bin's arc at range_m is at most max_width_m.
@@ -39,17 +39,16 @@ void depth_clear(std::span<float> depth2, const PolarView& v);
 // Lower the depth (squared distance) of every bin the segment a-b spans to
 // the segment's minimum distance within that bin; `owner` (may be empty)
 // receives `id` where this segment became the nearest.
-void depth_add_segment(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v,
-                       float ax, float ay, float bx, float by, std::int32_t id);
+void depth_add_segment(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v, float ax, float ay,
+                       float bx, float by, std::int32_t id);
 // The same for a circle (centre, radius); a sensor inside it blocks all bins.
-void depth_add_circle(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v,
-                      float cx, float cy, float r, std::int32_t id);
+void depth_add_circle(std::span<float> depth2, std::span<std::int32_t> owner, const PolarView& v, float cx, float cy,
+                      float r, std::int32_t id);
 
 // True when some part of segment a-b is visible: within range and field of
 // view and not behind the depth of its bin (the segment's own depth counts as
 // visible, so an occluder sees itself).
-bool segment_visible(std::span<const float> depth2, const PolarView& v, float ax, float ay, float bx,
-                     float by);
+bool segment_visible(std::span<const float> depth2, const PolarView& v, float ax, float ay, float bx, float by);
 bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx, float cy, float r);
 
 // The cell test of visibility_cells() for one point: in range, in the field
@@ -60,7 +59,7 @@ bool point_visible(std::span<const float> depth2, const PolarView& v, float x, f
 // field of view, nearer than the bin's depth) and in-range bit, written into
 // row-major bitsets with `words` 64-bit words per row (bits past cols zero).
 // Cost: O(rows * cols), one division and one gather per cell.
-void visibility_cells(const PolarView& v, std::span<const float> depth2, const float* cx, const float* cy,
-                      int rows, int cols, int words, std::uint64_t* visible, std::uint64_t* in_range);
+void visibility_cells(const PolarView& v, std::span<const float> depth2, const float* cx, const float* cy, int rows,
+                      int cols, int words, std::uint64_t* visible, std::uint64_t* in_range);
 
 }  // namespace umbra::kernels
