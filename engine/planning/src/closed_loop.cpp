@@ -82,18 +82,8 @@ AgentStart agent_start(const RoadNetwork& net, const AddedAgent& a) {
 // successor, s reduced by the lengths passed.
 void advance_to_successor(const RoadNetwork& net, int& cur, double& s) {
   while (s > net.lane(cur).length() && !net.lane(cur).successors.empty()) {
-    const Lane& l = net.lane(cur);
-    int nx = l.successors.front();
-    double turn = 1e9;
-    for (int c : l.successors) {
-      const double dh = std::fabs(wrap_angle(net.lane(c).frame.heading(0) - l.frame.heading(l.length())));
-      if (dh < turn) {
-        turn = dh;
-        nx = c;
-      }
-    }
-    s -= l.length();
-    cur = nx;
+    s -= net.lane(cur).length();
+    cur = straightest_successor(net, cur);
   }
 }
 

@@ -71,6 +71,21 @@ std::vector<Vec2> goal_points(const State& g) {
 
 }  // namespace
 
+int straightest_successor(const RoadNetwork& net, int lane) {
+  const Lane& l = net.lane(lane);
+  int next = -1;
+  double best = 1e9;
+  const double h = l.frame.heading(l.length());
+  for (int s : l.successors) {
+    const double turn = std::fabs(wrap_angle(net.lane(s).frame.heading(0.0) - h));
+    if (turn < best) {
+      best = turn;
+      next = s;
+    }
+  }
+  return next;
+}
+
 std::vector<int> straightest_chain(const RoadNetwork& net, int start, double max_length_m) {
   std::vector<int> chain{start};
   std::vector<bool> seen(net.size(), false);

@@ -7,6 +7,7 @@
 
 #include "umbra/geometry.hpp"
 #include "umbra/kernels/risk.hpp"
+#include "umbra/route.hpp"
 
 namespace umbra {
 namespace {
@@ -302,17 +303,8 @@ struct SafetyModule::Impl {
 // Constructor: per lanelet, the successor with the least turn.
 void SafetyModule::Impl::find_straight_successors(const RoadNetwork& net) {
   straight_next.assign(net.size(), -1);
-  for (const Lane& l : net.lanes()) {
-    double best = 1e9;
-    const double h = l.frame.heading(l.length());
-    for (int s : l.successors) {
-      const double turn = std::fabs(wrap_angle(net.lane(s).frame.heading(0.0) - h));
-      if (turn < best) {
-        best = turn;
-        straight_next[static_cast<std::size_t>(l.index)] = s;
-      }
-    }
-  }
+  for (const Lane& l : net.lanes())
+    straight_next[static_cast<std::size_t>(l.index)] = straightest_successor(net, l.index);
 }
 
 SafetyModule::SafetyModule(const GridOcclusion& engine, const SafetyConfig& cfg, double dt_s,

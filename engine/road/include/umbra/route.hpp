@@ -23,6 +23,10 @@ struct Route {
 // reaches the goal.
 Route plan_route(const RoadNetwork& net, const PlanningProblem& problem, const std::string& file = "");
 
+// The successor that continues a lane's end heading most nearly (the first
+// of equals, in index order); -1 for a lane without successors. What hidden
+// and added road users follow past a lanelet's end.
+int straightest_successor(const RoadNetwork& net, int lane);
 // Straightest successor chain from a lane, up to max_length_m.
 std::vector<int> straightest_chain(const RoadNetwork& net, int start, double max_length_m);
 // One smooth frame through a lane sequence (successors or same-direction
