@@ -11,18 +11,19 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$rounds"); do
   for which in old new; do
     bin=$old; [ "$which" = new ] && bin=$new
-    "$bin" --benchmark_filter="$filter" --benchmark_min_time=0.2 --benchmark_format=csv 2>/dev/null |
-      awk -F, -v w="$which" 'NR>1 && $1 ~ /^"/ {gsub(/"/, "", $1); print w "," $1 "," $3 "," $5}' >> "$tmp/all.csv"
+    "$bin" --benchmark_filter="$filter" --benchmark_min_time=0.2 --benchmark_out="$tmp/$which-$r.json" \
+      --benchmark_out_format=json >/dev/null 2>&1
   done
 done
-# Median per (build, benchmark), then the table.
-python3 - "$tmp/all.csv" <<'PY'
-import csv, statistics, sys
-t = {}
-unit = {}
-for w, name, real, u in csv.reader(open(sys.argv[1])):
-    t.setdefault(name, {}).setdefault(w, []).append(float(real))
-    unit[name] = u
+python3 - "$tmp" <<'PY'
+import glob, json, os, statistics, sys
+t, unit = {}, {}
+for path in sorted(glob.glob(os.path.join(sys.argv[1], "*.json"))):
+    which = os.path.basename(path).split("-")[0]
+    for b in json.load(open(path))["benchmarks"]:
+        if b.get("run_type", "iteration") != "iteration" or b.get("error_occurred"): continue
+        t.setdefault(b["name"], {}).setdefault(which, []).append(b["real_time"])
+        unit[b["name"]] = b["time_unit"]
 print("| benchmark | old (median) | new (median) | new/old |")
 print("|---|---|---|---|")
 for name, d in t.items():
