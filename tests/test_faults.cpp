@@ -25,6 +25,8 @@
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/octomap.hpp"
+#include "umbra/polygon_occlusion.hpp"
+#include "umbra/safety.hpp"
 
 namespace umbra {
 namespace {
@@ -392,7 +394,14 @@ TEST(Faults, BudgetsAreCheckedBeforeAllocating) {
   EngineConfig fast;
   fast.speed_urban_mps = 1e300;  // finite: the shift is capped, results stay finite
   EXPECT_EQ(message(fast), "accepted");
-  EXPECT_NE(message(EngineConfig{}, kNaN).find("time step"), std::string::npos);
+  // A bad time step is misuse of the API (files with one are rejected by the
+  // reader), the same type in every part that takes one.
+  for (double dt : {kNaN, 0.0, -0.1, kInf}) {
+    EXPECT_THROW(GridOcclusion(net, EngineConfig{}, dt, "x.xml"), std::invalid_argument) << dt;
+    EXPECT_THROW(PolygonOcclusion(net, EngineConfig{}, dt, "x.xml"), std::invalid_argument) << dt;
+  }
+  GridOcclusion grid(net, EngineConfig{}, 0.1, "x.xml");
+  EXPECT_THROW(SafetyModule(grid, SafetyConfig{}, kNaN, 4), std::invalid_argument);
   // A time step of an hour (the reader's limit) with a huge speed limit
   // saturates instead of sizing buffers by it.
   EngineConfig lim;

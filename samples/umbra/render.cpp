@@ -14,6 +14,8 @@
 
 #include <cairo.h>
 
+#include "umbra/geometry.hpp"
+
 namespace umbra::render {
 namespace {
 
@@ -399,11 +401,10 @@ void draw_obstacles(cairo_t* cr, const WorldToImage& map, const FrameScene& s) {
 void draw_ego(cairo_t* cr, const WorldToImage& map, const FrameScene& s) {
   if (!s.ego_position.allFinite() || !std::isfinite(s.ego_heading_rad)) return;
   const Vec2 forward(std::cos(s.ego_heading_rad), std::sin(s.ego_heading_rad));
-  const Vec2 left(-forward.y(), forward.x());
   const Vec2 half_l = forward * (0.5 * s.ego_length_m);
-  const Vec2 half_w = left * (0.5 * s.ego_width_m);
   const Vec2& c = s.ego_position;
-  add_polygon(cr, map, {c + half_l + half_w, c - half_l + half_w, c - half_l - half_w, c + half_l - half_w});
+  const std::array<Vec2, 4> q = box_corners(c, s.ego_heading_rad, s.ego_length_m, s.ego_width_m);
+  add_polygon(cr, map, {q.begin(), q.end()});
   set_colour(cr, kEgoFill);
   cairo_fill_preserve(cr);
   set_colour(cr, kEgoOutline);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "umbra/error.hpp"
 
@@ -11,8 +12,11 @@ namespace umbra {
 OcclusionModel::OcclusionModel(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
     : net_(net), cfg_(cfg), dt_s_(dt_s), file_(file) {
   check_config(cfg, file);
+  // The reader rejects a file's bad time step (InputError with its line);
+  // one that reaches here was passed in code: misuse, as in SafetyModule
+  // and FrenetPlanner.
   if (!(dt_s > 0.0) || !std::isfinite(dt_s))
-    throw InputError(file, 0, "the time step must be a positive number of seconds");
+    throw std::invalid_argument("the time step must be a positive number of seconds");
   const Box2 bounds = net.bounds();
   origin_ = 0.5 * (bounds.lo + bounds.hi);
 }

@@ -42,7 +42,8 @@ class Engine {
   // `net` must outlive the engine. `max_obstacles`: capacity per step; an
   // obstacle's Observation::slot (its identity across steps) must be below
   // it. Throws InputError for a configuration out of range or beyond the
-  // cell budgets, std::invalid_argument for safety caps it cannot honour.
+  // cell budgets, std::invalid_argument for a time step that is not
+  // positive or safety caps it cannot honour.
   Engine(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, std::size_t max_obstacles);
 
   // The ego's reference path and the lanes it follows; phantoms are placed

@@ -78,7 +78,9 @@ class OcclusionModel {
 
  protected:
   // Throws InputError (naming `file`) for a configuration out of range
-  // (check_config) or a time step that is not a positive number.
+  // (check_config), std::invalid_argument for a time step that is not a
+  // positive number of seconds (the reader rejects such files; in code it
+  // is misuse).
   OcclusionModel(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file);
   virtual void compute(int step, const EgoState& ego, const Outlines& occluders, const Outlines& targets,
                        StepResult& res) = 0;
