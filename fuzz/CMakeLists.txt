@@ -5,7 +5,6 @@ set(UMBRA_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=u
 function(umbra_fuzz_target name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE umbra_core umbra_io umbra_options)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
   target_compile_options(${name} PRIVATE ${UMBRA_FUZZ_FLAGS})
   target_link_options(${name} PRIVATE ${UMBRA_FUZZ_FLAGS})
   target_compile_definitions(${name} PRIVATE

@@ -104,12 +104,6 @@ struct Row {
   std::vector<double> grid_us, poly_us;
 };
 
-// One grid model per resolution, each replayed beside the polygon variant.
-struct GridRun {
-  std::unique_ptr<GridOcclusion> model;
-  std::unique_ptr<Replay> replay;
-};
-
 void add_step(Row& r, const StepResult& g, const StepResult& p, const PolygonOcclusion& poly,
               const GridOcclusion& grid) {
   r.grid_occ += g.occluded_area_m2;
@@ -135,15 +129,15 @@ std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
   if (o.steps >= 0) steps = std::min(steps, o.steps);
   PolygonOcclusion poly(net, o.cfg, sc.dt_s, file);
   Replay poly_replay(sc, poly);
-  std::vector<GridRun> grids;
+  // One grid per resolution, each stepped on the polygon replay's outlines
+  // (both models share the local frame, so one set feeds all).
+  std::vector<std::unique_ptr<GridOcclusion>> grids;
   std::vector<Row> rows;
   for (double res : o.resolutions) {
     EngineConfig c = o.cfg;
     c.resolution_m = res;
-    GridRun g;
-    g.model = std::make_unique<GridOcclusion>(net, c, sc.dt_s, file);
-    g.replay = std::make_unique<Replay>(sc, *g.model);
-    grids.push_back(std::move(g));
+    grids.push_back(std::make_unique<GridOcclusion>(net, c, sc.dt_s, file));
+    grids.back()->set_obstacle_capacity(sc.obstacles.size());
     Row r;
     r.scenario = file;
     r.resolution_m = res;
@@ -155,7 +149,7 @@ std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
     const int t = ego.steps[static_cast<std::size_t>(k)];
     const StepResult p = poly_replay.step(t, e);
     for (std::size_t i = 0; i < grids.size(); ++i)
-      add_step(rows[i], grids[i].replay->step(t, e), p, poly, *grids[i].model);
+      add_step(rows[i], grids[i]->step(t, e, poly_replay.occluders(), poly_replay.targets()), p, poly, *grids[i]);
   }
   return rows;
 }

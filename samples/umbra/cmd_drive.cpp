@@ -306,7 +306,7 @@ int cmd_drive(const Args& args) {
   DriveResult r;
   try {
     r = run_one(c.scenario, c.d, c.out, c.frames);
-  } catch (const std::invalid_argument& e) {  // an added agent on no lanelet
+  } catch (const AgentPlacementError& e) {
     print_error(e.what());
     return 1;
   }

@@ -72,9 +72,9 @@ AgentStart agent_start(const RoadNetwork& net, const AddedAgent& a) {
     }
   }
   if (st.lane < 0)
-    throw std::invalid_argument("--add-agent: (" + std::to_string(a.position.x()) + ", " +
-                                std::to_string(a.position.y()) + ") is on no lanelet" +
-                                (a.orientation_rad ? " in that direction" : ""));
+    throw AgentPlacementError("--add-agent: (" + std::to_string(a.position.x()) + ", " +
+                              std::to_string(a.position.y()) + ") is on no lanelet" +
+                              (a.orientation_rad ? " in that direction" : ""));
   return st;
 }
 

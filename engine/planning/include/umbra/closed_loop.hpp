@@ -10,6 +10,7 @@
 
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -86,14 +87,21 @@ struct DriveView {
   const std::vector<Vec2>& route;
 };
 
+// An added agent that stands on no lanelet: a mistake in the caller's agent
+// list (umbra drive's --add-agent: a usage error, exit 1), told apart from
+// other misuse.
+struct AgentPlacementError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
 // Drives the first planning problem of `sc` with o.agents added. Throws
 // InputError for a scenario it cannot drive (no planning problem, no route,
 // a configuration the safety module cannot honour; messages name sc.file),
-// std::invalid_argument for an added agent on no lanelet.
+// AgentPlacementError for an added agent on no lanelet.
 DriveResult drive(const Scenario& sc, const DriveOptions& o, const std::function<void(const DriveView&)>& on_step = {});
 
 // The scenario with the added agents appended as dynamic obstacles. Throws
-// std::invalid_argument for an agent that stands on no lanelet (in its
+// AgentPlacementError for an agent that stands on no lanelet (in its
 // orientation, when given).
 Scenario with_added_agents(Scenario sc, const RoadNetwork& net, const std::vector<AddedAgent>& agents);
 

@@ -1,6 +1,6 @@
 // A scenario replayed through an occlusion model, one step at a time: the
-// pipeline that umbra run, compare, drive, the soak test, the benchmarks,
-// the fuzzers and the Python module share. Data flows one way per step:
+// pipeline that umbra run, compare, drive, the soak test, the step
+// benchmarks, the scenario fuzzer and the Python module's Replay share. Data flows one way per step:
 //
 //   scenario at t -> outlines (occluders, targets) -> model.step()
 //   -> observations (boxes, visibility) -> safety.update()   [optional]
