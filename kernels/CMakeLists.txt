@@ -2,6 +2,7 @@
 add_library(umbra_kernels
   src/visibility.cpp
   src/bitgrid.cpp
+  src/reach.cpp
   src/risk.cpp
 )
 # `#pragma omp simd` in the risk kernel: vectorisation only, no OpenMP runtime.

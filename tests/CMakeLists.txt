@@ -7,6 +7,7 @@ add_executable(umbra_tests
   test_frames.cpp
   test_render.cpp
   test_grid_occlusion.cpp
+  test_grid_reach.cpp
   test_polygon_occlusion.cpp
   test_risk.cpp
   test_safety.cpp

@@ -65,6 +65,16 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 namespace umbra {
 namespace {
 
+// umbra's first tracking model, as before the disc model: fronts along s
+// only, no inflow, no re-initialisation (the tests of its semantics use it).
+EngineConfig along_s_config() {
+  EngineConfig cfg;
+  cfg.tracking_model = "along_s";
+  cfg.inflow = false;
+  cfg.reinit = "none";
+  return cfg;
+}
+
 struct Rig {
   Scenario sc;
   std::unique_ptr<RoadNetwork> net;
@@ -141,7 +151,7 @@ TEST(GridOcclusion, StraightLaneBoxOccluderMatchesClosedForm) {
 // A seed made by a small box's shadow at step 0; afterwards the ego is far
 // away so nothing is seen and the seed only propagates.
 TEST(GridOcclusion, SeedFrontHasNoDrift) {
-  EngineConfig cfg;
+  EngineConfig cfg = along_s_config();
   cfg.sensor_range_m = 1000;  // the whole lane in range at step 0
   Rig rig(test::straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
   rig.step(0, {0, -30});
@@ -159,7 +169,7 @@ TEST(GridOcclusion, SeedFrontHasNoDrift) {
 }
 
 TEST(GridOcclusion, OverflowEntersSuccessorAndSidewalksGrowBothWays) {
-  EngineConfig cfg;
+  EngineConfig cfg = along_s_config();
   cfg.sensor_range_m = 1000;
   Rig rig(test::straight_scenario(
               {{-100, 2, -2, 2, "urban", 2}, {2, 100, -2, 2, "urban", 0}, {-100, 100, 2, 4, "sidewalk", 0}},
@@ -275,10 +285,10 @@ TEST(GridOcclusion, TrackingNeverAboveMemorylessAndClearlyBelowOnPaperScenarios)
   }
 }
 
-TEST(GridOcclusion, SeenEmptyCellsReturnOnlyThroughPropagation) {
+TEST(GridOcclusion, AlongSSeenEmptyCellsReturnOnlyThroughPropagation) {
   UMBRA_REQUIRE_SHARED();
   std::vector<std::vector<std::uint64_t>> bits;
-  EngineConfig cfg;
+  EngineConfig cfg = along_s_config();
   Scenario sc = read_commonroad_file(test::tjunction());
   RoadNetwork net(sc);
   GridOcclusion eng(net, cfg, sc.dt_s);
@@ -426,7 +436,7 @@ namespace umbra {
 namespace {
 
 TEST(GridOcclusion, LateralSpreadWidensASeedAcrossTheLane) {
-  EngineConfig narrow, wide;
+  EngineConfig narrow = along_s_config(), wide = along_s_config();
   narrow.sensor_range_m = wide.sensor_range_m = 1000;
   wide.lateral_speed_mps = 1.0;
   // A seed in a few columns: the shadow of a small box in the lane, seen
@@ -460,7 +470,7 @@ TEST(GridOcclusion, LateralSpreadWidensASeedAcrossTheLane) {
 }
 
 TEST(GridOcclusion, SpeedFromLimitUsesTheLaneletsLimit) {
-  EngineConfig cfg;
+  EngineConfig cfg = along_s_config();
   cfg.sensor_range_m = 1000;
   cfg.speed_from_limit = true;
   std::string xml = test::straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}});

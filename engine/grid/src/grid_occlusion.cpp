@@ -11,7 +11,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include "tsan_sync.hpp"
+#include "grid_threads.hpp"
 #include "umbra/error.hpp"
 #include "umbra/kernels/bitgrid.hpp"
 #include "umbra/kernels/visibility.hpp"
@@ -44,30 +44,6 @@ InputError overlap_over_budget(const std::string& file, std::size_t max_cells, c
 }
 }  // namespace
 
-// Runs f(i) for every lane i: on the calling thread, or on the arena's
-// threads when `parallel` (each f(i) writes only lane i's ranges).
-template <class F>
-static void for_lanes(tbb::task_arena& arena, std::size_t n, bool parallel, F&& f) {
-  if (!parallel) {
-    for (std::size_t i = 0; i < n; ++i) f(i);
-    return;
-  }
-  TsanLoop loop;
-  loop.fork();
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const tbb::blocked_range<std::size_t>& r) {
-      TsanLoop::Task task(loop);
-      for (std::size_t i = r.begin(); i != r.end(); ++i) f(i);
-    });
-  });
-  loop.join();
-}
-
-struct GridOcclusion::Threads {
-  tbb::task_arena arena;
-  explicit Threads(int n) : arena(n > 0 ? n : tbb::task_arena::automatic) {}
-};
-
 // Built in phases, each sizing or filling what step() reads; every budget is
 // checked before the allocation it guards.
 GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
@@ -82,6 +58,7 @@ GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, do
   build_links();                      // 7. column maps for flow between lanes
   size_tracking_buffers(n.words);     // 8. overflow rows for the largest shift (max_cells)
   size_depth_buffer();                // 9. polar depth buffer and its owners
+  build_reach();                      // 10. disc model: chamfer factors, join pairs (max_cells)
 }
 
 // Phase 1: the depth buffer's size follows from range and resolution (see
@@ -495,93 +472,6 @@ GridOcclusion::RowSpan GridOcclusion::rows_in_reach(std::size_t i, const kernels
     }
   }
   return {lo, hi};
-}
-
-// Step 3: the tracked occluded set. Without tracking or history it is what is
-// not visible; on an update step it propagates; otherwise it only loses what
-// is seen now.
-void GridOcclusion::update_tracking(int step) {
-  const bool update = tracking_update_due(step);
-  if (!cfg_.tracking || !initialised_) {
-    for (std::size_t w = 0; w < occluded_.size(); ++w) occluded_[w] = valid_[w] & ~visible_[w];
-    initialised_ = true;
-  } else if (update) {
-    propagate(dt_s_ * cfg_.update_every);
-  } else {
-    kernels::and_not_and(occluded_.data(), visible_.data(), valid_.data(), occluded_.size());
-  }
-}
-
-// Step 3, update: hidden road users move at most the lane's speed along s,
-// into connected lanes and across at the lateral speed (docs/occlusion-tracking.md).
-void GridOcclusion::propagate(double dt_s) {
-  const bool par = parallel();
-  // Phase 1: dilate each lane along s; what passes an end goes to overflow.
-  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
-    const LaneGrid& g = grids_[i];
-    // Fronts move by ceil of the travelled distance in rows, carrying the
-    // (non-positive) remainder: never behind the continuous front, never more
-    // than one row ahead, and no drift over any number of steps.
-    const double travel = remainder_[i] + g.speed_mps * dt_s;
-    // Clamped in double, before the conversion to int.
-    const double kd = std::ceil(travel / g.ds_m - 1e-9);
-    const int k = static_cast<int>(std::clamp(kd, 0.0, static_cast<double>(max_shift_)));
-    // At the cap the lane saturates (see the constructor): no remainder to keep.
-    remainder_[i] = kd > max_shift_ ? 0.0 : travel - k * g.ds_m;
-    shift_rows_[i] = k;
-    const u64* occ = occluded_.data() + g.word0;
-    u64* out = scratch_.data() + g.word0;
-    kernels::dilate_forward(occ, g.rows, g.words, k, out, overflow_fwd_.data() + overflow0_[i]);
-    if (g.both_ways) {
-      u64* tmp = effective_.data() + g.word0;
-      kernels::dilate_backward(occ, g.rows, g.words, k, tmp, overflow_bwd_.data() + overflow0_[i]);
-      for (std::size_t w = 0; w < g.nwords(); ++w) out[w] |= tmp[w];
-    }
-  });
-  // Phase 2: each lane takes in what its neighbours pushed over their ends.
-  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) { take_in_overflow(i); });
-  // Phase 3: lateral spread, then what is seen now is not occluded.
-  // At most max_columns: a wider spread fills every row anyway.
-  const int k_lat = cfg_.lateral_speed_mps > 0
-                        ? static_cast<int>(std::min(std::ceil(cfg_.lateral_speed_mps * dt_s / cfg_.resolution_m),
-                                                    static_cast<double>(cfg_.max_columns)))
-                        : 0;
-  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
-    const LaneGrid& g = grids_[i];
-    u64* out = scratch_.data() + g.word0;
-    kernels::spread_lateral(out, g.rows, g.words, g.cols, k_lat);
-    u64* occ = occluded_.data() + g.word0;
-    for (std::size_t w = 0; w < g.nwords(); ++w) occ[w] = out[w];
-    kernels::and_not_and(occ, visible_.data() + g.word0, valid_.data() + g.word0, g.nwords());
-  });
-}
-
-// Propagation phase 2, one receiving lane: for each incoming link, overflow
-// row o of the sending lane enters row o from the joint; each set column
-// sets the receiving columns of its link mask.
-void GridOcclusion::take_in_overflow(std::size_t i) {
-  const LaneGrid& t = grids_[i];
-  u64* out = scratch_.data() + t.word0;
-  for (std::size_t li = links_in_begin_[i]; li < links_in_begin_[i + 1]; ++li) {
-    const Link& k = links_[li];
-    const LaneGrid& f = grids_[static_cast<std::size_t>(k.from)];
-    const u64* ov = (k.backward ? overflow_bwd_ : overflow_fwd_).data() + overflow0_[static_cast<std::size_t>(k.from)];
-    const int depth = std::min(shift_rows_[static_cast<std::size_t>(k.from)], t.rows);
-    for (int o = 0; o < depth; ++o) {
-      const u64* src = ov + static_cast<std::size_t>(o) * f.words;
-      const int tr = k.backward ? t.rows - 1 - o : o;
-      u64* dst = out + static_cast<std::size_t>(tr) * t.words;
-      for (int w = 0; w < f.words; ++w) {
-        u64 x = src[w];
-        while (x) {
-          const int j = w * 64 + std::countr_zero(x);
-          x &= x - 1;
-          const u64* m = link_masks_.data() + k.mask0 + static_cast<std::size_t>(j) * t.words;
-          for (int tw = 0; tw < t.words; ++tw) dst[tw] |= m[tw];
-        }
-      }
-    }
-  }
 }
 
 // Step 4: visible area, the memoryless baseline (not visible now, counted

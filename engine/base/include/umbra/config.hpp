@@ -74,6 +74,22 @@ struct EngineConfig {
   bool bicycles_occlude = false;  // the reference lets bicycles not occlude
   bool tracking = true;           // false: occluded = not visible, each step
   int update_every = 1;           // tracking updates every K steps (dt = K * scenario dt)
+  // How hidden space grows per update (docs/occlusion-tracking.md):
+  //   "disc"    the paper's round growth: every point reachable within v * dt
+  //             inside the lanelet (forward and sideways; walkable lanelets
+  //             every way), carried on through joins for as many lanelets as
+  //             that distance crosses;
+  //   "along_s" umbra's first model: fronts move along s only (plus
+  //             lateral_speed_mps), one lanelet hop per update.
+  std::string tracking_model = "disc";
+  // Road users entering the map: the entry rows of lanelets without
+  // predecessor (and open ends of walkable lanelets) are hidden again at every
+  // step unless seen now.
+  bool inflow = true;
+  // When a tracked set is empty after an update, it starts again from "not
+  // visible now": "lanelet" per lanelet (the paper's Algorithm 2, per lane),
+  // "global" only when nothing is left anywhere (the published code), "none".
+  std::string reinit = "lanelet";
   // Propagation speed of hidden road users by lanelet type (m/s).
   double speed_urban_mps = 20.0 / 3.6;
   double speed_sidewalk_mps = 1.5;  // sidewalks and crosswalks, both directions

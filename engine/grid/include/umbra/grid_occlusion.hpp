@@ -101,6 +101,9 @@ class GridOcclusion final : public OcclusionModel {
   void add_link(const LaneGrid& g, int to, bool backward);
   void size_tracking_buffers(std::size_t words);
   void size_depth_buffer();
+  void build_reach();  // 10. the disc model: chamfer factors, join pairs, inboxes (grid_reach.cpp)
+  float chamfer_factor(const LaneGrid& g, int row) const;
+  void add_join_pairs(std::size_t link);
 
   // Steps of compute(), in order; none allocates.
   bool parallel() const;  // whether per-lane loops run on the worker threads
@@ -111,9 +114,19 @@ class GridOcclusion final : public OcclusionModel {
   };
   RowSpan rows_in_reach(std::size_t lane, const kernels::PolarView& v) const;
   void lane_visible_cells(std::size_t lane, const Vec2& ego, double range, const kernels::PolarView& v);
-  void update_tracking(int step);
-  void propagate(double dt_s);
+  void update_tracking(int step);  // grid_tracking.cpp
+  void init_from_not_visible();
+  void add_inflow();
+  void reinit_empty();
+  void propagate(double dt_s);  // the along_s model
   void take_in_overflow(std::size_t lane);
+  // The disc model (grid_reach.cpp): budgets per cell, see kernels/reach.hpp.
+  void reach_init();
+  void reach_update(double dt_s);
+  void reach_sweep(std::size_t lane, int dir, float add_s, bool from_entry);
+  bool reach_sweep_row(std::size_t lane, int r, int dir, float add_s);
+  bool reach_exchange();
+  void reach_finish(std::size_t lane);
   struct AreaPair {
     double in_range_m2 = 0, all_m2 = 0;
   };
@@ -151,6 +164,25 @@ class GridOcclusion final : public OcclusionModel {
   std::vector<std::size_t> links_in_begin_;  // per receiving lane, into links_ (sorted by to)
   std::vector<std::uint64_t> link_masks_;
   std::vector<double> lane_sums_, lane_sums_all_;
+  // Disc model state: per cell its budget (s), per row its kind; per lane
+  // its cost per metre (chamfer factor / speed), floor and inboxes (entry
+  // rows received over joins); per link its column pairs.
+  bool disc_ = true;
+  std::vector<float> reach_, inbox_;
+  std::vector<std::uint8_t> kind_;  // kernels::RowKind per lane row (indexed like row_total_)
+  struct ReachLane {
+    float cost_per_m = 0, floor_s = 0, mark_s = 0;  // cheapest row's cost (s/m), floor and mark margin (s)
+    bool open_start = false, open_end = false;      // inflow ends
+    std::size_t inbox0 = 0;                         // start row, then end row (cols each)
+    std::uint8_t pending = 0;                       // 1: entry at the start rose, 2: at the end
+  };
+  std::vector<ReachLane> reach_lanes_;
+  std::vector<float> row_cost_;          // per lane row: cost per metre into its cells (its chamfer factor / speed)
+  std::vector<std::size_t> pair_begin_;  // per link (links_ order), into the pair arrays; one more at the end
+  std::vector<std::int32_t> pair_from_, pair_to_;
+  std::vector<float> pair_cost_s_;
+  int max_rounds_ = 1;  // join exchanges per update: bounds the lanelets one update's travel crosses
+  float top_s_ = 0;     // during an update: the largest budget (the update's dt)
   std::vector<float> depth2_;
   kernels::PolarView view_;  // of the last step
   std::vector<std::int32_t> owner_;

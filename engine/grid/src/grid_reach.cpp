@@ -1,0 +1,283 @@
+// The disc tracking model of the grid (cfg.tracking_model "disc",
+// docs/occlusion-tracking.md): per cell a time budget, grown by a max-plus
+// chamfer transform within each lanelet (kernels/reach.hpp) and passed across
+// joins by column pairs chosen by their metric distance, for as many rounds as
+// one update's travel can cross lanelets.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "grid_threads.hpp"
+#include "umbra/error.hpp"
+#include "umbra/grid_occlusion.hpp"
+#include "umbra/kernels/reach.hpp"
+
+namespace umbra {
+namespace {
+using kernels::RowKind;
+// Join pairs are stencil steps: centres at most this many cells apart (a
+// knight's move is sqrt(5) ~ 2.24 cells).
+constexpr double kJoinPairCells = 2.5;
+// The floor: budgets more than this many cells' travel short of a centre are
+// dropped (at least the longest stencil step, see reach_floor).
+constexpr double kFloorCells = 3.0;
+// A cell is occluded when the reach comes within half a cell diagonal of its
+// centre: then it may meet the cell, not only its centre (conservative).
+constexpr double kMarkCells = 0.5 * 1.4142135623730951;
+// Stencil of a sweep: (rows back, column offset) of each source.
+constexpr int kStencil[][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
+}  // namespace
+
+// Phase 10: per lane the cost per metre (chamfer factor / speed), floor and
+// inflow ends; per link its column pairs; the rounds one update needs.
+void GridOcclusion::build_reach() {
+  disc_ = cfg_.tracking_model == "disc";
+  reach_lanes_.assign(grids_.size(), {});
+  if (disc_) row_cost_.assign(row_total_.size(), 0.0f);
+  std::size_t inbox = 0;
+  double min_len = std::numeric_limits<double>::infinity(), vmax = 0;
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
+    const LaneGrid& g = grids_[i];
+    const Lane& l = net_.lane(g.lane);
+    ReachLane& rl = reach_lanes_[i];
+    rl.open_start = l.predecessors.empty();
+    rl.open_end = l.walkable && l.successors.empty();
+    rl.inbox0 = inbox;
+    inbox += 2 * static_cast<std::size_t>(g.cols);
+    if (!disc_) continue;
+    // Speed 0: nothing moves there (cost infinite); the lane keeps its budgets.
+    const double inv_speed = g.speed_mps > 0 ? 1.0 / g.speed_mps : std::numeric_limits<double>::infinity();
+    rl.cost_per_m = std::numeric_limits<float>::infinity();
+    for (int r = 0; r < g.rows; ++r) {
+      const float c = static_cast<float>(chamfer_factor(g, r) * inv_speed);
+      row_cost_[row0_[i] + static_cast<std::size_t>(r)] = c;
+      rl.cost_per_m = std::min(rl.cost_per_m, c);
+    }
+    rl.floor_s = g.speed_mps > 0 ? static_cast<float>(kFloorCells * cfg_.resolution_m * inv_speed) : 0.0f;
+    rl.mark_s = g.speed_mps > 0 ? static_cast<float>(kMarkCells * cfg_.resolution_m * inv_speed) : 0.0f;
+    min_len = std::min(min_len, l.length());
+    vmax = std::max(vmax, g.speed_mps);
+  }
+  kind_.assign(row_total_.size(), static_cast<std::uint8_t>(RowKind::none));
+  if (!disc_) return;
+  reach_.assign(cx_.size(), kernels::kNoReach);
+  inbox_.assign(inbox, kernels::kNoReach);
+  pair_begin_.assign(1, 0);
+  for (std::size_t k = 0; k < links_.size(); ++k) add_join_pairs(k);
+  // A path of length v * dt crosses at most ceil(v * dt / shortest lanelet) + 1
+  // joins; each round carries budgets over one join. Capped by the lane count
+  // (a longer chain revisits a lanelet, which cannot raise it again).
+  const double hops = grids_.empty() ? 0.0 : std::ceil(vmax * dt_s_ * cfg_.update_every / min_len) + 2.0;
+  max_rounds_ = static_cast<int>(std::min(hops, static_cast<double>(grids_.size()) + 1.0));
+}
+
+// Row r's chamfer factor: cos(half the widest angle between neighbouring
+// stencil directions into its cells), so that no stencil path costs more than
+// the straight line (the bound of a chamfer decomposition into the two
+// directions around it). Edge columns are left out when the lane is five or
+// more cells wide: from there the bound meets the lane edge within a cell.
+// 1 for a row without lateral moves.
+float GridOcclusion::chamfer_factor(const LaneGrid& g, int r) const {
+  if (r < 1) return g.rows > 1 ? chamfer_factor(g, 1) : 1.0f;
+  double worst = 0;  // widest gap (rad)
+  const float *x = cx_.data() + g.cell0, *y = cy_.data() + g.cell0;
+  const int margin = g.cols >= 5 ? 2 : 0;
+  for (int c = margin; c < g.cols - margin; ++c) {
+    const std::size_t b = static_cast<std::size_t>(r) * g.cols + c;
+    auto angle_from = [&](int rr, int cc) {
+      const std::size_t a = static_cast<std::size_t>(rr) * g.cols + cc;
+      return std::atan2(static_cast<double>(y[b]) - y[a], static_cast<double>(x[b]) - x[a]);
+    };
+    // Relative to the straight step, in (-pi, pi]: the stencil spans a half plane.
+    const double ref = angle_from(r - 1, c);
+    double ang[9];
+    int n = 0;
+    auto add = [&](int rr, int cc) {
+      if (rr >= 0 && cc >= 0 && cc < g.cols) ang[n++] = std::remainder(angle_from(rr, cc) - ref, 2 * M_PI);
+    };
+    for (const auto& st : kStencil) add(r - st[0], c + st[1]);
+    add(r, c - 1);
+    add(r, c + 1);
+    for (int k = 1; k < n; ++k)  // insertion sort: at most 9 angles
+      for (int m = k; m > 0 && ang[m] < ang[m - 1]; --m) std::swap(ang[m], ang[m - 1]);
+    for (int k = 1; k < n; ++k) worst = std::max(worst, ang[k] - ang[k - 1]);
+  }
+  return static_cast<float>(std::cos(0.5 * std::min(worst, M_PI * 0.999)));
+}
+
+// Phase 10a: one link's column pairs, from its sender's exit row to its
+// receiver's entry row, where the centres are at most kJoinPairCells cells
+// apart; an exit column with none (a gap in the map) gets its nearest entry
+// column at the cost of the pair distance. Cost per metre: the cheaper lane's.
+void GridOcclusion::add_join_pairs(std::size_t li) {
+  const Link& k = links_[li];
+  const LaneGrid &f = grids_[static_cast<std::size_t>(k.from)], &t = grids_[static_cast<std::size_t>(k.to)];
+  const int fr = k.backward ? 0 : f.rows - 1, tr = k.backward ? t.rows - 1 : 0;
+  const std::size_t f0 = f.cell0 + static_cast<std::size_t>(fr) * f.cols,
+                    t0 = t.cell0 + static_cast<std::size_t>(tr) * t.cols;
+  const double cost = std::min(reach_lanes_[static_cast<std::size_t>(k.from)].cost_per_m,
+                               reach_lanes_[static_cast<std::size_t>(k.to)].cost_per_m);
+  const double reach_m = kJoinPairCells * cfg_.resolution_m;
+  for (int a = 0; a < f.cols; ++a) {
+    int nearest = 0;
+    double best = std::numeric_limits<double>::infinity();
+    bool any = false;
+    for (int b = 0; b < t.cols; ++b) {
+      const double d =
+          std::hypot(static_cast<double>(cx_[f0 + a]) - cx_[t0 + b], static_cast<double>(cy_[f0 + a]) - cy_[t0 + b]);
+      if (d < best) best = d, nearest = b;
+      if (d > reach_m) continue;
+      pair_from_.push_back(a);
+      pair_to_.push_back(b);
+      pair_cost_s_.push_back(static_cast<float>(d * cost));
+      any = true;
+    }
+    if (!any) {
+      pair_from_.push_back(a);
+      pair_to_.push_back(nearest);
+      pair_cost_s_.push_back(static_cast<float>(reach_m * cost));
+    }
+    if (pair_from_.size() > cfg_.max_cells)
+      throw InputError(file_, 0,
+                       "the joins between lanelets need more than " + std::to_string(cfg_.max_cells) +
+                           " column pairs (the max_cells budget)");
+  }
+  pair_begin_.push_back(pair_from_.size());
+}
+
+// Budgets from "not visible now": 0 (reached) except where seen.
+void GridOcclusion::reach_init() {
+  std::fill(reach_.begin(), reach_.end(), 0.0f);
+  for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) { reach_finish(i); });
+}
+
+// One update of the disc model: (1) every lane adds dt and sweeps forward
+// (walkable lanes backward too); (2) budgets cross joins, and lanes whose
+// entry rows rose sweep again from there, until none rises or the rounds
+// are spent. reach_finish (called by update_tracking) caps and subtracts.
+void GridOcclusion::reach_update(double dt_s) {
+  top_s_ = static_cast<float>(dt_s);
+  const bool par = parallel();
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
+    reach_sweep(i, +1, top_s_, false);
+    if (grids_[i].both_ways) reach_sweep(i, -1, 0.0f, false);
+  });
+  for (int round = 0; round < max_rounds_; ++round) {
+    if (!reach_exchange()) break;
+    for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
+      ReachLane& rl = reach_lanes_[i];
+      if (rl.pending & 1) reach_sweep(i, +1, 0.0f, true);
+      if (rl.pending & 2) reach_sweep(i, -1, 0.0f, true);
+      rl.pending = 0;
+    });
+  }
+}
+
+// One sweep over lane i's rows in direction dir (+1: increasing s). Full rows
+// cannot change (they hold the largest budget): filled when adding, skipped
+// otherwise. Whole sweep: empty rows after empty rows are skipped. From the
+// entry (a join raised the first row): rows are redone while the one or two
+// before them rose, and the sweep stops at the first two quiet rows. A lane
+// that only goes forward takes a raise at its end into that row alone.
+void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_entry) {
+  const LaneGrid& g = grids_[i];
+  std::uint8_t* kind = kind_.data() + row0_[i];
+  const int last = from_entry && dir < 0 && !g.both_ways ? 1 : g.rows;
+  bool rose1 = from_entry, rose2 = false;  // whether the row one / two before rose
+  for (int n = 0; n < last; ++n) {
+    const int r = dir > 0 ? n : g.rows - 1 - n;
+    float* row = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
+    const bool full = kind[r] == static_cast<std::uint8_t>(RowKind::full);
+    bool quiet;
+    if (from_entry) quiet = full || (n > 0 && !rose1 && !rose2);
+    else
+      quiet = full || (kind[r] == static_cast<std::uint8_t>(RowKind::none) &&
+                       (n < 1 || kind[r - dir] == static_cast<std::uint8_t>(RowKind::none)) &&
+                       (n < 2 || kind[r - 2 * dir] == static_cast<std::uint8_t>(RowKind::none)));
+    if (quiet) {
+      if (full && add_s > 0) std::fill(row, row + g.cols, top_s_);
+      if (from_entry && !full && n > 0) break;
+      rose2 = rose1;
+      rose1 = false;
+      continue;
+    }
+    const bool rose = reach_sweep_row(i, r, dir, add_s);
+    rose2 = rose1;
+    rose1 = rose || n == 0;
+  }
+}
+
+// One row of a sweep: add dt, take from the stencil's rows before it, along
+// the row, then drop budgets below the floor and classify. Returns whether a
+// budget rose beyond what adding dt gave it.
+bool GridOcclusion::reach_sweep_row(std::size_t i, int r, int dir, float add_s) {
+  const LaneGrid& g = grids_[i];
+  const ReachLane& rl = reach_lanes_[i];
+  const float cost = row_cost_[row0_[i] + static_cast<std::size_t>(r)];
+  const std::size_t at = g.cell0 + static_cast<std::size_t>(r) * g.cols;
+  float* row = reach_.data() + at;
+  if (add_s > 0)
+    for (int c = 0; c < g.cols; ++c) row[c] += add_s;
+  bool rose = false;
+  for (const auto& st : kStencil) {
+    const int sr = r - st[0] * dir;
+    if (sr < 0 || sr >= g.rows) continue;
+    const std::size_t from = g.cell0 + static_cast<std::size_t>(sr) * g.cols;
+    rose |= kernels::reach_from_row(reach_.data() + from, cx_.data() + from, cy_.data() + from, row, cx_.data() + at,
+                                    cy_.data() + at, g.cols, st[1], cost);
+  }
+  rose |= kernels::reach_along_row(row, cx_.data() + at, cy_.data() + at, g.cols, cost);
+  kind_[row0_[i] + static_cast<std::size_t>(r)] =
+      static_cast<std::uint8_t>(kernels::reach_floor(row, g.cols, -rl.floor_s, top_s_));
+  return rose;
+}
+
+// Budgets across joins: (a) each lane gathers, over its incoming links, what
+// the senders' exit rows pass into its inboxes (reads only); (b) each lane
+// takes its inboxes into its entry rows and notes which rose. Returns
+// whether any did. The same result for any thread count (max is exact).
+bool GridOcclusion::reach_exchange() {
+  const bool par = parallel();
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
+    const LaneGrid& t = grids_[i];
+    float* in = inbox_.data() + reach_lanes_[i].inbox0;
+    std::fill(in, in + 2 * static_cast<std::size_t>(t.cols), kernels::kNoReach);
+    for (std::size_t li = links_in_begin_[i]; li < links_in_begin_[i + 1]; ++li) {
+      const Link& k = links_[li];
+      const LaneGrid& f = grids_[static_cast<std::size_t>(k.from)];
+      const int fr = k.backward ? 0 : f.rows - 1;
+      const float* src = reach_.data() + f.cell0 + static_cast<std::size_t>(fr) * f.cols;
+      const std::size_t p0 = pair_begin_[li], n = pair_begin_[li + 1] - p0;
+      kernels::reach_pairs(src, in + (k.backward ? t.cols : 0), pair_from_.data() + p0, pair_to_.data() + p0,
+                           pair_cost_s_.data() + p0, n);
+    }
+  });
+  bool any = false;
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
+    const LaneGrid& t = grids_[i];
+    ReachLane& rl = reach_lanes_[i];
+    const float* in = inbox_.data() + rl.inbox0;
+    float* first = reach_.data() + t.cell0;
+    float* lastrow = reach_.data() + t.cell0 + static_cast<std::size_t>(t.rows - 1) * t.cols;
+    for (int c = 0; c < t.cols; ++c) {
+      if (in[c] > first[c] && in[c] >= -rl.floor_s) first[c] = in[c], rl.pending |= 1;
+      if (in[t.cols + c] > lastrow[c] && in[t.cols + c] >= -rl.floor_s) lastrow[c] = in[t.cols + c], rl.pending |= 2;
+    }
+    any |= rl.pending != 0;
+  }
+  return any;
+}
+
+// End of a step for lane i: budgets capped at 0, cells seen now dropped, the
+// occluded bits and row kinds from the budgets.
+void GridOcclusion::reach_finish(std::size_t i) {
+  const LaneGrid& g = grids_[i];
+  for (int r = 0; r < g.rows; ++r) {
+    const std::size_t w = g.word0 + static_cast<std::size_t>(r) * g.words;
+    kind_[row0_[i] + static_cast<std::size_t>(r)] = static_cast<std::uint8_t>(
+        kernels::reach_finish_row(reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols, valid_.data() + w,
+                                  visible_.data() + w, g.cols, reach_lanes_[i].mark_s, occluded_.data() + w));
+  }
+}
+
+}  // namespace umbra

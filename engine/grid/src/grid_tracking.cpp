@@ -1,0 +1,164 @@
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+#include "grid_threads.hpp"
+#include "umbra/grid_occlusion.hpp"
+#include "umbra/kernels/bitgrid.hpp"
+#include "umbra/kernels/reach.hpp"
+
+namespace umbra {
+namespace {
+using u64 = std::uint64_t;
+}  // namespace
+
+// Step 3: the tracked occluded set. Without tracking or history it is what is
+// not visible; on an update step it grows by the tracking model; otherwise it
+// only loses what is seen now. Then map-border inflow, and on update steps
+// the re-initialisation of empty sets (cfg_.reinit).
+void GridOcclusion::update_tracking(int step) {
+  const bool update = tracking_update_due(step);
+  const double dt = dt_s_ * cfg_.update_every;
+  if (!cfg_.tracking || !initialised_) {
+    init_from_not_visible();
+    initialised_ = true;
+    return;
+  }
+  // The map's edge is hidden all the time: at an update it is a source (its
+  // entry rows hidden when the update starts), after it a hidden place.
+  if (update) add_inflow();
+  if (disc_) {
+    if (update) reach_update(dt);
+    add_inflow();
+    for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) { reach_finish(i); });
+  } else {
+    if (update) propagate(dt);
+    else kernels::and_not_and(occluded_.data(), visible_.data(), valid_.data(), occluded_.size());
+    add_inflow();
+  }
+  if (update) reinit_empty();
+}
+
+// Occluded = valid and not visible now (step 0, tracking off, a reset); the
+// disc model's budgets start at 0 there.
+void GridOcclusion::init_from_not_visible() {
+  for (std::size_t w = 0; w < occluded_.size(); ++w) occluded_[w] = valid_[w] & ~visible_[w];
+  if (disc_) reach_init();
+}
+
+// Inflow (cfg_.inflow): the open ends' rows hold hidden road users again
+// unless seen now (the disc model's finish then removes the visible cells).
+void GridOcclusion::add_inflow() {
+  if (!cfg_.inflow) return;
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
+    const LaneGrid& g = grids_[i];
+    const ReachLane& rl = reach_lanes_[i];
+    for (int end = 0; end < 2; ++end) {
+      if (!(end == 0 ? rl.open_start : rl.open_end)) continue;
+      const int r = end == 0 ? 0 : g.rows - 1;
+      const std::size_t w0 = g.word0 + static_cast<std::size_t>(r) * g.words;
+      for (int w = 0; w < g.words; ++w) occluded_[w0 + w] |= valid_[w0 + w] & ~visible_[w0 + w];
+      if (!disc_) continue;
+      float* v = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
+      for (int c = 0; c < g.cols; ++c) v[c] = std::max(v[c], 0.0f);
+      // Its kind is stale now: a mixed row is always swept (and reclassified).
+      kind_[row0_[i] + static_cast<std::size_t>(r)] = static_cast<std::uint8_t>(kernels::RowKind::mixed);
+    }
+  }
+}
+
+// Re-initialisation (cfg_.reinit): a lanelet whose tracked set is empty, or
+// with "global" the whole road when every set is, restarts from not visible.
+void GridOcclusion::reinit_empty() {
+  if (cfg_.reinit == "none") return;
+  auto empty = [&](const LaneGrid& g) {
+    const u64* o = occluded_.data() + g.word0;
+    return std::all_of(o, o + g.nwords(), [](u64 w) { return w == 0; });
+  };
+  if (cfg_.reinit == "global") {
+    if (std::all_of(grids_.begin(), grids_.end(), empty)) init_from_not_visible();
+    return;
+  }
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
+    const LaneGrid& g = grids_[i];
+    if (!empty(g)) continue;
+    for (std::size_t w = g.word0; w < g.word0 + g.nwords(); ++w) occluded_[w] = valid_[w] & ~visible_[w];
+    if (!disc_) continue;
+    for (std::size_t c = 0; c < g.cells(); ++c) reach_[g.cell0 + c] = 0.0f;
+    reach_finish(i);
+  }
+}
+
+// Step 3, update: hidden road users move at most the lane's speed along s,
+// into connected lanes and across at the lateral speed (docs/occlusion-tracking.md).
+void GridOcclusion::propagate(double dt_s) {
+  const bool par = parallel();
+  // Phase 1: dilate each lane along s; what passes an end goes to overflow.
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
+    const LaneGrid& g = grids_[i];
+    // Fronts move by ceil of the travelled distance in rows, carrying the
+    // (non-positive) remainder: never behind the continuous front, never more
+    // than one row ahead, and no drift over any number of steps.
+    const double travel = remainder_[i] + g.speed_mps * dt_s;
+    // Clamped in double, before the conversion to int.
+    const double kd = std::ceil(travel / g.ds_m - 1e-9);
+    const int k = static_cast<int>(std::clamp(kd, 0.0, static_cast<double>(max_shift_)));
+    // At the cap the lane saturates (see the constructor): no remainder to keep.
+    remainder_[i] = kd > max_shift_ ? 0.0 : travel - k * g.ds_m;
+    shift_rows_[i] = k;
+    const u64* occ = occluded_.data() + g.word0;
+    u64* out = scratch_.data() + g.word0;
+    kernels::dilate_forward(occ, g.rows, g.words, k, out, overflow_fwd_.data() + overflow0_[i]);
+    if (g.both_ways) {
+      u64* tmp = effective_.data() + g.word0;
+      kernels::dilate_backward(occ, g.rows, g.words, k, tmp, overflow_bwd_.data() + overflow0_[i]);
+      for (std::size_t w = 0; w < g.nwords(); ++w) out[w] |= tmp[w];
+    }
+  });
+  // Phase 2: each lane takes in what its neighbours pushed over their ends.
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) { take_in_overflow(i); });
+  // Phase 3: lateral spread, then what is seen now is not occluded.
+  // At most max_columns: a wider spread fills every row anyway.
+  const int k_lat = cfg_.lateral_speed_mps > 0
+                        ? static_cast<int>(std::min(std::ceil(cfg_.lateral_speed_mps * dt_s / cfg_.resolution_m),
+                                                    static_cast<double>(cfg_.max_columns)))
+                        : 0;
+  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
+    const LaneGrid& g = grids_[i];
+    u64* out = scratch_.data() + g.word0;
+    kernels::spread_lateral(out, g.rows, g.words, g.cols, k_lat);
+    u64* occ = occluded_.data() + g.word0;
+    for (std::size_t w = 0; w < g.nwords(); ++w) occ[w] = out[w];
+    kernels::and_not_and(occ, visible_.data() + g.word0, valid_.data() + g.word0, g.nwords());
+  });
+}
+
+// Propagation phase 2, one receiving lane: for each incoming link, overflow
+// row o of the sending lane enters row o from the joint; each set column
+// sets the receiving columns of its link mask.
+void GridOcclusion::take_in_overflow(std::size_t i) {
+  const LaneGrid& t = grids_[i];
+  u64* out = scratch_.data() + t.word0;
+  for (std::size_t li = links_in_begin_[i]; li < links_in_begin_[i + 1]; ++li) {
+    const Link& k = links_[li];
+    const LaneGrid& f = grids_[static_cast<std::size_t>(k.from)];
+    const u64* ov = (k.backward ? overflow_bwd_ : overflow_fwd_).data() + overflow0_[static_cast<std::size_t>(k.from)];
+    const int depth = std::min(shift_rows_[static_cast<std::size_t>(k.from)], t.rows);
+    for (int o = 0; o < depth; ++o) {
+      const u64* src = ov + static_cast<std::size_t>(o) * f.words;
+      const int tr = k.backward ? t.rows - 1 - o : o;
+      u64* dst = out + static_cast<std::size_t>(tr) * t.words;
+      for (int w = 0; w < f.words; ++w) {
+        u64 x = src[w];
+        while (x) {
+          const int j = w * 64 + std::countr_zero(x);
+          x &= x - 1;
+          const u64* m = link_masks_.data() + k.mask0 + static_cast<std::size_t>(j) * t.words;
+          for (int tw = 0; tw < t.words; ++tw) dst[tw] |= m[tw];
+        }
+      }
+    }
+  }
+}
+
+}  // namespace umbra

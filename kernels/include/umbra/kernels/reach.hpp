@@ -1,0 +1,60 @@
+// Kernels of the reach model of occlusion tracking (docs/occlusion-tracking.md).
+//
+// Each cell of a lane grid holds a time budget b (s): a hidden road user could
+// be at the cell's centre with b seconds of travel left; b >= 0 marks the cell
+// occluded, kNoReach (-inf) says no hidden road user can be there. An update
+// adds the elapsed time, then passes budgets from cell to cell paying the
+// metric distance between their centres times a cost per metre (1 / speed,
+// lowered by the lane's chamfer factor so that no path through the stencil
+// costs more than the straight line). It is a max-plus chamfer distance
+// transform (Borgefors, "Distance transformations in digital images", 1986)
+// over the lane's curvilinear cell centres; the budgets carry each front's
+// sub-cell remainder, so fronts do not drift over any number of updates.
+//
+// All functions work on one row of `cols` floats (row-major lane grids, cell
+// centres as separate x and y rows); none allocates. Complexity O(cols) each,
+// reach_pairs O(n).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+
+namespace umbra::kernels {
+
+inline constexpr float kNoReach = -std::numeric_limits<float>::infinity();
+
+// One stencil direction between two rows of one lane: for every c with
+// c + offset in [0, cols),
+//   dst[c] = max(dst[c], src[c + offset] - cost_per_m * |p_dst(c) - p_src(c + offset)|).
+// Returns whether any dst value rose.
+bool reach_from_row(const float* src, const float* sx, const float* sy, float* dst, const float* dx, const float* dy,
+                    int cols, int offset, float cost_per_m);
+
+// Along one row (lateral moves): v[c] = max over j of v[j] minus cost_per_m
+// times the length of the polyline through the centres from j to c. One scan
+// each way. Returns whether any value rose.
+bool reach_along_row(float* v, const float* x, const float* y, int cols, float cost_per_m);
+
+// Across a join of two lanes: dst[to[k]] = max(dst[to[k]], src[from[k]] -
+// cost_s[k]) for k in [0, n). Returns whether any dst value rose.
+bool reach_pairs(const float* src, float* dst, const std::int32_t* from, const std::int32_t* to, const float* cost_s,
+                 std::size_t n);
+
+// What a row holds: nothing reachable, every cell at `top` (the largest
+// budget there can be, so the row cannot change), or anything else.
+enum class RowKind : std::uint8_t { none, full, mixed };
+
+// Budgets below floor_s become kNoReach (they cannot mark a cell again: a
+// neighbour nearer the front carries the same front). Returns the row's kind
+// against `top`.
+RowKind reach_floor(float* v, int cols, float floor_s, float top);
+
+// End of a step for one row: cells seen now (bit c of `visible`) lose their
+// budget, the others keep at most 0 (reached); bit c of `occluded` is set
+// where the cell is valid and its budget at least -mark_s (the reach comes
+// that close to its centre). Returns the row's kind against 0.
+RowKind reach_finish_row(float* v, const std::uint64_t* valid, const std::uint64_t* visible, int cols, float mark_s,
+                         std::uint64_t* occluded);
+
+}  // namespace umbra::kernels
