@@ -2,7 +2,8 @@
 // evaluation scenarios), along each planning problem's route, with 1 and 2
 // threads, and the polygon variant's step (BM_PolygonStep, one thread) on
 // the same replays. Reports the time per step and the engines' own
-// per-step p50/p99/max.
+// per-step p50/p99/max. BM_EngineStepAlongS: the same steps with the along-s
+// tracking model, for the ratio disc / along_s in one run.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -30,12 +31,14 @@ struct Fixture {
   std::vector<EgoState> ego;
 };
 
-std::unique_ptr<Fixture> load(const std::string& file, int threads, double res, bool polygon = false) {
+std::unique_ptr<Fixture> load(const std::string& file, int threads, double res, bool polygon = false,
+                              const std::string& model = "disc") {
   auto r = std::make_unique<Fixture>();
   r->sc = read_commonroad_file(file);
   r->net = std::make_unique<RoadNetwork>(r->sc);
   EngineConfig cfg;
   cfg.threads = threads;
+  cfg.tracking_model = model;
   cfg.resolution_m = res;
   if (polygon) {
     r->poly = std::make_unique<PolygonOcclusion>(*r->net, cfg, r->sc.dt_s);
@@ -56,12 +59,12 @@ std::unique_ptr<Fixture> load(const std::string& file, int threads, double res, 
   return r;
 }
 
-void BM_EngineStep(benchmark::State& st, std::string file, int threads, double res) {
+void BM_EngineStep(benchmark::State& st, std::string file, int threads, double res, std::string model) {
   if (!std::filesystem::exists(file)) {
     st.SkipWithError("shared scenario not found");
     return;
   }
-  auto r = load(file, threads, res);
+  auto r = load(file, threads, res, false, model);
   std::size_t k = 0;
   std::vector<double> step_us;
   step_us.reserve(1 << 20);
@@ -122,8 +125,16 @@ const int registered = [] {
     for (int threads : {1, 2}) {
       const std::string name =
           "BM_EngineStep/" + std::filesystem::path(f).stem().string() + "/threads:" + std::to_string(threads);
-      benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, threads, 0.25)->Unit(benchmark::kMicrosecond);
+      benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, threads, 0.25, std::string("disc"))
+          ->Unit(benchmark::kMicrosecond);
     }
+  // The along-s tracking model on one thread: the disc model's cost as a
+  // ratio within one run (docs/benchmarks.md).
+  for (const std::string& f : files) {
+    const std::string name = "BM_EngineStepAlongS/" + std::filesystem::path(f).stem().string() + "/threads:1";
+    benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, 1, 0.25, std::string("along_s"))
+        ->Unit(benchmark::kMicrosecond);
+  }
   for (const std::string& f : files) {
     const std::string name = "BM_PolygonStep/" + std::filesystem::path(f).stem().string();
     benchmark::RegisterBenchmark(name.c_str(), BM_PolygonStep, f)->Unit(benchmark::kMicrosecond);

@@ -178,7 +178,11 @@ TEST(Phantoms, NoVehicleWhereTheOccludedSpaceIsTooSmall) {
 TEST(Phantoms, NoneWhereTheCellsWereSeenEmpty) {
   SafetyConfig s;
   s.max_pedestrians = 0;
-  Rig tracked(crossing_xml(5, -6, 8, 2.5), EngineConfig{}, s);
+  // Without re-initialisation: the paper's per-lane restart would refill the
+  // crossing lanelet once its tracked set is empty (GridReach tests that).
+  EngineConfig keep;
+  keep.reinit = "none";
+  Rig tracked(crossing_xml(5, -6, 8, 2.5), keep, s);
   EngineConfig off;
   off.tracking = false;
   Rig memoryless(crossing_xml(5, -6, 8, 2.5), off, s);

@@ -64,11 +64,17 @@ void GridOcclusion::build_reach() {
   inbox_.assign(inbox, kernels::kNoReach);
   pair_begin_.assign(1, 0);
   for (std::size_t k = 0; k < links_.size(); ++k) add_join_pairs(k);
-  // A path of length v * dt crosses at most ceil(v * dt / shortest lanelet) + 1
-  // joins; each round carries budgets over one join. Capped by the lane count
-  // (a longer chain revisits a lanelet, which cannot raise it again).
-  const double hops = grids_.empty() ? 0.0 : std::ceil(vmax * dt_s_ * cfg_.update_every / min_len) + 2.0;
-  max_rounds_ = static_cast<int>(std::min(hops, static_cast<double>(grids_.size()) + 1.0));
+  vmax_mps_ = vmax;
+  min_lanelet_m_ = min_len;
+}
+
+// A path of length v * dt crosses at most ceil(v * dt / shortest lanelet) + 1
+// joins; each round carries budgets over one join. Capped by the lane count
+// plus one (a longer chain revisits a lanelet, which cannot raise it again).
+int GridOcclusion::reach_rounds(double dt_s) const {
+  if (grids_.empty()) return 0;
+  const double hops = std::ceil(vmax_mps_ * dt_s / min_lanelet_m_) + 2.0;
+  return static_cast<int>(std::min(hops, static_cast<double>(grids_.size()) + 1.0));
 }
 
 // Row r's chamfer factor: cos(half the widest angle between neighbouring
@@ -162,7 +168,8 @@ void GridOcclusion::reach_update(double dt_s) {
     reach_sweep(i, +1, top_s_, false);
     if (grids_[i].both_ways) reach_sweep(i, -1, 0.0f, false);
   });
-  for (int round = 0; round < max_rounds_; ++round) {
+  const int rounds = reach_rounds(dt_s);
+  for (int round = 0; round < rounds; ++round) {
     if (!reach_exchange()) break;
     for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
       ReachLane& rl = reach_lanes_[i];

@@ -18,12 +18,18 @@ using u64 = std::uint64_t;
 // the re-initialisation of empty sets (cfg_.reinit).
 void GridOcclusion::update_tracking(int step) {
   const bool update = tracking_update_due(step);
-  const double dt = dt_s_ * cfg_.update_every;
   if (!cfg_.tracking || !initialised_) {
     init_from_not_visible();
     initialised_ = true;
+    last_update_step_ = step;
     return;
   }
+  // The disc model takes the elapsed time from the step numbers (a replay
+  // that skips steps grows by the time that passed); along_s keeps its
+  // fixed update_every * dt (its buffers are sized for it).
+  double dt = dt_s_ * cfg_.update_every;
+  if (update && disc_ && step > last_update_step_) dt = dt_s_ * (step - last_update_step_);
+  if (update) last_update_step_ = step;
   // The map's edge is hidden all the time: at an update it is a source (its
   // entry rows hidden when the update starts), after it a hidden place.
   if (update) add_inflow();

@@ -3,11 +3,14 @@
 // network; step() allocates nothing.
 //
 // One step: occluders at t -> polar depth buffer -> visible cells per lane
-// grid -> tracking (dilate along s, exchange between lanes, subtract visible)
-// -> union areas. Worst case per step: O(cells + bins + occluder edges * bins
-// spanned + links * k * columns + overlap aliases * log lanes), bounded by
-// EngineConfig::max_cells / max_columns, the bin count (from range and
-// resolution) and the occluder capacity reserved from the scenario.
+// grid -> tracking (disc model: budgets swept through each lane, passed over
+// joins; along_s: dilate along s, exchange between lanes; then inflow,
+// subtract visible) -> union areas. Worst case per step: O(cells * 9 +
+// bins + occluder edges * bins spanned + rounds * (join pairs + cells) +
+// overlap aliases * log lanes), bounded by EngineConfig::max_cells /
+// max_columns (cells and join pairs), the bin count (from range and
+// resolution), the occluder capacity reserved from the scenario, and the
+// rounds (ceil(v_max * dt / shortest lanelet) + 2, at most lanes + 1).
 #pragma once
 
 #include <array>
@@ -123,6 +126,7 @@ class GridOcclusion final : public OcclusionModel {
   // The disc model (grid_reach.cpp): budgets per cell, see kernels/reach.hpp.
   void reach_init();
   void reach_update(double dt_s);
+  int reach_rounds(double dt_s) const;
   void reach_sweep(std::size_t lane, int dir, float add_s, bool from_entry);
   bool reach_sweep_row(std::size_t lane, int r, int dir, float add_s);
   bool reach_exchange();
@@ -181,8 +185,9 @@ class GridOcclusion final : public OcclusionModel {
   std::vector<std::size_t> pair_begin_;  // per link (links_ order), into the pair arrays; one more at the end
   std::vector<std::int32_t> pair_from_, pair_to_;
   std::vector<float> pair_cost_s_;
-  int max_rounds_ = 1;  // join exchanges per update: bounds the lanelets one update's travel crosses
-  float top_s_ = 0;     // during an update: the largest budget (the update's dt)
+  double vmax_mps_ = 0, min_lanelet_m_ = 0;  // for the rounds of join exchanges an update needs
+  int last_update_step_ = 0;                 // step of the last update (or initialisation)
+  float top_s_ = 0;                          // during an update: the largest budget (the update's dt)
   std::vector<float> depth2_;
   kernels::PolarView view_;  // of the last step
   std::vector<std::int32_t> owner_;
