@@ -78,19 +78,14 @@ void BM_DilateForward(benchmark::State& st) {
 BENCHMARK(BM_DilateForward)->Arg(4)->Arg(12)->Arg(40);
 
 // The disc model's sweep over one lane (16 columns of 0.25 m, urban speed,
-// 0.1 s): per row the 7 stencil rows, the lateral scans and the floor, on
+// 0.1 s): per row the 7 stencil rows, the lateral passes and the floor, on
 // rows where every cell is mixed (the worst case: no row is skipped).
 void BM_ReachSweep(benchmark::State& st) {
   const int rows = 4000, cols = 16;
-  const float cost = 0.1f * 3.6f / 20.0f / 0.97f, dt = 0.1f;
-  std::vector<float> x(static_cast<std::size_t>(rows) * cols), y(x.size()), v(x.size());
+  const float cost = 3.6f / 20.0f / 0.973f, dt = 0.1f, h = 0.25f;
+  std::vector<float> v(static_cast<std::size_t>(rows) * cols), scratch(cols);
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> U(-0.3f, 0.0f);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
-      x[static_cast<std::size_t>(r) * cols + c] = 0.25f * r;
-      y[static_cast<std::size_t>(r) * cols + c] = 0.25f * c;
-    }
   constexpr int stencil[][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
   for (auto _ : st) {
     st.PauseTiming();
@@ -98,16 +93,14 @@ void BM_ReachSweep(benchmark::State& st) {
     st.ResumeTiming();
     for (int r = 0; r < rows; ++r) {
       float* row = v.data() + static_cast<std::size_t>(r) * cols;
-      const float *rx = x.data() + static_cast<std::size_t>(r) * cols,
-                  *ry = y.data() + static_cast<std::size_t>(r) * cols;
       for (int c = 0; c < cols; ++c) row[c] += dt;
       for (const auto& s : stencil) {
         if (r < s[0]) continue;
-        const std::size_t from = static_cast<std::size_t>(r - s[0]) * cols;
-        umbra::kernels::reach_from_row(v.data() + from, x.data() + from, y.data() + from, row, rx, ry, cols, s[1],
-                                       cost);
+        const float len = h * std::hypot(static_cast<float>(s[0]), static_cast<float>(s[1]));
+        umbra::kernels::reach_from_row(v.data() + static_cast<std::size_t>(r - s[0]) * cols, row, cols, s[1],
+                                       len * cost, 0.0f);
       }
-      umbra::kernels::reach_along_row(row, rx, ry, cols, cost);
+      umbra::kernels::reach_along_row(row, cols, h * cost, scratch.data());
       umbra::kernels::reach_floor(row, cols, -0.1f, dt);
     }
     benchmark::DoNotOptimize(v.data());

@@ -18,6 +18,7 @@ add_executable(umbra_tests
   test_replay.cpp
   test_kernel_bitgrid.cpp
   test_kernel_visibility.cpp
+  test_kernel_reach.cpp
 )
 target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
 target_link_libraries(umbra_tests PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_options GTest::gtest

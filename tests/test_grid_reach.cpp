@@ -218,6 +218,27 @@ TEST(GridReach, EmptyLaneletReinitialisesPerLanelet) {
   }
 }
 
+// min_area_m2: after an update, pieces of at most that area are dropped (the
+// published code's 1 m2); 0 keeps them. A piece that crosses a join counts
+// whole: a 2 x 1 m box over the join of two lanelets (1 m2 on each side),
+// about 4.5 m2 after one update's growth (each half alone under 3.5 m2); a
+// 2 x 2 m box elsewhere, about 7.5 m2.
+TEST(GridReach, MinAreaDropsSmallPiecesWholeAcrossJoins) {
+  for (double min_area : {0.0, 3.5, 6.0}) {
+    EngineConfig cfg = quiet_config();
+    cfg.min_area_m2 = min_area;
+    const std::vector<Rect> lanes{{-50, 0, -10, 10, "urban", {1}}, {0, 50, -10, 10, "urban", {}}};
+    // Footprints: 2 m2 across the join, 4 m2 (2 x 2) on the second lanelet.
+    Rig rig(scenario_xml(lanes, {{0, 9.5, 2, 1}, {20, 9, 2, 2}}), cfg);
+    rig.step(0, {0, -9.9});
+    EXPECT_TRUE(rig.occluded_at(lanes[0], 0, -0.5, 9.5));
+    rig.step(1, {0, -5000}, false);
+    const bool small_kept = rig.occluded_at(lanes[0], 0, -0.5, 9.5) && rig.occluded_at(lanes[1], 1, 0.5, 9.5);
+    EXPECT_EQ(small_kept, min_area < 6.0) << min_area;
+    EXPECT_TRUE(rig.occluded_at(lanes[1], 1, 20, 9)) << min_area;
+  }
+}
+
 // ---- Containment of an independent continuous oracle ----------------------
 //
 // The oracle samples every lanelet on a lattice of h = 0.05 m and keeps a

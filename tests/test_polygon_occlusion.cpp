@@ -274,6 +274,7 @@ TEST(PolygonOcclusion, AgreesWithGridOnShippedScenarios) {
 TEST(PolygonOcclusion, FrontsMoveByVdtDownstreamOnly) {
   EngineConfig cfg;
   cfg.sensor_range_m = 1000;
+  cfg.inflow = false;  // the map's edge would grow in from x = -100
   PolyRig road(test::straight_scenario({{-100, 400, -2, 2, "urban", 0}}, {{0, -19.5, 1, 1}}), cfg);
   PolyRig walk(test::straight_scenario({{-100, 400, -2, 2, "sidewalk", 0}}, {{0, -19.5, 1, 1}}), cfg);
   road.step(0, {0, -30});
@@ -308,6 +309,36 @@ TEST(PolygonOcclusion, DroppedPiecesReinitialiseFromNotVisible) {
   for (int t = 0; t < 5; ++t) {
     StepResult r = rig.step(t, {2.0 * t, 0});
     EXPECT_NEAR(r.occluded_area_m2, r.memoryless_occluded_area_m2, 1e-6 * r.memoryless_occluded_area_m2) << t;
+  }
+}
+
+// Inflow and re-initialisation switches, as the grid's: a lane seen empty
+// whole at step 0, then seen only far from its start: inflow grows in from
+// the start by v*dt per update; with reinit "none" an emptied chain stays
+// empty, with "lanelet" (per chain) and "global" it starts again.
+TEST(PolygonOcclusion, InflowAndReinitSwitches) {
+  double area[2] = {0, 0};
+  for (bool inflow : {true, false}) {
+    EngineConfig cfg;
+    cfg.sensor_range_m = 30;
+    cfg.inflow = inflow;
+    cfg.reinit = "none";
+    PolyRig rig(test::straight_scenario({{0, 100, -2, 2, "urban", 0}}), cfg);
+    rig.step(0, {10, 0});
+    for (int n = 1; n <= 5; ++n) rig.step(n, {80, 0});  // sees x in [50, 100]
+    area[inflow ? 1 : 0] = rig.step(6, {80, 0}).occluded_area_all_m2;
+  }
+  // 6 updates of 0.56 m in from the start, across the 4 m lane.
+  EXPECT_NEAR(area[1] - area[0], 6 * 20.0 / 3.6 * 0.1 * 4, 0.3);
+  for (std::string mode : {"none", "lanelet", "global"}) {
+    EngineConfig cfg;
+    cfg.sensor_range_m = 1000;
+    cfg.inflow = false;
+    cfg.reinit = mode;
+    PolyRig rig(test::straight_scenario({{0, 50, -2, 2, "urban", 0}}), cfg);
+    rig.step(0, {10, 0});
+    const StepResult r = rig.step(1, {0, -5000}, false);
+    EXPECT_EQ(r.occluded_area_all_m2 > 100, mode != "none") << mode;
   }
 }
 

@@ -5,43 +5,36 @@
 
 namespace umbra::kernels {
 namespace {
-inline float dist(float ax, float ay, float bx, float by) {
-  const float ex = ax - bx, ey = ay - by;
-  return std::sqrt(ex * ex + ey * ey);
-}
 inline bool bit(const std::uint64_t* b, int c) { return (b[c / 64] >> (c % 64)) & 1u; }
 }  // namespace
 
-bool reach_from_row(const float* src, const float* sx, const float* sy, float* dst, const float* dx, const float* dy,
-                    int cols, int offset, float cost_per_m) {
+bool reach_from_row(const float* __restrict src, float* __restrict dst, int cols, int offset, float cost0_s,
+                    float cost1_s) {
   const int lo = std::max(0, -offset), hi = std::min(cols, cols - offset);
   bool rose = false;
-  // Branch-free body so the loop vectorises (-fno-math-errno for the sqrt).
+  // Branch-free body so the loop vectorises.
   for (int c = lo; c < hi; ++c) {
-    const int j = c + offset;
-    const float cand = src[j] - cost_per_m * dist(dx[c], dy[c], sx[j], sy[j]);
+    const float cand = src[c + offset] - (cost0_s + cost1_s * static_cast<float>(c));
     rose |= cand > dst[c];
     dst[c] = std::max(dst[c], cand);
   }
   return rose;
 }
 
-bool reach_along_row(float* v, const float* x, const float* y, int cols, float cost_per_m) {
+bool reach_along_row(float* __restrict v, int cols, float step_s, float* __restrict scratch) {
   bool rose = false;
-  // Left to right, then right to left: the best budget arriving from each
-  // side, paying each step between neighbouring centres.
-  for (int c = 1; c < cols; ++c) {
-    const float cand = v[c - 1] - cost_per_m * dist(x[c], y[c], x[c - 1], y[c - 1]);
-    if (cand > v[c]) {
-      v[c] = cand;
-      rose = true;
+  for (int shift = 1; shift < cols; shift *= 2) {
+    const float cost = step_s * static_cast<float>(shift);
+    std::copy(v, v + cols, scratch);
+    for (int c = shift; c < cols; ++c) {  // from the left
+      const float cand = scratch[c - shift] - cost;
+      rose |= cand > v[c];
+      v[c] = std::max(v[c], cand);
     }
-  }
-  for (int c = cols - 2; c >= 0; --c) {
-    const float cand = v[c + 1] - cost_per_m * dist(x[c], y[c], x[c + 1], y[c + 1]);
-    if (cand > v[c]) {
-      v[c] = cand;
-      rose = true;
+    for (int c = 0; c + shift < cols; ++c) {  // from the right
+      const float cand = scratch[c + shift] - cost;
+      rose |= cand > v[c];
+      v[c] = std::max(v[c], cand);
     }
   }
   return rose;

@@ -27,6 +27,8 @@ void check_config(const EngineConfig& c, const std::string& path) {
   if (c.update_every < 1) throw InputError(path, 0, "update_every must be at least 1");
   if (c.tracking_model != "disc" && c.tracking_model != "along_s")
     throw InputError(path, 0, "tracking_model must be disc or along_s, not '" + c.tracking_model + "'");
+  if (!(c.min_area_m2 >= 0) || !std::isfinite(c.min_area_m2))
+    throw InputError(path, 0, "min_area_m2 must be a finite number >= 0");
   if (c.reinit != "lanelet" && c.reinit != "global" && c.reinit != "none")
     throw InputError(path, 0, "reinit must be lanelet, global or none, not '" + c.reinit + "'");
   for (double v : {c.speed_urban_mps, c.speed_sidewalk_mps, c.speed_country_mps, c.speed_highway_mps, c.speed_other_mps,

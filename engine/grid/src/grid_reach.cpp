@@ -26,6 +26,10 @@ constexpr double kFloorCells = 3.0;
 constexpr double kMarkCells = 0.5 * 1.4142135623730951;
 // Stencil of a sweep: (rows back, column offset) of each source.
 constexpr int kStencil[][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
+constexpr int kStencilSize = 7;
+// Per row and sweep direction: (cost0, cost1) per stencil step, then the
+// lateral step's cost (see row_stencil_).
+constexpr int kRowCoefficients = 2 * kStencilSize + 1;
 }  // namespace
 
 // Phase 10: per lane the cost per metre (chamfer factor / speed), floor and
@@ -33,7 +37,7 @@ constexpr int kStencil[][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}
 void GridOcclusion::build_reach() {
   disc_ = cfg_.tracking_model == "disc";
   reach_lanes_.assign(grids_.size(), {});
-  if (disc_) row_cost_.assign(row_total_.size(), 0.0f);
+  if (disc_) row_stencil_.assign(2 * kRowCoefficients * row_total_.size(), 0.0f);
   std::size_t inbox = 0;
   double min_len = std::numeric_limits<double>::infinity(), vmax = 0;
   for (std::size_t i = 0; i < grids_.size(); ++i) {
@@ -50,8 +54,8 @@ void GridOcclusion::build_reach() {
     rl.cost_per_m = std::numeric_limits<float>::infinity();
     for (int r = 0; r < g.rows; ++r) {
       const float c = static_cast<float>(chamfer_factor(g, r) * inv_speed);
-      row_cost_[row0_[i] + static_cast<std::size_t>(r)] = c;
       rl.cost_per_m = std::min(rl.cost_per_m, c);
+      for (int dir : {+1, -1}) row_stencil(g, r, dir, c, stencil_at(i, r, dir));
     }
     rl.floor_s = g.speed_mps > 0 ? static_cast<float>(kFloorCells * cfg_.resolution_m * inv_speed) : 0.0f;
     rl.mark_s = g.speed_mps > 0 ? static_cast<float>(kMarkCells * cfg_.resolution_m * inv_speed) : 0.0f;
@@ -59,11 +63,22 @@ void GridOcclusion::build_reach() {
     vmax = std::max(vmax, g.speed_mps);
   }
   kind_.assign(row_total_.size(), static_cast<std::uint8_t>(RowKind::none));
+  // Join pairs for both models (min_area_m2's pieces cross joins by them).
+  pair_begin_.assign(1, 0);
+  for (std::size_t k = 0; k < links_.size(); ++k) add_join_pairs(k);
+  links_out_begin_.assign(grids_.size() + 1, 0);
+  for (const Link& k : links_) ++links_out_begin_[static_cast<std::size_t>(k.from) + 1];
+  for (std::size_t i = 1; i < links_out_begin_.size(); ++i) links_out_begin_[i] += links_out_begin_[i - 1];
+  links_out_.assign(links_.size(), 0);
+  std::vector<std::size_t> fill(links_out_begin_.begin(), links_out_begin_.end() - 1);
+  for (std::size_t k = 0; k < links_.size(); ++k) links_out_[fill[static_cast<std::size_t>(links_[k].from)]++] = k;
+  if (cfg_.min_area_m2 > 0) {
+    piece_queue_.assign(cx_.size(), 0);
+    piece_seen_.assign(cx_.size(), 0);
+  }
   if (!disc_) return;
   reach_.assign(cx_.size(), kernels::kNoReach);
   inbox_.assign(inbox, kernels::kNoReach);
-  pair_begin_.assign(1, 0);
-  for (std::size_t k = 0; k < links_.size(); ++k) add_join_pairs(k);
   vmax_mps_ = vmax;
   min_lanelet_m_ = min_len;
 }
@@ -109,6 +124,44 @@ float GridOcclusion::chamfer_factor(const LaneGrid& g, int r) const {
     for (int k = 1; k < n; ++k) worst = std::max(worst, ang[k] - ang[k - 1]);
   }
   return static_cast<float>(std::cos(0.5 * std::min(worst, M_PI * 0.999)));
+}
+
+float* GridOcclusion::stencil_at(std::size_t lane, int r, int dir) {
+  return row_stencil_.data() + (2 * (row0_[lane] + static_cast<std::size_t>(r)) + (dir > 0 ? 0 : 1)) * kRowCoefficients;
+}
+
+// Row r's step costs for a sweep in direction dir (cost per metre `cost`):
+// per stencil step an affine lower bound a + b * c of its length over the
+// columns (the projection on the middle column's direction, lowered until it
+// lies under every column's length: by Cauchy-Schwarz no more than the
+// length), then the lateral step (the shortest between neighbours).
+void GridOcclusion::row_stencil(const LaneGrid& g, int r, int dir, float cost, float* out) const {
+  const float *x = cx_.data() + g.cell0, *y = cy_.data() + g.cell0;
+  auto at = [&](int rr, int cc) { return static_cast<std::size_t>(rr) * g.cols + cc; };
+  for (int k = 0; k < kStencilSize; ++k) {
+    const int sr = r - kStencil[k][0] * dir, off = kStencil[k][1];
+    const int lo = std::max(0, -off), hi = std::min(g.cols, g.cols - off);
+    out[2 * k] = out[2 * k + 1] = 0;
+    if (sr < 0 || sr >= g.rows || hi <= lo) continue;
+    auto vec = [&](int c) {
+      return Vec2(static_cast<double>(x[at(r, c)]) - x[at(sr, c + off)],
+                  static_cast<double>(y[at(r, c)]) - y[at(sr, c + off)]);
+    };
+    const Vec2 n = vec((lo + hi - 1) / 2).normalized();
+    const double p0 = vec(lo).dot(n), p1 = vec(hi - 1).dot(n);
+    double b = hi - 1 > lo ? (p1 - p0) / (hi - 1 - lo) : 0.0, a = p0 - b * lo, over = 0;
+    for (int c = lo; c < hi; ++c) over = std::max(over, a + b * c - vec(c).dot(n));
+    a -= over;
+    if (std::min(a + b * lo, a + b * (hi - 1)) < 0)
+      a = std::max(0.0, std::min(p0, p1) - over), b = 0;  // degenerate rows
+    out[2 * k] = static_cast<float>(a * cost);
+    out[2 * k + 1] = static_cast<float>(b * cost);
+  }
+  double lat = std::numeric_limits<double>::infinity();
+  for (int c = 1; c < g.cols; ++c)
+    lat = std::min(lat, std::hypot(static_cast<double>(x[at(r, c)]) - x[at(r, c - 1)],
+                                   static_cast<double>(y[at(r, c)]) - y[at(r, c - 1)]));
+  out[2 * kStencilSize] = g.cols > 1 ? static_cast<float>(lat * cost) : 0.0f;
 }
 
 // Phase 10a: one link's column pairs, from its sender's exit row to its
@@ -220,20 +273,19 @@ void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_e
 bool GridOcclusion::reach_sweep_row(std::size_t i, int r, int dir, float add_s) {
   const LaneGrid& g = grids_[i];
   const ReachLane& rl = reach_lanes_[i];
-  const float cost = row_cost_[row0_[i] + static_cast<std::size_t>(r)];
-  const std::size_t at = g.cell0 + static_cast<std::size_t>(r) * g.cols;
-  float* row = reach_.data() + at;
+  const float* k = stencil_at(i, r, dir);
+  float* row = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
   if (add_s > 0)
     for (int c = 0; c < g.cols; ++c) row[c] += add_s;
   bool rose = false;
-  for (const auto& st : kStencil) {
-    const int sr = r - st[0] * dir;
+  for (int s = 0; s < kStencilSize; ++s) {
+    const int sr = r - kStencil[s][0] * dir;
     if (sr < 0 || sr >= g.rows) continue;
-    const std::size_t from = g.cell0 + static_cast<std::size_t>(sr) * g.cols;
-    rose |= kernels::reach_from_row(reach_.data() + from, cx_.data() + from, cy_.data() + from, row, cx_.data() + at,
-                                    cy_.data() + at, g.cols, st[1], cost);
+    rose |= kernels::reach_from_row(reach_.data() + g.cell0 + static_cast<std::size_t>(sr) * g.cols, row, g.cols,
+                                    kStencil[s][1], k[2 * s], k[2 * s + 1]);
   }
-  rose |= kernels::reach_along_row(row, cx_.data() + at, cy_.data() + at, g.cols, cost);
+  // The lane's inbox is free during sweeps (taken in before they run).
+  rose |= kernels::reach_along_row(row, g.cols, k[2 * kStencilSize], inbox_.data() + rl.inbox0);
   kind_[row0_[i] + static_cast<std::size_t>(r)] =
       static_cast<std::uint8_t>(kernels::reach_floor(row, g.cols, -rl.floor_s, top_s_));
   return rose;

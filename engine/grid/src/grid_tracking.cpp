@@ -42,6 +42,7 @@ void GridOcclusion::update_tracking(int step) {
     else kernels::and_not_and(occluded_.data(), visible_.data(), valid_.data(), occluded_.size());
     add_inflow();
   }
+  if (update && cfg_.min_area_m2 > 0) drop_small_pieces();
   if (update) reinit_empty();
 }
 
@@ -165,6 +166,89 @@ void GridOcclusion::take_in_overflow(std::size_t i) {
       }
     }
   }
+}
+
+}  // namespace umbra
+
+namespace umbra {
+
+// min_area_m2: connected occluded pieces (4-neighbours within a lanelet,
+// column pairs through joins; overlaps do not join pieces) of at most that
+// area are dropped. A flood fill per piece over a queue sized once: O(cells
+// + join pairs * cells on exit rows).
+void GridOcclusion::drop_small_pieces() {
+  std::fill(piece_seen_.begin(), piece_seen_.end(), 0);
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
+    const LaneGrid& g = grids_[i];
+    for (int r = 0; r < g.rows; ++r)
+      for (int c = 0; c < g.cols; ++c) {
+        const std::size_t start = 0;
+        std::size_t end = 0;
+        push_if_occluded(i, r, c, end);
+        if (end == 0) continue;
+        if (flood_piece(start, end) > cfg_.min_area_m2) continue;
+        for (std::size_t q = 0; q < end; ++q) {
+          const std::size_t cell = piece_queue_[q];
+          const std::size_t li =
+              static_cast<std::size_t>(std::upper_bound(grids_.begin(), grids_.end(), cell,
+                                                        [](std::size_t v, const LaneGrid& x) { return v < x.cell0; }) -
+                                       grids_.begin() - 1);
+          const LaneGrid& h = grids_[li];
+          const int rr = static_cast<int>((cell - h.cell0) / h.cols), cc = static_cast<int>((cell - h.cell0) % h.cols);
+          occluded_[h.word0 + static_cast<std::size_t>(rr) * h.words + cc / 64] &= ~(u64{1} << (cc % 64));
+          if (!disc_) continue;
+          reach_[cell] = kernels::kNoReach;
+          kind_[row0_[li] + static_cast<std::size_t>(rr)] = static_cast<std::uint8_t>(kernels::RowKind::mixed);
+        }
+      }
+  }
+}
+
+// Adds cell (r, c) of lane i to the piece when it is occluded and new.
+void GridOcclusion::push_if_occluded(std::size_t i, int r, int c, std::size_t& end) {
+  const LaneGrid& g = grids_[i];
+  if (r < 0 || r >= g.rows || c < 0 || c >= g.cols) return;
+  const std::size_t cell = g.cell0 + static_cast<std::size_t>(r) * g.cols + c;
+  if (piece_seen_[cell] || !occluded(g, r, c)) return;
+  piece_seen_[cell] = 1;
+  piece_queue_[end++] = static_cast<std::uint32_t>(cell);
+}
+
+// Breadth-first over the piece that starts at queue[start]; returns its area.
+double GridOcclusion::flood_piece(std::size_t head, std::size_t& end) {
+  double area = 0;
+  for (; head < end; ++head) {
+    const std::size_t cell = piece_queue_[head];
+    const std::size_t i =
+        static_cast<std::size_t>(std::upper_bound(grids_.begin(), grids_.end(), cell,
+                                                  [](std::size_t v, const LaneGrid& x) { return v < x.cell0; }) -
+                                 grids_.begin() - 1);
+    const LaneGrid& g = grids_[i];
+    const int r = static_cast<int>((cell - g.cell0) / g.cols), c = static_cast<int>((cell - g.cell0) % g.cols);
+    area += weight_[cell];
+    push_if_occluded(i, r - 1, c, end);
+    push_if_occluded(i, r + 1, c, end);
+    push_if_occluded(i, r, c - 1, end);
+    push_if_occluded(i, r, c + 1, end);
+    // Through joins: out of this lane's exit rows, and back into senders.
+    for (std::size_t k = links_out_begin_[i]; k < links_out_begin_[i + 1]; ++k) {
+      const Link& l = links_[links_out_[k]];
+      if (r != (l.backward ? 0 : g.rows - 1)) continue;
+      const LaneGrid& t = grids_[static_cast<std::size_t>(l.to)];
+      for (std::size_t p = pair_begin_[links_out_[k]]; p < pair_begin_[links_out_[k] + 1]; ++p)
+        if (pair_from_[p] == c)
+          push_if_occluded(static_cast<std::size_t>(l.to), l.backward ? t.rows - 1 : 0, pair_to_[p], end);
+    }
+    for (std::size_t li = links_in_begin_[i]; li < links_in_begin_[i + 1]; ++li) {
+      const Link& l = links_[li];
+      if (r != (l.backward ? g.rows - 1 : 0)) continue;
+      const LaneGrid& f = grids_[static_cast<std::size_t>(l.from)];
+      for (std::size_t p = pair_begin_[li]; p < pair_begin_[li + 1]; ++p)
+        if (pair_to_[p] == c)
+          push_if_occluded(static_cast<std::size_t>(l.from), l.backward ? 0 : f.rows - 1, pair_from_[p], end);
+    }
+  }
+  return area;
 }
 
 }  // namespace umbra

@@ -110,6 +110,8 @@ std::vector<Field> engine_fields() {
             &EngineConfig::tracking_model),
       field("inflow", "entries of lanelets without predecessor are hidden again each step unless seen",
             &EngineConfig::inflow),
+      field("min_area_m2", "after each update drop occluded pieces of at most this area (m2); 0 keeps all (the paper)",
+            &EngineConfig::min_area_m2),
       field("reinit", "empty tracked set restarts from not visible: lanelet (paper), global (published code), none",
             &EngineConfig::reinit),
       field("speed_urban_mps", "propagation speed on urban lanelets (m/s)", &EngineConfig::speed_urban_mps),

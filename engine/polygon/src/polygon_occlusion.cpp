@@ -622,6 +622,9 @@ void PolygonOcclusion::track_chains(int step, const View& v, StepResult& res) {
       else if (!update) G.tracked[i] = G.difference(G.tracked[i], v.seen);
       else grow_tracked(i, v);
     }
+    if (initialised_ && update && cfg_.reinit == "global" &&
+        std::all_of(G.tracked.begin(), G.tracked.end(), [&](const Geom& t) { return G.is_empty(t); }))
+      for (std::size_t i = 0; i < chains_.size(); ++i) G.tracked[i] = G.difference(G.chain[i], v.seen);
     initialised_ = true;
     std::vector<Geom> all;
     for (const Geom& t : G.tracked)
@@ -635,8 +638,9 @@ void PolygonOcclusion::track_chains(int step, const View& v, StepResult& res) {
 
 // Step 5, update: each occluded component of chain i grown by v * dt, clipped
 // to the chain (walkable chains) or to the part downstream of its smallest s,
-// minus what is seen; pieces of at most polygon_min_area_m2 dropped; the
-// chain minus what is seen when nothing is left.
+// with the inflow at the chain's open start (cfg_.inflow), minus what is
+// seen; pieces of at most polygon_min_area_m2 dropped; the chain minus what
+// is seen when nothing is left (cfg_.reinit "lanelet": per chain).
 void PolygonOcclusion::grow_tracked(std::size_t i, const View& v) {
   Geos& G = *g_;
   const LaneChain& c = chains_[i];
@@ -651,11 +655,25 @@ void PolygonOcclusion::grow_tracked(std::size_t i, const View& v) {
     if (c.both_ways) grown.push_back(G.intersection(b, G.chain[i]));
     else grown.push_back(G.intersection(b, G.downstream(i, c, start)));
   }
+  // Inflow: the chain's start, where it has no predecessor, is a source of
+  // road users entering the map (its first rung grown by the same reach).
+  const Lane& first = net_.lane(c.lanes.front());
+  if (cfg_.inflow && first.predecessors.empty() && grow > 0) {
+    const double hw = first.frame.half_width(0);
+    Geom edge = G.line(first.frame.point(0, hw) - origin_, first.frame.point(0, -hw) - origin_);
+    Geom strip =
+        G.check(GEOSBufferWithStyle_r(G.ctx, edge.get(), grow, G.quad_segs, GEOSBUF_CAP_ROUND, GEOSBUF_JOIN_ROUND, 5.0),
+                "buffer");
+    grown.push_back(G.intersection(strip, G.chain[i]));
+  }
   Geom next = G.difference(G.union_all(std::move(grown)), v.seen);
   std::vector<Geom> kept;
   for (Geom& p : G.components(next))
     if (G.area(p) > cfg_.polygon_min_area_m2) kept.push_back(std::move(p));
-  G.tracked[i] = kept.empty() ? G.difference(G.chain[i], v.seen) : G.union_all(std::move(kept));
+  // Re-initialisation per chain (the paper's lanes) with reinit "lanelet";
+  // "global" is decided over all chains by track_chains.
+  if (kept.empty() && cfg_.reinit == "lanelet") G.tracked[i] = G.difference(G.chain[i], v.seen);
+  else G.tracked[i] = G.union_all(std::move(kept));
 }
 
 // Step 6: a target is visible when some part of its outline, nudged toward

@@ -90,6 +90,10 @@ struct EngineConfig {
   // visible now": "lanelet" per lanelet (the paper's Algorithm 2, per lane),
   // "global" only when nothing is left anywhere (the published code), "none".
   std::string reinit = "lanelet";
+  // After each update, connected occluded pieces (within lanelets and through
+  // joins) of at most this area are dropped, as the published code does with
+  // 1.0. Not conservative (a pedestrian needs less): 0 keeps every piece.
+  double min_area_m2 = 0.0;
   // Propagation speed of hidden road users by lanelet type (m/s).
   double speed_urban_mps = 20.0 / 3.6;
   double speed_sidewalk_mps = 1.5;  // sidewalks and crosswalks, both directions

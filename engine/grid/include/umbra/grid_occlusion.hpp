@@ -106,6 +106,8 @@ class GridOcclusion final : public OcclusionModel {
   void size_depth_buffer();
   void build_reach();  // 10. the disc model: chamfer factors, join pairs, inboxes (grid_reach.cpp)
   float chamfer_factor(const LaneGrid& g, int row) const;
+  void row_stencil(const LaneGrid& g, int row, int dir, float cost_per_m, float* out) const;
+  float* stencil_at(std::size_t lane, int row, int dir);
   void add_join_pairs(std::size_t link);
 
   // Steps of compute(), in order; none allocates.
@@ -121,6 +123,9 @@ class GridOcclusion final : public OcclusionModel {
   void init_from_not_visible();
   void add_inflow();
   void reinit_empty();
+  void drop_small_pieces();  // cfg_.min_area_m2
+  double flood_piece(std::size_t start, std::size_t& end);
+  void push_if_occluded(std::size_t lane, int r, int c, std::size_t& end);
   void propagate(double dt_s);  // the along_s model
   void take_in_overflow(std::size_t lane);
   // The disc model (grid_reach.cpp): budgets per cell, see kernels/reach.hpp.
@@ -181,7 +186,14 @@ class GridOcclusion final : public OcclusionModel {
     std::uint8_t pending = 0;                       // 1: entry at the start rose, 2: at the end
   };
   std::vector<ReachLane> reach_lanes_;
-  std::vector<float> row_cost_;          // per lane row: cost per metre into its cells (its chamfer factor / speed)
+  // Per lane row and sweep direction (forward, backward): the stencil steps'
+  // costs (s) into its cells, affine in the column, and the lateral step's.
+  std::vector<float> row_stencil_;
+  // min_area_m2 > 0: the pieces' flood fill (sized once, cells each) and the
+  // links out of each lane (indices into links_, grouped by sender).
+  std::vector<std::uint32_t> piece_queue_;
+  std::vector<std::uint8_t> piece_seen_;
+  std::vector<std::size_t> links_out_begin_, links_out_;
   std::vector<std::size_t> pair_begin_;  // per link (links_ order), into the pair arrays; one more at the end
   std::vector<std::int32_t> pair_from_, pair_to_;
   std::vector<float> pair_cost_s_;

@@ -24,17 +24,21 @@ namespace umbra::kernels {
 
 inline constexpr float kNoReach = -std::numeric_limits<float>::infinity();
 
-// One stencil direction between two rows of one lane: for every c with
-// c + offset in [0, cols),
-//   dst[c] = max(dst[c], src[c + offset] - cost_per_m * |p_dst(c) - p_src(c + offset)|).
-// Returns whether any dst value rose.
-bool reach_from_row(const float* src, const float* sx, const float* sy, float* dst, const float* dx, const float* dy,
-                    int cols, int offset, float cost_per_m);
+// One stencil direction between two rows of one lane (same column count):
+// for every c with c + offset in [0, cols),
+//   dst[c] = max(dst[c], src[c + offset] - (cost0_s + cost1_s * c)),
+// where cost0_s + cost1_s * c is the step's cost (s), a lower bound of its
+// metric length times the cost per metre that is affine in c (the cell
+// centres of a row lie evenly on a straight rung). Returns whether any dst
+// value rose. src and dst must not overlap.
+bool reach_from_row(const float* __restrict src, float* __restrict dst, int cols, int offset, float cost0_s,
+                    float cost1_s);
 
-// Along one row (lateral moves): v[c] = max over j of v[j] minus cost_per_m
-// times the length of the polyline through the centres from j to c. One scan
-// each way. Returns whether any value rose.
-bool reach_along_row(float* v, const float* x, const float* y, int cols, float cost_per_m);
+// Along one row (lateral moves, step_s per column): v[c] = max over j of
+// v[j] - |c - j| * step_s, by doubling (shifts 1, 2, 4, ... both ways:
+// exact, as the cost is linear in the distance). scratch: cols floats.
+// O(cols log cols). Returns whether any value rose.
+bool reach_along_row(float* __restrict v, int cols, float step_s, float* __restrict scratch);
 
 // Across a join of two lanes: dst[to[k]] = max(dst[to[k]], src[from[k]] -
 // cost_s[k]) for k in [0, n). Returns whether any dst value rose.
