@@ -207,6 +207,8 @@ void GridOcclusion::add_join_pairs(std::size_t li) {
 // Budgets from "not visible now": 0 (reached) except where seen.
 void GridOcclusion::reach_init() {
   std::fill(reach_.begin(), reach_.end(), 0.0f);
+  std::fill(kind_.begin(), kind_.end(),
+            static_cast<std::uint8_t>(RowKind::mixed));  // stale: reclassified by the finish
   for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) { reach_finish(i); });
 }
 
@@ -328,14 +330,32 @@ bool GridOcclusion::reach_exchange() {
 }
 
 // End of a step for lane i: budgets capped at 0, cells seen now dropped, the
-// occluded bits and row kinds from the budgets.
+// occluded bits and row kinds from the budgets. Rows that hold nothing stay
+// so; full rows with nothing seen become all 0 and all occluded where valid
+// (the common rows, in word operations); the others per cell.
 void GridOcclusion::reach_finish(std::size_t i) {
   const LaneGrid& g = grids_[i];
   for (int r = 0; r < g.rows; ++r) {
     const std::size_t w = g.word0 + static_cast<std::size_t>(r) * g.words;
-    kind_[row0_[i] + static_cast<std::size_t>(r)] = static_cast<std::uint8_t>(
-        kernels::reach_finish_row(reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols, valid_.data() + w,
-                                  visible_.data() + w, g.cols, reach_lanes_[i].mark_s, occluded_.data() + w));
+    std::uint8_t& kind = kind_[row0_[i] + static_cast<std::size_t>(r)];
+    float* v = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
+    if (kind == static_cast<std::uint8_t>(RowKind::none)) {
+      std::fill(occluded_.begin() + static_cast<std::ptrdiff_t>(w),
+                occluded_.begin() + static_cast<std::ptrdiff_t>(w + g.words), 0);
+      continue;
+    }
+    const bool seen = std::any_of(visible_.begin() + static_cast<std::ptrdiff_t>(w),
+                                  visible_.begin() + static_cast<std::ptrdiff_t>(w + g.words),
+                                  [](std::uint64_t x) { return x != 0; });
+    if (kind == static_cast<std::uint8_t>(RowKind::full) && !seen) {
+      std::fill(v, v + g.cols, 0.0f);
+      std::copy(valid_.begin() + static_cast<std::ptrdiff_t>(w),
+                valid_.begin() + static_cast<std::ptrdiff_t>(w + g.words),
+                occluded_.begin() + static_cast<std::ptrdiff_t>(w));
+      continue;
+    }
+    kind = static_cast<std::uint8_t>(kernels::reach_finish_row(v, valid_.data() + w, visible_.data() + w, g.cols,
+                                                               reach_lanes_[i].mark_s, occluded_.data() + w));
   }
 }
 

@@ -92,6 +92,9 @@ void GridOcclusion::reinit_empty() {
     for (std::size_t w = g.word0; w < g.word0 + g.nwords(); ++w) occluded_[w] = valid_[w] & ~visible_[w];
     if (!disc_) continue;
     for (std::size_t c = 0; c < g.cells(); ++c) reach_[g.cell0 + c] = 0.0f;
+    std::fill(kind_.begin() + static_cast<std::ptrdiff_t>(row0_[i]),
+              kind_.begin() + static_cast<std::ptrdiff_t>(row0_[i] + g.rows),
+              static_cast<std::uint8_t>(kernels::RowKind::mixed));  // stale: reclassified by the finish
     reach_finish(i);
   }
 }
