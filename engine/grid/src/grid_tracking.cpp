@@ -185,26 +185,30 @@ void GridOcclusion::drop_small_pieces() {
     const LaneGrid& g = grids_[i];
     for (int r = 0; r < g.rows; ++r)
       for (int c = 0; c < g.cols; ++c) {
-        const std::size_t start = 0;
-        std::size_t end = 0;
+        std::size_t end = 0;  // each piece fills the queue from its start
         push_if_occluded(i, r, c, end);
         if (end == 0) continue;
-        if (flood_piece(start, end) > cfg_.min_area_m2) continue;
+        if (flood_piece(0, end) > cfg_.min_area_m2) continue;
         for (std::size_t q = 0; q < end; ++q) {
           const std::size_t cell = piece_queue_[q];
-          const std::size_t li =
-              static_cast<std::size_t>(std::upper_bound(grids_.begin(), grids_.end(), cell,
-                                                        [](std::size_t v, const LaneGrid& x) { return v < x.cell0; }) -
-                                       grids_.begin() - 1);
-          const LaneGrid& h = grids_[li];
-          const int rr = static_cast<int>((cell - h.cell0) / h.cols), cc = static_cast<int>((cell - h.cell0) % h.cols);
-          occluded_[h.word0 + static_cast<std::size_t>(rr) * h.words + cc / 64] &= ~(u64{1} << (cc % 64));
+          const CellRef at = cell_ref(cell);
+          const LaneGrid& h = grids_[at.lane];
+          occluded_[h.word0 + static_cast<std::size_t>(at.r) * h.words + at.c / 64] &= ~(u64{1} << (at.c % 64));
           if (!disc_) continue;
           reach_[cell] = kernels::kNoReach;
-          kind_[row0_[li] + static_cast<std::size_t>(rr)] = static_cast<std::uint8_t>(kernels::RowKind::mixed);
+          kind_[row0_[at.lane] + static_cast<std::size_t>(at.r)] = static_cast<std::uint8_t>(kernels::RowKind::mixed);
         }
       }
   }
+}
+
+// A flat cell index as its lane, row and column (the lane by its first cell).
+GridOcclusion::CellRef GridOcclusion::cell_ref(std::size_t cell) const {
+  const auto it = std::upper_bound(grids_.begin(), grids_.end(), cell,
+                                   [](std::size_t v, const LaneGrid& x) { return v < x.cell0; });
+  const std::size_t lane = static_cast<std::size_t>(it - grids_.begin() - 1);
+  const LaneGrid& g = grids_[lane];
+  return {lane, static_cast<int>((cell - g.cell0) / g.cols), static_cast<int>((cell - g.cell0) % g.cols)};
 }
 
 // Adds cell (r, c) of lane i to the piece when it is occluded and new.
@@ -217,17 +221,13 @@ void GridOcclusion::push_if_occluded(std::size_t i, int r, int c, std::size_t& e
   piece_queue_[end++] = static_cast<std::uint32_t>(cell);
 }
 
-// Breadth-first over the piece that starts at queue[start]; returns its area.
+// Breadth-first over the piece that starts at queue[head]; returns its area.
 double GridOcclusion::flood_piece(std::size_t head, std::size_t& end) {
   double area = 0;
   for (; head < end; ++head) {
     const std::size_t cell = piece_queue_[head];
-    const std::size_t i =
-        static_cast<std::size_t>(std::upper_bound(grids_.begin(), grids_.end(), cell,
-                                                  [](std::size_t v, const LaneGrid& x) { return v < x.cell0; }) -
-                                 grids_.begin() - 1);
+    const auto [i, r, c] = cell_ref(cell);
     const LaneGrid& g = grids_[i];
-    const int r = static_cast<int>((cell - g.cell0) / g.cols), c = static_cast<int>((cell - g.cell0) % g.cols);
     area += weight_[cell];
     push_if_occluded(i, r - 1, c, end);
     push_if_occluded(i, r + 1, c, end);

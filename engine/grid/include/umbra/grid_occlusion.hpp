@@ -126,6 +126,11 @@ class GridOcclusion final : public OcclusionModel {
   void drop_small_pieces();  // cfg_.min_area_m2
   double flood_piece(std::size_t start, std::size_t& end);
   void push_if_occluded(std::size_t lane, int r, int c, std::size_t& end);
+  struct CellRef {
+    std::size_t lane;
+    int r, c;
+  };
+  CellRef cell_ref(std::size_t cell) const;
   void propagate(double dt_s);  // the along_s model
   void take_in_overflow(std::size_t lane);
   // The disc model (grid_reach.cpp): budgets per cell, see kernels/reach.hpp.
