@@ -9,6 +9,7 @@ add_executable(umbra_tests
   test_grid_occlusion.cpp
   test_grid_reach.cpp
   test_polygon_occlusion.cpp
+  test_config.cpp
   test_risk.cpp
   test_safety.cpp
   test_drive.cpp

@@ -2,6 +2,8 @@
 // planner's candidates.
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -111,6 +113,85 @@ TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
     EXPECT_LT(route.reference.project(Vec2(c.x[last], c.y[last]))->s, st.s + 12.0);
   }
   EXPECT_GT(planner.rejected().count, 0);
+}
+
+// The paper's sweep (paper profile): every R_max from 0.05 to infinity drives
+// the T-junction with the hidden cyclist to the goal without a collision,
+// and the stricter thresholds are slower through the turn.
+TEST(Drive, EveryRmaxCompletesTheTJunctionAndStricterIsSlowerAtTheTurn) {
+  UMBRA_REQUIRE_SHARED();
+  const Scenario sc = read_commonroad_file(test::tjunction());
+  double last_turn_v = -1;
+  for (double r_max : {0.05, 0.10, 0.20, std::numeric_limits<double>::infinity()}) {
+    DriveOptions o;
+    o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
+    o.cfg.safety.r_max = r_max;
+    const DriveResult r = drive(sc, o);
+    EXPECT_FALSE(r.collision) << "R_max " << r_max << " at step " << r.collision_step;
+    EXPECT_TRUE(r.goal_reached) << "R_max " << r_max;
+    // Slowest speed through the left turn, 20 m to 40 m past the start.
+    double turn_v = 1e9;
+    for (const DriveStep& st : r.steps)
+      if (st.s_m >= r.steps.front().s_m + 20 && st.s_m <= r.steps.front().s_m + 40)
+        turn_v = std::min(turn_v, st.velocity_mps);
+    EXPECT_GE(turn_v, last_turn_v - 1e-9) << "R_max " << r_max;
+    last_turn_v = turn_v;
+  }
+  EXPECT_FALSE(drive_cyclist(DriveMode::Ours).collision);
+}
+
+// fallback "feasible" (the reference): when nothing passes the risk check,
+// the planner's lowest end speed among the kinematically feasible candidates
+// is driven; "collision_free" takes it among the collision-free ones.
+TEST(Drive, FallbackTakesTheConfiguredCandidateSet) {
+  UMBRA_REQUIRE_SHARED();
+  const Scenario sc = read_commonroad_file(test::tjunction());
+  for (const char* which : {"feasible", "collision_free"}) {
+    DriveOptions o;
+    o.steps = 60;
+    o.cfg.safety.r_max = 0.0;  // nothing with any risk passes
+    o.cfg.safety.harm_max = 0.0;
+    o.cfg.safety.fallback = which;
+    int fallbacks = 0;
+    drive(sc, o, [&](const DriveView& v) {
+      if (!v.step.fallback || v.planner.feasible().count == 0) return;
+      ++fallbacks;
+      const TrajectoryBatch& fb = v.planner.fallback_batch();
+      const bool is_planner_fallback =
+          std::fabs(v.chosen.x.back() - fb.x.back()) < 1e-9 && std::fabs(v.chosen.y.back() - fb.y.back()) < 1e-9;
+      if (std::string(which) == "feasible") {
+        EXPECT_TRUE(is_planner_fallback) << "step " << v.step.step;
+      } else {
+        // Among the collision-free candidates, the lowest end speed.
+        const TrajectoryBatch& f = v.planner.feasible();
+        double lowest = 1e9;
+        for (int i = 0; i < f.count; ++i)
+          lowest = std::min(lowest, f.velocity_mps[static_cast<std::size_t>(i) * f.steps + f.steps - 1]);
+        EXPECT_NEAR(v.chosen.velocity_mps.back(), lowest, 1e-9) << "step " << v.step.step;
+      }
+    });
+    EXPECT_GT(fallbacks, 0) << which;
+  }
+}
+
+// cadence_steps 3: the module runs and the planner replans every 3rd step
+// only; in between the ego follows the last plan.
+TEST(Drive, CadenceRunsTheModuleEveryKthStep) {
+  UMBRA_REQUIRE_SHARED();
+  DriveOptions o;
+  o.steps = 30;
+  o.cfg.cadence_steps = 3;
+  const DriveResult r = drive(read_commonroad_file(test::tjunction()), o);
+  ASSERT_EQ(r.steps.size(), 30u);
+  for (std::size_t k = 0; k < r.steps.size(); ++k) {
+    EXPECT_EQ(r.steps[k].module_ran, k % 3 == 0) << k;
+    if (k % 3 != 0) {
+      EXPECT_EQ(r.steps[k].phantoms, r.steps[k - 1].phantoms);
+      EXPECT_EQ(r.steps[k].candidates, r.steps[k - 1].candidates);
+    }
+  }
+  // The ego still moves every step.
+  for (std::size_t k = 1; k < r.steps.size(); ++k) EXPECT_GT(r.steps[k].s_m, r.steps[k - 1].s_m);
 }
 
 }  // namespace

@@ -122,5 +122,21 @@ TEST(OcclusionModel, BothModelsCheckTheEgoAndSkipUnusableOutlines) {
   EXPECT_EQ(models[1]->cell_count(), 0u);
 }
 
+// cadence_steps K: the module runs every K-th step from the first one given;
+// in between the replay returns the last result unchanged.
+TEST(Replay, CadenceRunsEveryKthStepAndHoldsTheResult) {
+  Rig r;
+  EngineConfig cfg;
+  cfg.cadence_steps = 3;
+  GridOcclusion g(r.net, cfg, r.sc.dt_s);
+  Replay replay(r.sc, g);
+  for (int k = 0; k < 9; ++k) {
+    const int t = r.ego.steps[static_cast<std::size_t>(k)];
+    const StepResult res = replay.step(t, r.ego.states[static_cast<std::size_t>(k)]);
+    EXPECT_EQ(replay.ran(), k % 3 == 0) << k;
+    EXPECT_EQ(res.step, t - k % 3) << k;  // the result of the last module step
+  }
+}
+
 }  // namespace
 }  // namespace umbra

@@ -82,8 +82,10 @@ TEST(RiskKernels, BoxProbabilityAgainstNumericalIntegration) {
 double logistic(double z) { return 1.0 / (1.0 + std::exp(z)); }
 
 TEST(RiskKernels, HarmFollowsTheLogisticModels) {
+  // harm_parties "both" (strict): the larger of the ego occupants' and the other party's.
   kernels::RiskParams p;
   p.ego_mass_kg = 1093;
+  p.harm_both_parties = true;
   // Ego at 10 m/s heading +x hits a standing pedestrian (75 kg) in front.
   const double dv = 10.0, dv_ped = dv * 1093 / (1093 + 75.0), dv_ego = dv * 75 / (1093 + 75.0);
   const double ped = logistic(3.164 - 0.288 * dv_ped), ego = logistic(4.457 - 0.177 * dv_ego);
@@ -94,12 +96,22 @@ TEST(RiskKernels, HarmFollowsTheLogisticModels) {
   // Side impact on the ego (agent at +y, driving -y): side offset 0.244 for the
   // ego; for the agent the ego lies straight ahead (front).
   const double dv_side = std::sqrt(100.0 + 100.0) * 0.5;
-  EXPECT_NEAR(kernels::collision_harm(10, 1, 0, 10, 0, -1, 0, 2, 1093, true, p),
-              std::max(logistic(4.457 - 0.177 * dv_side - 0.244), logistic(4.457 - 0.177 * dv_side)), 1e-12);
+  const double side_ego = logistic(4.457 - 0.177 * dv_side - 0.244), side_agent = logistic(4.457 - 0.177 * dv_side);
+  EXPECT_NEAR(kernels::collision_harm(10, 1, 0, 10, 0, -1, 0, 2, 1093, true, p), std::max(side_ego, side_agent), 1e-12);
   // Rear: an agent behind the ego, driving into it: -0.431 for the ego.
   const double dv_rear = 5.0 * 0.5;
   EXPECT_NEAR(kernels::collision_harm(5, 1, 0, 10, 1, 0, -3, 0, 1093, true, p),
               std::max(logistic(4.457 - 0.177 * dv_rear + 0.431), logistic(4.457 - 0.177 * dv_rear)), 1e-12);
+  // harm_parties "phantom" (the reference, the default): the other party's only.
+  p.harm_both_parties = false;
+  EXPECT_NEAR(kernels::collision_harm(10, 1, 0, 0, 1, 0, 2, 0, 75, false, p), ped, 1e-12);
+  EXPECT_NEAR(kernels::collision_harm(10, 1, 0, 10, 0, -1, 0, 2, 1093, true, p), side_agent, 1e-12);
+  // The reference's car phantom: 4.8 x 2.0 m scaled by (1.2, 1.3), -1333.5 + 526.9 (L W)^0.8 kg = about 3,260 kg;
+  // a head-on crash at 10 m/s each splits dv 20 by the masses.
+  const double m_car = -1333.5 + 526.9 * std::pow(4.8 * 1.2 * 2.0 * 1.3, 0.8);
+  EXPECT_NEAR(m_car, 3259.6, 1.0);
+  EXPECT_NEAR(kernels::collision_harm(10, 1, 0, 10, -1, 0, 3, 0, m_car, true, p),
+              logistic(4.457 - 0.177 * 20.0 * 1093 / (1093 + m_car)), 1e-12);
 }
 
 // The scalar oracle: the whole pair risk as plain loops with libm, no SoA
@@ -148,7 +160,7 @@ OracleOut oracle(const std::vector<double>& ex, const std::vector<double>& ey, c
     const double ha =
         prot ? logistic(4.457 - 0.177 * dva - offset(-(dx * std::cos(ah[t]) + dy * std::sin(ah[t])) / dist))
              : logistic(3.164 - 0.288 * dva);
-    const double harm = std::max(he, ha);
+    const double harm = p.harm_both_parties ? std::max(he, ha) : ha;
     harms.push_back(harm);
     o.max_risk = std::max(o.max_risk, prob * harm);
     if (prob > o.max_prob) {
@@ -209,6 +221,7 @@ TEST(RiskKernels, PairRiskEqualsTheScalarOracle) {
   int nonzero = 0;
   for (int i = 0; i < N; ++i)
     for (int j = 0; j < M; ++j) {
+      p.harm_both_parties = (i + j) % 2 == 0;  // both harm models, the other party's (the reference) and the larger
       auto sl = [&](const std::vector<double>& v, int row) {
         return std::vector<double>(v.begin() + row * T, v.begin() + row * T + T);
       };

@@ -1,5 +1,6 @@
 // The safety assessment on hand-made cases with a known answer (a crossing
 // lane hidden behind a truck), obstacle tracking, and the real scenarios.
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <memory>
@@ -11,6 +12,7 @@
 
 #include "test_util.hpp"
 #include "umbra/commonroad.hpp"
+#include "umbra/config.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/kernels/risk.hpp"
 #include "umbra/replay.hpp"
@@ -388,6 +390,192 @@ TEST(Safety, RealScenariosSpawnPhantomsInOccludedCells) {
     }
     EXPECT_GT(most, 0) << file;
   }
+}
+
+// A straight lanelet from (x0, y0) to (x1, y1) of the given width, as CommonRoad XML.
+std::string lanelet_xml(int id, Vec2 a, Vec2 b, double width, const std::string& type = "urban") {
+  const Vec2 t = (b - a).normalized(), n(-t.y(), t.x());
+  const Vec2 l0 = a + 0.5 * width * n, l1 = b + 0.5 * width * n, r0 = a - 0.5 * width * n, r1 = b - 0.5 * width * n;
+  return "<lanelet id=\"" + std::to_string(id) + "\"><leftBound>" + pt(l0.x(), l0.y()) + pt(l1.x(), l1.y()) +
+         "</leftBound><rightBound>" + pt(r0.x(), r0.y()) + pt(r1.x(), r1.y()) + "</rightBound><laneletType>" + type +
+         "</laneletType></lanelet>\n";
+}
+
+std::string box_xml(int id, const std::string& type, Vec2 c, double heading, double length, double width) {
+  return "<staticObstacle id=\"" + std::to_string(id) + "\"><type>" + type + "</type><shape><rectangle><length>" +
+         std::to_string(length) + "</length><width>" + std::to_string(width) +
+         "</width></rectangle></shape><initialState><position>" + pt(c.x(), c.y()) + "</position><orientation><exact>" +
+         std::to_string(heading) +
+         "</exact></orientation><time><exact>0</exact></time></initialState></staticObstacle>\n";
+}
+
+std::string scenario_xml(const std::string& body) {
+  return "<?xml version=\"1.0\"?>\n<commonRoad timeStepSize=\"0.1\" commonRoadVersion=\"2020a\">\n" + body +
+         "</commonRoad>\n";
+}
+
+SafetyConfig vehicles_only() {
+  SafetyConfig s;
+  s.max_pedestrians = 0;
+  return s;
+}
+
+// The reference counts the ego's own lanes: a car hidden behind a truck parked
+// in the ego's lane appears there (paper profile); phantoms_on_route off, none.
+TEST(Phantoms, CarBehindATruckParkedInTheEgoLane) {
+  const std::string xml =
+      scenario_xml(lanelet_xml(1, Vec2(-40, 0), Vec2(80, 0), 3.5) + box_xml(100, "truck", Vec2(12, 0), 0.0, 8, 2.5));
+  Rig rig(xml, EngineConfig{}, vehicles_only());
+  rig.step(0, kEgo);
+  const auto ph = rig.phantoms_on(0);
+  ASSERT_FALSE(ph.empty());
+  bool car = false;
+  for (const Agent& a : ph) {
+    car = car || a.type == AgentType::Car;
+    EXPECT_GT(a.position.x(), 16.0);  // behind the truck's rear at x = 16, in its shadow
+    EXPECT_LT(a.position.x(), 42.0);  // inside the search area, s_ego + 52 m
+    EXPECT_FALSE(rig.eng->point_visible(a.position));
+    EXPECT_NEAR(a.orientation_rad, 0.0, 1e-6);  // the ego lane's direction
+    EXPECT_EQ(a.time_to_path_s, 0.0);           // already on the path
+    EXPECT_GT(a.predictions, 0);
+  }
+  EXPECT_TRUE(car);
+  SafetyConfig off = vehicles_only();
+  off.phantoms_on_route = false;
+  Rig without(xml, EngineConfig{}, off);
+  without.step(0, kEgo);
+  EXPECT_TRUE(without.phantoms_on(0).empty());
+}
+
+// A crossing lanelet of width w, entirely out of the sensor's 5 m range: the
+// class's fit rectangle (5.5 x 2.5 m car, 2 x 1 m bicycle) is wider than the
+// lane, so its overlap with the occluded cells is exactly 5.5 w (2 w).
+std::vector<Agent> crossing_phantoms(double w, const std::string& fit) {
+  EngineConfig cfg;
+  cfg.sensor_range_m = 5.0;
+  SafetyConfig s = vehicles_only();
+  s.phantoms_on_route = false;
+  s.vehicle_fit = fit;
+  Rig rig(scenario_xml(lanelet_xml(1, Vec2(-40, 0), Vec2(40, 0), 3.5) + lanelet_xml(2, Vec2(10, -40), Vec2(10, 40), w)),
+          cfg, s);
+  rig.step(0, kEgo);
+  return rig.phantoms_on(1);
+}
+
+bool has(const std::vector<Agent>& v, AgentType t) {
+  return std::any_of(v.begin(), v.end(), [&](const Agent& a) { return a.type == t; });
+}
+
+TEST(Phantoms, PartialFitJustAboveAndJustBelowTheThresholds) {
+  // The grid rounds the rectangle up to whole rows (here 23 rows of 0.249 m
+  // for the car's 5.5 m, 9 rows for the bicycle's 2 m), so "just below" lies
+  // beyond that margin: it over-covers, never under-covers.
+  // Car: 9 m2 of 5.5 x 2.5 m. 5.5 * 1.70 = 9.35 m2 fits; 5.5 * 1.50 = 8.25 m2
+  // (8.6 m2 on the rounded rectangle) does not.
+  EXPECT_TRUE(has(crossing_phantoms(1.70, "partial"), AgentType::Car));
+  EXPECT_FALSE(has(crossing_phantoms(1.50, "partial"), AgentType::Car));
+  // Bicycle: 1.7 m2 of 2 x 1 m. 2 * 0.90 = 1.8 m2 fits; 2 * 0.70 = 1.4 m2 (1.57 m2 rounded) does not.
+  EXPECT_TRUE(has(crossing_phantoms(0.90, "partial"), AgentType::Bicycle));
+  EXPECT_FALSE(has(crossing_phantoms(0.70, "partial"), AgentType::Bicycle));
+  // strict's whole fit: the 2.5 m rectangle never fits a 1.7 m lane; a 3 m lane holds it.
+  EXPECT_FALSE(has(crossing_phantoms(1.70, "whole"), AgentType::Car));
+  EXPECT_TRUE(has(crossing_phantoms(3.0, "whole"), AgentType::Car));
+  // Placed before the crossing (y = 0), driving toward it, nearest the ego first.
+  for (const Agent& a : crossing_phantoms(3.0, "partial")) {
+    EXPECT_LT(a.position.y(), 0.0);
+    EXPECT_GT(a.position.y(), -8.0);
+    EXPECT_NEAR(a.orientation_rad, M_PI / 2, 1e-6);
+  }
+}
+
+// The reference hides pedestrians behind static obstacles that are not
+// buildings; strict counts buildings too.
+TEST(Phantoms, BuildingsHidePedestriansOnlyInTheStrictProfile) {
+  SafetyConfig paper;
+  paper.max_vehicles = 0;
+  SafetyConfig strict = profile_config("strict").safety;
+  strict.max_vehicles = 0;
+  const std::string building = crossing_xml(5, -6, 8, 2.5, "building");
+  Rig a(building, EngineConfig{}, paper), b(building, EngineConfig{}, strict),
+      c(crossing_xml(5, -6, 8, 2.5), EngineConfig{}, paper);
+  a.step(0, kEgo);
+  b.step(0, kEgo);
+  c.step(0, kEgo);
+  EXPECT_EQ(a.safety->phantom_count(), 0);
+  EXPECT_GE(b.safety->phantom_count(), 1);
+  EXPECT_GE(c.safety->phantom_count(), 1);  // a truck is a hiding place in both
+}
+
+// Behind a turn: an L-shaped route (east, then north at x = 0) with a
+// building on the inner corner and a sidewalk behind it; a pedestrian
+// appears on the sidewalk's hidden part only with pedestrians_behind_turns.
+TEST(Phantoms, PedestrianBehindTheTurnOfThePath) {
+  const std::string xml = scenario_xml(
+      "<lanelet id=\"1\"><leftBound>" + pt(-60, 1.75) + pt(-1.75, 1.75) + "</leftBound><rightBound>" + pt(-60, -1.75) +
+      pt(1.75, -1.75) + "</rightBound><successor ref=\"2\"/><laneletType>urban</laneletType></lanelet>\n" +
+      "<lanelet id=\"2\"><leftBound>" + pt(-1.75, 1.75) + pt(-1.75, 60) + "</leftBound><rightBound>" + pt(1.75, -1.75) +
+      pt(1.75, 60) + "</rightBound><predecessor ref=\"1\"/><laneletType>urban</laneletType></lanelet>\n" +
+      lanelet_xml(3, Vec2(-30, 4.5), Vec2(-4.5, 4.5), 2.0, "sidewalk") +
+      lanelet_xml(4, Vec2(-4.5, 4.5), Vec2(-4.5, 30), 2.0, "sidewalk") +
+      box_xml(100, "building", Vec2(-14, 14), 0.0, 16, 16));
+  SafetyConfig on;
+  on.max_vehicles = 0;
+  SafetyConfig off = on;
+  off.pedestrians_behind_turns = false;
+  const EgoState ego{Vec2(-20, 0), 0.0, 6.0};
+  Rig a(xml, EngineConfig{}, on, {0, 1}), b(xml, EngineConfig{}, off, {0, 1});
+  a.step(0, ego);
+  b.step(0, ego);
+  EXPECT_EQ(b.safety->phantom_count(), 0);
+  ASSERT_EQ(a.safety->phantom_count(), 1);
+  const Agent& p = a.safety->agents()[0];
+  EXPECT_EQ(p.type, AgentType::Pedestrian);
+  EXPECT_FALSE(a.eng->point_visible(p.position));
+  EXPECT_LT(p.position.x(), -1.75);  // on the inner (left, then west) side of the turn
+  EXPECT_GT(p.position.y(), 1.75);
+  EXPECT_LE(std::hypot(p.position.x(), p.position.y()), 15.0 + 1.0);
+}
+
+// The harm check looks at each prediction at its own most probable step: a
+// likely, harmless contact does not hide a less likely, harmful one.
+TEST(Assess, HarmCheckedPerPrediction) {
+  SafetyConfig cfg;
+  cfg.r_max = 1.0;  // isolate the harm check
+  RiskAssessor ra(cfg, 1);
+  const int T = 5;
+  TrajectoryBatch ego = standing({Vec2(0, 0)}, T);
+  Predictions p;
+  p.count = 2;
+  p.steps = T;
+  for (auto* v : {&p.x, &p.y, &p.cos_h, &p.sin_h, &p.v, &p.var_xx, &p.var_xy, &p.var_yy}) v->assign(2 * T, 0.0);
+  for (int t = 0; t < 2 * T; ++t) {
+    p.cos_h[static_cast<std::size_t>(t)] = 1.0;
+    p.var_xx[static_cast<std::size_t>(t)] = p.var_yy[static_cast<std::size_t>(t)] = 0.01;
+  }
+  // 0: a car rolling at 1 m/s on the ego's centre (probability about 1, harm about 1 %);
+  // 1: a pedestrian at 10 m/s on the box's front edge (probability about 0.5, harm about 38 %).
+  const double half = 0.5 * (cfg.ego_length_m + cfg.margin_length_m);
+  for (int t = 0; t < T; ++t) {
+    p.v[static_cast<std::size_t>(t)] = 1.0;
+    p.x[static_cast<std::size_t>(T + t)] = half;
+    p.v[static_cast<std::size_t>(T + t)] = 10.0;
+  }
+  p.mass_kg = {1500.0, 75.0};
+  p.is_protected = {1, 0};
+  p.isotropic = {1, 1};
+  p.agent = {0, 1};
+  std::vector<TrajectoryRisk> r(1);
+  ra.assess(ego, p, r);
+  const double ped_harm = 1.0 / (1.0 + std::exp(3.164 - 0.288 * 10.0 * 1093 / (1093 + 75.0)));
+  EXPECT_GT(r[0].max_probability, 0.9);
+  EXPECT_NEAR(r[0].max_harm, ped_harm, 1e-6);
+  EXPECT_GT(r[0].max_harm, cfg.harm_max);
+  EXPECT_FALSE(r[0].passes);
+  // Without the pedestrian the harmless contact passes.
+  p.count = 1;
+  ra.assess(ego, p, r);
+  EXPECT_LT(r[0].max_harm, 0.05);
+  EXPECT_TRUE(r[0].passes);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 target_sources(umbra_core PRIVATE
   src/risk.cpp
   src/safety.cpp
+  src/phantom_vehicles.cpp
+  src/phantom_pedestrians.cpp
 )
 target_include_directories(umbra_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -104,7 +104,9 @@ double box_probability(double mu, double mw, double suu, double suw, double sww,
   const double harm_prot =
       1.0 / (1.0 + vexp(h.protected_const - h.protected_per_mps * dv_agent - angle_offset(cos_agent)));
   const double harm_unprot = 1.0 / (1.0 + vexp(h.unprotected_const - h.unprotected_per_mps * dv_agent));
-  return std::max(harm_ego, agent_protected ? harm_prot : harm_unprot);
+  const double other = agent_protected ? harm_prot : harm_unprot;
+  const bool both = p.harm_both_parties;
+  return both ? std::max(harm_ego, other) : other;
 }
 
 double collision_harm(double ego_v, double ego_cos, double ego_sin, double agent_v, double agent_cos, double agent_sin,

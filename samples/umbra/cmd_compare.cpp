@@ -44,6 +44,8 @@ const char* kCompareHelp =
     "  --threads N            grid worker threads (default: all cores; the polygon\n"
     "                         variant runs on one)\n"
     "  --config FILE.yaml     every parameter (see umbra config); options override it\n"
+    "  --profile P            paper (default: the reference's semantics) or strict\n"
+    "                         (umbra's stricter choices; umbra config --parity lists them)\n"
     "  --out DIR              write DIR/compare.csv (one row per scenario and\n"
     "                         resolution); with --sweep also DIR/sweep_accuracy.png\n"
     "                         and DIR/sweep_speed.png\n"
@@ -60,8 +62,7 @@ struct Options {
 
 Options parse(const Args& args) {
   Options o;
-  for (std::size_t i = 0; i + 1 < args.size(); ++i)
-    if (args[i] == "--config") o.cfg = config_from_yaml_file(args[i + 1]);
+  o.cfg = base_config(args);
   bool resolution_given = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -78,7 +79,7 @@ Options parse(const Args& args) {
     } else if (a == "--ego") o.ego = value();
     else if (a == "--steps") o.steps = static_cast<int>(parse_number(a, value()));
     else if (a == "--threads") o.cfg.threads = static_cast<int>(parse_number(a, value()));
-    else if (a == "--config") value();
+    else if (a == "--config" || a == "--profile") value();
     else if (a == "--out") o.out = value();
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra compare --help");
     else o.scenarios.push_back(a);

@@ -30,7 +30,9 @@ const char* kDriveHelp =
     "options:\n"
     "  --mode M               ours (tracking, phantoms, risk; default), notrack\n"
     "                         (phantoms from the memoryless occlusion), baseline (no\n"
-    "                         occlusion module), omniscient (sees everything, no phantoms)\n"
+    "                         occlusion module), omniscient (sees everything, no phantoms),\n"
+    "                         frenetix-occlusion (the predecessor: phantoms, no tracking\n"
+    "                         of areas or of obstacles out of sight)\n"
     "  --rmax R               risk threshold R_max (default 0.10; inf: no threshold)\n"
     "  --add-agent SPEC       TYPE,x,y,velocity,step[,orientation]: an agent that appears\n"
     "                         at that step and follows the lanelet it stands on\n"
@@ -41,20 +43,26 @@ const char* kDriveHelp =
     "  --resolution M         cell size (m, default 0.25)\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --config FILE.yaml     every engine and safety parameter (see umbra config)\n"
+    "  --profile P            paper (default: the reference's semantics) or strict\n"
+    "                         (umbra's stricter choices; umbra config --parity lists them)\n"
+    "  --cadence K            the whole module (and replanning) every K steps (default 1)\n"
     "  --out DIR              write DIR/steps.csv and DIR/summary.json\n"
     "  --frames               also DIR/frames/step_NNNN.png with the chosen trajectory\n"
     "                         and the rejected candidates\n"
     "  -h, --help             this help\n";
 
 const char* kReproduceHelp =
-    "usage: umbra reproduce [SCENARIO] [--out DIR] [--steps N]\n"
+    "usage: umbra reproduce [SCENARIO] [--out DIR] [--steps N] [--profile P] [--config FILE]\n"
     "\n"
     "The paper's T-junction experiments (default scenario: the shared\n"
     "OcclusionAwareMotionPlanning/T-Junction-left-turn.xml when present, else the bundled\n"
-    "one) with the hidden cyclist bicycle,16.2,9.5,5.5,15: the four modes, and the R_max\n"
-    "sweep 0.05, 0.10, 0.20, inf for ours. Writes DIR/modes.csv, DIR/rmax.csv, the plots\n"
+    "one) with the hidden cyclist bicycle,16.2,9.5,5.5,15: the modes ours, baseline,\n"
+    "omniscient, frenetix-occlusion and notrack, and the R_max sweep 0.05, 0.10, 0.20, inf\n"
+    "for ours; each with the module every step and every 3rd step (the published code).\n"
+    "Writes DIR/modes.csv, DIR/rmax.csv, DIR/modes_k3.csv, DIR/rmax_k3.csv, the plots\n"
     "DIR/modes_velocity.png, DIR/modes_risk.png, DIR/rmax_velocity.png, DIR/rmax_risk.png\n"
-    "(over s) and each run's steps.csv and summary.json under DIR/<run>/.\n";
+    "(and _k3) over s, and each run's steps.csv and summary.json under DIR/<run>/.\n"
+    "--profile P (paper, the default, or strict) and --config FILE as for drive.\n";
 
 struct Cli {
   std::string scenario = UMBRA_DEFAULT_SCENARIO;
@@ -65,8 +73,7 @@ struct Cli {
 
 Cli parse(const Args& args) {
   Cli c;
-  for (std::size_t i = 0; i + 1 < args.size(); ++i)
-    if (args[i] == "--config") c.d.cfg = config_from_yaml_file(args[i + 1]);
+  c.d.cfg = base_config(args);
   bool have = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -80,7 +87,8 @@ Cli parse(const Args& args) {
     else if (a == "--desired-speed") c.d.planner.desired_speed_mps = parse_number(a, value(), true);
     else if (a == "--resolution") c.d.cfg.resolution_m = parse_number(a, value(), true);
     else if (a == "--threads") c.d.cfg.threads = static_cast<int>(parse_number(a, value(), true));
-    else if (a == "--config") value();
+    else if (a == "--config" || a == "--profile") value();
+    else if (a == "--cadence") c.d.cfg.cadence_steps = parse_cadence(value());
     else if (a == "--out") c.out = value();
     else if (a == "--frames") c.frames = true;
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra drive --help");
@@ -114,20 +122,23 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
   if (!csv) throw InputError(out, 0, "cannot write steps.csv there");
   csv << "step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,"
          "collision,"
-         "candidates,feasible,fallback,step_us\n";
+         "candidates,feasible,fallback,step_us,module_ran\n";
   std::vector<double> us;
   for (const DriveStep& s : r.steps) {
     char line[400];
-    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f\n", s.step,
+    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f,%d\n", s.step,
                   s.time_s, s.s_m, s.x, s.y, s.orientation_rad, s.velocity_mps, s.acceleration_mps2, s.max_risk,
-                  s.phantoms, s.tracked, s.collision ? 1 : 0, s.candidates, s.feasible, s.fallback ? 1 : 0, s.step_us);
+                  s.phantoms, s.tracked, s.collision ? 1 : 0, s.candidates, s.feasible, s.fallback ? 1 : 0, s.step_us,
+                  s.module_ran ? 1 : 0);
     csv << line;
-    us.push_back(s.step_us);
+    if (s.module_ran) us.push_back(s.step_us);  // planning cycles only (cadence_steps)
   }
   std::ofstream js(fs::path(out) / "summary.json");
   js << "{\n"
      << "  \"scenario\": \"" << json_escape(scenario) << "\",\n"
      << "  \"mode\": \"" << to_string(d.mode) << "\",\n"
+     << "  \"profile\": \"" << json_escape(d.cfg.profile) << "\",\n"
+     << "  \"cadence_steps\": " << d.cfg.cadence_steps << ",\n"
      << "  \"rmax\": " << json_number(d.cfg.safety.r_max) << ",\n"
      << "  \"steps\": " << r.steps.size() << ",\n"
      << "  \"collision\": " << (r.collision ? "true" : "false") << ",\n"
@@ -145,7 +156,8 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
 
 void print_summary(const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
   std::vector<double> us;
-  for (const DriveStep& s : r.steps) us.push_back(s.step_us);
+  for (const DriveStep& s : r.steps)
+    if (s.module_ran) us.push_back(s.step_us);
   std::printf("%s: mode %s, R_max %g, %zu steps, %s, min velocity %.2f m/s, goal %s, step p50 %.0f us, p99 %.0f us",
               scenario.c_str(), to_string(d.mode), d.cfg.safety.r_max, r.steps.size(),
               r.collision ? ("COLLISION at step " + std::to_string(r.collision_step)).c_str() : "no collision",
@@ -213,8 +225,8 @@ struct Run {
 void run_table(const std::string& scenario, std::vector<Run>& runs, const std::string& out, const std::string& file) {
   namespace fs = std::filesystem;
   std::ofstream csv(fs::path(out) / file);
-  csv << "run,mode,rmax,steps,collision,collision_step,min_velocity,goal_reached,cyclist_visible_step,"
-         "cyclist_visible_s_m,max_risk\n";
+  csv << "run,mode,profile,cadence_steps,rmax,steps,collision,collision_step,min_velocity,goal_reached,"
+         "cyclist_visible_step,cyclist_visible_s_m,max_risk\n";
   const Scenario sc = read_commonroad_file(scenario);
   for (Run& run : runs) {
     run.r = drive(sc, run.d);
@@ -222,9 +234,10 @@ void run_table(const std::string& scenario, std::vector<Run>& runs, const std::s
     print_summary(scenario, run.d, run.r);
     double max_risk = 0;
     for (const DriveStep& s : run.r.steps) max_risk = std::max(max_risk, s.max_risk);
-    csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.safety.r_max << "," << run.r.steps.size() << ","
-        << run.r.collision << "," << run.r.collision_step << "," << run.r.min_velocity_mps << "," << run.r.goal_reached
-        << "," << run.r.agent_visible_step[0] << "," << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
+    csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.profile << "," << run.d.cfg.cadence_steps << ","
+        << run.d.cfg.safety.r_max << "," << run.r.steps.size() << "," << run.r.collision << "," << run.r.collision_step
+        << "," << run.r.min_velocity_mps << "," << run.r.goal_reached << "," << run.r.agent_visible_step[0] << ","
+        << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
   }
 }
 
@@ -275,15 +288,18 @@ void plots_over_s(const std::vector<Run>& runs, const std::string& out, const st
                               rk);
 }
 
-// The four modes and the R_max sweep, each with the paper's hidden cyclist.
-void reproduction_runs(int steps, std::vector<Run>& modes, std::vector<Run>& sweep) {
+// The modes and the R_max sweep at one cadence, each with the paper's hidden
+// cyclist, from configuration `base`.
+void reproduction_runs(int steps, const EngineConfig& base, std::vector<Run>& modes, std::vector<Run>& sweep) {
   const AddedAgent cyclist = parse_added_agent("bicycle,16.2,9.5,5.5,15");
-  for (DriveMode m : {DriveMode::Ours, DriveMode::Baseline, DriveMode::NoTrack, DriveMode::Omniscient}) {
+  for (DriveMode m : {DriveMode::Ours, DriveMode::Baseline, DriveMode::Omniscient, DriveMode::FrenetixOcclusion,
+                      DriveMode::NoTrack}) {
     Run run;
     run.name = to_string(m);
     run.d.mode = m;
     run.d.steps = steps;
     run.d.agents = {cyclist};
+    run.d.cfg = base;
     modes.push_back(run);
   }
   for (double r : {0.05, 0.10, 0.20, std::numeric_limits<double>::infinity()}) {
@@ -293,9 +309,26 @@ void reproduction_runs(int steps, std::vector<Run>& modes, std::vector<Run>& swe
     run.name = name;
     run.d.steps = steps;
     run.d.agents = {cyclist};
+    run.d.cfg = base;
     run.d.cfg.safety.r_max = r;
     sweep.push_back(run);
   }
+}
+
+// The reproduction at one cadence: tables, each run's folder and the plots,
+// under `out` (file names end in `suffix`).
+void reproduce_at(const std::string& scenario, int steps, EngineConfig base, int cadence, const std::string& out,
+                  const std::string& suffix) {
+  base.cadence_steps = cadence;
+  std::vector<Run> modes, sweep;
+  reproduction_runs(steps, base, modes, sweep);
+  for (Run& r : modes) r.name += suffix;
+  for (Run& r : sweep) r.name += suffix;
+  run_table(scenario, modes, out, "modes" + suffix + ".csv");
+  run_table(scenario, sweep, out, "rmax" + suffix + ".csv");
+  const std::string every = cadence == 1 ? "every step" : "every " + std::to_string(cadence) + " steps";
+  plots_over_s(modes, out, "modes" + suffix, "Modes, module " + every);
+  plots_over_s(sweep, out, "rmax" + suffix, "R_max sweep (ours), module " + every);
 }
 
 }  // namespace
@@ -321,14 +354,17 @@ int cmd_drive(const Args& args) {
 int cmd_reproduce(const Args& args) {
   std::string scenario, out = "out/reproduce";
   int steps = -1;
+  EngineConfig base;
   const auto stop = parse_or_exit(
       [&] {
+        base = base_config(args);
         for (std::size_t i = 0; i < args.size(); ++i) {
           const std::string& a = args[i];
           auto value = [&] { return option_value(args, i); };
           if (a == "-h" || a == "--help") throw HelpRequested();
           else if (a == "--out") out = value();
           else if (a == "--steps") steps = static_cast<int>(parse_number(a, value(), true));
+          else if (a == "--profile" || a == "--config") value();
           else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra reproduce --help");
           else scenario = a;
         }
@@ -340,14 +376,11 @@ int cmd_reproduce(const Args& args) {
         std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml";
     scenario = std::filesystem::exists(shared) ? shared : UMBRA_DEFAULT_SCENARIO;
   }
-  std::vector<Run> modes, sweep;
-  reproduction_runs(steps, modes, sweep);
   std::filesystem::create_directories(out);
-  run_table(scenario, modes, out, "modes.csv");
-  run_table(scenario, sweep, out, "rmax.csv");
-  plots_over_s(modes, out, "modes", "Modes");
-  plots_over_s(sweep, out, "rmax", "R_max sweep (ours)");
-  std::printf("wrote %s/modes.csv, rmax.csv and the plots\n", out.c_str());
+  // Every step (the default, 0.1 s) and every 3rd step (the published code).
+  reproduce_at(scenario, steps, base, 1, out, "");
+  reproduce_at(scenario, steps, base, 3, out, "_k3");
+  std::printf("wrote %s/modes.csv, rmax.csv, modes_k3.csv, rmax_k3.csv and the plots\n", out.c_str());
   return 0;
 }
 

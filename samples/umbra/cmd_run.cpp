@@ -52,6 +52,9 @@ const char* kRunHelp =
     "  --occluder-map FILE.bt static occluders from an OctoMap\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --config FILE.yaml     every parameter (see umbra config); options override it\n"
+    "  --profile P            paper (default: the reference's semantics) or strict\n"
+    "                         (umbra's stricter choices; umbra config --parity lists them)\n"
+    "  --cadence K            the whole module (and replanning) every K steps (default 1)\n"
     "  --out DIR              write DIR/steps.csv and DIR/summary.json\n"
     "  --frames               also write DIR/frames/step_NNNN.png and DIR/occluded_area.png\n"
     "  -h, --help             this help\n";
@@ -74,12 +77,8 @@ struct Options {
 
 Options parse(const Args& args) {
   Options o;
-  // --config first, so that other options override it.
-  for (std::size_t i = 0; i + 1 < args.size(); ++i)
-    if (args[i] == "--config") {
-      o.cfg = config_from_yaml_file(args[i + 1]);
-      o.config_file = args[i + 1];
-    }
+  // --profile and --config first, so that other options override them.
+  o.cfg = base_config(args, &o.config_file);
   bool have_scenario = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -99,7 +98,8 @@ Options parse(const Args& args) {
     else if (a == "--safety") o.safety = parse_on_off(a, value());
     else if (a == "--rmax") o.cfg.safety.r_max = parse_number(a, value());
     else if (a == "--threads") o.cfg.threads = static_cast<int>(parse_number(a, value()));
-    else if (a == "--config") value();
+    else if (a == "--config" || a == "--profile") value();
+    else if (a == "--cadence") o.cfg.cadence_steps = parse_cadence(value());
     else if (a == "--out") o.out = value();
     else if (a == "--frames") o.frames = true;
     else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra run --help");
@@ -200,6 +200,8 @@ void write_summary(const Options& o, int steps, const OcclusionModel& model, boo
   js << "{\n"
      << "  \"scenario\": \"" << json_escape(o.scenario) << "\",\n"
      << "  \"variant\": \"" << o.variant << "\",\n"
+     << "  \"profile\": \"" << json_escape(o.cfg.profile) << "\",\n"
+     << "  \"cadence_steps\": " << o.cfg.cadence_steps << ",\n"
      << "  \"tracking\": " << (o.cfg.tracking ? "true" : "false") << ",\n"
      << "  \"update_every\": " << o.cfg.update_every << ",\n"
      << "  \"resolution_m\": " << o.cfg.resolution_m << ",\n"
@@ -230,6 +232,7 @@ void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, std::
   const EgoState& e = ego.states[static_cast<std::size_t>(k)];
   const int t = ego.steps[static_cast<std::size_t>(k)];
   const StepResult& r = replay.step(t, e);
+  if (!replay.ran()) return;  // cadence_steps: the module runs, and the run logs, every K-th step
   const SafetyModule* safety = replay.safety();
   double safety_us = 0;
   if (safety) {
@@ -296,17 +299,26 @@ int cmd_run(const Args& args) {
 }
 
 int cmd_config(const Args& args) {
-  for (const std::string& a : args)
-    if (a == "-h" || a == "--help") {
-      std::puts(
-          "usage: umbra config [--config FILE.yaml]\nPrints every engine parameter with its default (or the file's "
-          "value) and unit, as YAML.");
-      return 0;
-    }
-  EngineConfig c;
-  for (std::size_t i = 0; i + 1 < args.size(); ++i)
-    if (args[i] == "--config") c = config_from_yaml_file(args[i + 1]);
-  std::fputs(config_to_yaml(c).c_str(), stdout);
+  bool parity = false;
+  const auto stop = parse_or_exit(
+      [&] {
+        for (std::size_t i = 0; i < args.size(); ++i) {
+          const std::string& a = args[i];
+          if (a == "-h" || a == "--help") throw HelpRequested();
+          else if (a == "--config" || a == "--profile") option_value(args, i);
+          else if (a == "--parity") parity = true;
+          else throw UsageError("unknown option " + a + "; see umbra config --help");
+        }
+      },
+      "usage: umbra config [--profile paper|strict] [--config FILE.yaml] [--parity]\n"
+      "Prints every engine parameter with its default (the profile's, or the file's value) and unit, as YAML.\n"
+      "--parity prints instead a Markdown table of the parameters where the two profiles differ.\n");
+  if (stop) return *stop;
+  if (parity) {
+    std::fputs(profiles_markdown().c_str(), stdout);
+    return 0;
+  }
+  std::fputs(config_to_yaml(base_config(args)).c_str(), stdout);
   return 0;
 }
 

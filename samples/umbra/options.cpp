@@ -4,6 +4,8 @@
 #include <limits>
 #include <sstream>
 
+#include "umbra/config_yaml.hpp"
+
 namespace umbra::cli {
 
 std::string option_value(const std::vector<std::string>& args, std::size_t& i) {
@@ -28,6 +30,25 @@ bool parse_on_off(const std::string& opt, const std::string& v) {
   return v == "on";
 }
 
+EngineConfig base_config(const std::vector<std::string>& args, std::string* config_file) {
+  std::string profile = "paper", file;
+  for (std::size_t i = 0; i + 1 < args.size(); ++i) {
+    if (args[i] == "--profile") profile = args[i + 1];
+    if (args[i] == "--config") file = args[i + 1];
+  }
+  bool known = false;
+  for (const char* p : kProfiles) known = known || profile == p;
+  if (!known) throw UsageError("--profile takes paper or strict, got '" + profile + "'");
+  if (config_file) *config_file = file;
+  return file.empty() ? profile_config(profile) : config_from_yaml_file(file, profile);
+}
+
+int parse_cadence(const std::string& v) {
+  const double k = parse_number("--cadence", v);
+  if (k < 1 || k > 100 || k != std::floor(k)) throw UsageError("--cadence takes a whole number of steps in [1, 100]");
+  return static_cast<int>(k);
+}
+
 void check_variant(const std::string& v) {
   if (v != "grid" && v != "polygon") throw UsageError("--variant takes grid or polygon, got '" + v + "'");
 }
@@ -37,7 +58,8 @@ DriveMode parse_mode(const std::string& s) {
   if (s == "notrack") return DriveMode::NoTrack;
   if (s == "baseline") return DriveMode::Baseline;
   if (s == "omniscient") return DriveMode::Omniscient;
-  throw UsageError("--mode takes ours, notrack, baseline or omniscient, got '" + s + "'");
+  if (s == "frenetix-occlusion") return DriveMode::FrenetixOcclusion;
+  throw UsageError("--mode takes ours, notrack, baseline, omniscient or frenetix-occlusion, got '" + s + "'");
 }
 
 AddedAgent parse_added_agent(const std::string& s) {

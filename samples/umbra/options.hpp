@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "umbra/closed_loop.hpp"
+#include "umbra/config.hpp"
 
 namespace umbra::cli {
 
@@ -41,6 +42,13 @@ std::string option_value(const std::vector<std::string>& args, std::size_t& i);
 double parse_number(const std::string& opt, const std::string& v, bool allow_inf = false);
 // "on" or "off"; throws UsageError naming the option.
 bool parse_on_off(const std::string& opt, const std::string& v);
+
+// The configuration the other options start from: the --profile preset
+// (default paper; an unknown name is a UsageError) overridden by the
+// --config file, whose own `profile:` key wins. `config_file` gets the path.
+EngineConfig base_config(const std::vector<std::string>& args, std::string* config_file = nullptr);
+// --cadence K: a whole number in [1, 100]; throws UsageError.
+int parse_cadence(const std::string& v);
 
 // --variant: "grid" or "polygon"; throws UsageError otherwise.
 void check_variant(const std::string& v);

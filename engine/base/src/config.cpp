@@ -1,6 +1,7 @@
 #include "umbra/config.hpp"
 
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "umbra/error.hpp"
@@ -10,9 +11,55 @@ namespace {
 // More worker threads than this is a typo, not a machine (TBB sizes per-slot
 // structures by it).
 constexpr int kMaxThreads = 1024;
+// A module that runs less often than every 10 s is not a safety module.
+constexpr int kMaxCadenceSteps = 100;
+
+// check_config(), the safety part: the choices spelled as words, the search area.
+void check_safety_config(const SafetyConfig& s, const std::string& path) {
+  auto one_of = [&](const std::string& v, const char* key, const char* a, const char* b) {
+    if (v != a && v != b)
+      throw InputError(path, 0, std::string(key) + " must be " + a + " or " + b + ", not '" + v + "'");
+  };
+  one_of(s.vehicle_fit, "vehicle_fit", "partial", "whole");
+  one_of(s.vehicle_order, "vehicle_order", "nearest", "front");
+  one_of(s.harm_parties, "harm_parties", "phantom", "both");
+  one_of(s.fallback, "fallback", "feasible", "collision_free");
+  if (!(s.vehicle_search_begin_m <= s.vehicle_search_end_m) || !std::isfinite(s.vehicle_search_begin_m) ||
+      !std::isfinite(s.vehicle_search_end_m))
+    throw InputError(path, 0, "vehicle_search_begin_m must be finite and at most vehicle_search_end_m");
+  for (double v : {s.prediction_length_scale, s.prediction_width_scale, s.turn_window_m})
+    if (!(v > 0) || !std::isfinite(v))
+      throw InputError(path, 0, "prediction_length_scale, prediction_width_scale and turn_window_m must be positive");
+  if (!(s.turn_probe_m >= 0) || !std::isfinite(s.turn_probe_m) || !std::isfinite(s.turn_min_angle_rad))
+    throw InputError(path, 0, "turn_probe_m must be >= 0 and turn_min_angle_rad finite");
+}
+
 }  // namespace
 
+EngineConfig profile_config(const std::string& name) {
+  EngineConfig c;
+  c.profile = name;
+  if (name == "paper") return c;
+  if (name != "strict") throw std::invalid_argument("unknown profile '" + name + "' (paper or strict)");
+  // umbra's stricter choices, each an over-approximation of the reference's.
+  SafetyConfig& s = c.safety;
+  s.harm_parties = "both";
+  s.vehicle_fit = "whole";
+  s.vehicle_order = "front";
+  s.vehicle_search_begin_m = 0.0;
+  s.vehicle_point_min_ahead_m = 0.0;
+  s.pedestrians_on_walkable = true;
+  s.pedestrians_behind_buildings = true;
+  s.fallback = "collision_free";
+  return c;
+}
+
 void check_config(const EngineConfig& c, const std::string& path) {
+  if (c.profile != "paper" && c.profile != "strict")
+    throw InputError(path, 0, "profile must be paper or strict, not '" + c.profile + "'");
+  if (c.cadence_steps < 1 || c.cadence_steps > kMaxCadenceSteps)
+    throw InputError(path, 0, "cadence_steps must be in [1, " + std::to_string(kMaxCadenceSteps) + "]");
+  check_safety_config(c.safety, path);
   auto positive = [&](double v, const char* k) {
     if (!(v > 0) || !std::isfinite(v)) throw InputError(path, 0, std::string(k) + " must be a positive number");
   };

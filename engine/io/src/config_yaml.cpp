@@ -95,6 +95,10 @@ Field field_at(const char* key, const char* doc, Ref ref) {
 // config` prints them.
 std::vector<Field> engine_fields() {
   return {
+      field("profile", "the preset the other values start from: paper (the reference's semantics) or strict",
+            &EngineConfig::profile),
+      field("cadence_steps", "the whole module and replanning run every K steps (1: every step; 3: the published code)",
+            &EngineConfig::cadence_steps),
       field("resolution_m", "lane grid cell size (m)", &EngineConfig::resolution_m),
       field("sensor_range_m", "sensor disc radius (m)", &EngineConfig::sensor_range_m),
       field("sensor_fov_deg", "field of view around the ego heading (deg); 360 = all around",
@@ -151,6 +155,15 @@ std::vector<Field> safety_fields() {
       UMBRA_SAFETY_FIELD(aoi_half_width_m, "area of interest: distance from the path (m)"),
       UMBRA_SAFETY_FIELD(min_occluded_area_m2, "occluded regions smaller than this spawn no phantom (m2)"),
       UMBRA_SAFETY_FIELD(route_depth, "successors followed from a phantom's lanelet to the path (0..2)"),
+      UMBRA_SAFETY_FIELD(vehicle_search_begin_m,
+                         "vehicle phantoms: search area starts this far ahead along the path (m)"),
+      UMBRA_SAFETY_FIELD(vehicle_search_end_m, "vehicle phantoms: search area ends this far ahead along the path (m)"),
+      UMBRA_SAFETY_FIELD(vehicle_point_min_ahead_m, "vehicle phantoms: spawn points at least this far ahead (m)"),
+      UMBRA_SAFETY_FIELD(phantoms_on_route, "vehicle phantoms on the ego's own route lanes too"),
+      UMBRA_SAFETY_FIELD(vehicle_fit,
+                         "partial: fit rectangle overlaps >= the class's min_area_m2 of occluded cells; whole: all"),
+      UMBRA_SAFETY_FIELD(vehicle_order,
+                         "nearest: skeleton points nearest the ego first, nearest kept; front: region fronts, soonest"),
       UMBRA_SAFETY_FIELD(max_pedestrians, "most pedestrian phantoms"),
       UMBRA_SAFETY_FIELD(max_vehicles, "most vehicle phantoms (cars, bicycles, trucks together)"),
       UMBRA_SAFETY_FIELD(spawn_cars, "spawn car phantoms"),
@@ -166,9 +179,17 @@ std::vector<Field> safety_fields() {
                          "pedestrians behind visible static obstacles this close to the ego (m)"),
       UMBRA_SAFETY_FIELD(pedestrian_offset_m,
                          "pedestrian spawn point this far past the obstacle's silhouette corner (m)"),
+      UMBRA_SAFETY_FIELD(pedestrians_on_walkable, "pedestrian phantoms in occluded cells of walkable lanelets"),
+      UMBRA_SAFETY_FIELD(pedestrians_behind_buildings, "pedestrian phantoms behind buildings too"),
+      UMBRA_SAFETY_FIELD(pedestrians_behind_turns, "pedestrian phantoms on the inner side of the path's turns"),
+      UMBRA_SAFETY_FIELD(turn_min_angle_rad, "a turn: the path's heading changes at least this (rad)"),
+      UMBRA_SAFETY_FIELD(turn_window_m, "... over this length of path (m)"),
+      UMBRA_SAFETY_FIELD(turn_probe_m, "turn pedestrians stand at most this far from the path (m)"),
       UMBRA_SAFETY_FIELD(horizon_s, "prediction horizon (s)"),
       UMBRA_SAFETY_FIELD(end_speed_factors, "vehicle phantom profiles: end speed = factor * initial speed"),
       UMBRA_SAFETY_FIELD(max_predictions_per_agent, "most predictions per phantom (paths x profiles)"),
+      UMBRA_SAFETY_FIELD(prediction_length_scale, "phantom prediction shape: body length times this"),
+      UMBRA_SAFETY_FIELD(prediction_width_scale, "phantom prediction shape: body width times this (car mass from it)"),
       UMBRA_SAFETY_FIELD(variance0_m2, "prediction position variance at step 0 (m2)"),
       UMBRA_SAFETY_FIELD(variance_growth_per_step, "variance factor per prediction step"),
       UMBRA_SAFETY_FIELD(track_timeout_s, "obstacles out of sight are predicted this long (s)"),
@@ -180,8 +201,11 @@ std::vector<Field> safety_fields() {
       UMBRA_SAFETY_FIELD(ego_mass_kg, "ego mass (kg)"),
       UMBRA_SAFETY_FIELD(max_distance_m, "agents farther than this from the ego centre: probability 0 (m)"),
       UMBRA_SAFETY_FIELD(r_max, "reject a trajectory whose max risk exceeds this"),
-      UMBRA_SAFETY_FIELD(harm_max, "or whose harm at the most probable collision exceeds this"),
+      UMBRA_SAFETY_FIELD(harm_max, "or whose harm at some prediction's most probable step exceeds this"),
       UMBRA_SAFETY_FIELD(harm_probability_min, "that harm counts when the probability exceeds this"),
+      UMBRA_SAFETY_FIELD(harm_parties, "whose harm counts: phantom (the other party) or both (the larger)"),
+      UMBRA_SAFETY_FIELD(fallback,
+                         "nothing passes: lowest end speed among feasible (collisions aside) or collision_free ones"),
       UMBRA_SAFETY_FIELD(pedestrian_mass_kg, "pedestrian mass (kg)"),
       UMBRA_SAFETY_FIELD(bicycle_mass_kg, "bicycle and rider mass (kg)"),
       UMBRA_SAFETY_FIELD(motorcycle_mass_kg, "motorcycle mass (kg)"),
@@ -202,6 +226,35 @@ const std::vector<Field>& fields() {
 
 }  // namespace
 
+// Where each setting that tells the profiles apart takes effect.
+static const char* used_in(const std::string& key) {
+  static const std::map<std::string, const char*> where = {
+      {"profile", "engine/base/src/config.cpp (profile_config)"},
+      {"harm_parties", "kernels/src/risk.cpp (harm_of)"},
+      {"vehicle_fit", "engine/safety/src/phantom_vehicles.cpp"},
+      {"vehicle_order", "engine/safety/src/phantom_vehicles.cpp"},
+      {"vehicle_search_begin_m", "engine/safety/src/phantom_vehicles.cpp"},
+      {"vehicle_point_min_ahead_m", "engine/safety/src/phantom_vehicles.cpp"},
+      {"pedestrians_on_walkable", "engine/safety/src/phantom_pedestrians.cpp"},
+      {"pedestrians_behind_buildings", "engine/safety/src/phantom_pedestrians.cpp"},
+      {"fallback", "engine/planning/src/closed_loop.cpp (select_candidate)"},
+  };
+  const auto it = where.find(key);
+  return it == where.end() ? "engine/base/include/umbra/config.hpp" : it->second;
+}
+
+std::string profiles_markdown() {
+  const EngineConfig paper = profile_config("paper"), strict = profile_config("strict");
+  std::ostringstream os;
+  os << "| parameter | paper | strict | meaning | where |\n|---|---|---|---|---|\n";
+  for (const Field& f : fields()) {
+    const std::string a = f.get(paper), b = f.get(strict);
+    if (a == b) continue;
+    os << "| `" << f.key << "` | " << a << " | " << b << " | " << f.doc << " | `" << used_in(f.key) << "` |\n";
+  }
+  return os.str();
+}
+
 std::string config_to_yaml(const EngineConfig& c) {
   std::ostringstream os;
   os << "# umbra engine configuration: every parameter, its default and unit.\n";
@@ -213,18 +266,35 @@ namespace {
 // A configuration is a few hundred bytes; anything far larger is not one (and
 // must not be read whole into memory).
 constexpr std::size_t kMaxConfigBytes = 1u << 20;
+
+// The profile named by the mapping's `profile` key, else `base`.
+EngineConfig base_of(const YAML::Node& root, const std::string& path, const std::string& base) {
+  std::string name = base;
+  if (const YAML::Node p = root["profile"]) {
+    try {
+      name = p.as<std::string>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path, p.Mark().line + 1, "bad value for 'profile'");
+    }
+  }
+  try {
+    return profile_config(name);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path, root["profile"] ? root["profile"].Mark().line + 1 : 0, e.what());
+  }
+}
 }  // namespace
 
-EngineConfig config_from_yaml_string(const std::string& text, const std::string& path) {
+EngineConfig config_from_yaml_string(const std::string& text, const std::string& path, const std::string& profile) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw InputError(path, e.mark.line + 1, "malformed YAML: " + e.msg);
   }
-  EngineConfig c;
-  if (root.IsNull()) return c;
+  if (root.IsNull()) return profile_config_or_input_error(profile, path);
   if (!root.IsMap()) throw InputError(path, root.Mark().line + 1, "the configuration must be a mapping of key: value");
+  EngineConfig c = base_of(root, path, profile);
   for (auto it = root.begin(); it != root.end(); ++it) {
     const int line = it->first.Mark().line + 1;
     if (!it->first.IsScalar()) throw InputError(path, line, "a parameter name must be a plain word");
@@ -243,7 +313,15 @@ EngineConfig config_from_yaml_string(const std::string& text, const std::string&
   return c;
 }
 
-EngineConfig config_from_yaml_file(const std::string& path) {
+EngineConfig profile_config_or_input_error(const std::string& profile, const std::string& path) {
+  try {
+    return profile_config(profile);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path, 0, e.what());
+  }
+}
+
+EngineConfig config_from_yaml_file(const std::string& path, const std::string& profile) {
   // Read whole first (bounded), so a file that changes while read is parsed
   // as whatever was read, and YAML errors keep their line numbers.
   // Only regular files: a FIFO would block in open() until a writer comes.
@@ -261,7 +339,7 @@ EngineConfig config_from_yaml_file(const std::string& path) {
       throw InputError(path, 0, "configuration file is larger than " + std::to_string(kMaxConfigBytes) + " bytes");
   }
   if (in.bad()) throw InputError(path, 0, "cannot read configuration file");
-  return config_from_yaml_string(text, path);
+  return config_from_yaml_string(text, path, profile);
 }
 
 }  // namespace umbra

@@ -129,6 +129,7 @@ const char* to_string(DriveMode m) {
     case DriveMode::NoTrack: return "notrack";
     case DriveMode::Baseline: return "baseline";
     case DriveMode::Omniscient: return "omniscient";
+    case DriveMode::FrenetixOcclusion: return "frenetix-occlusion";
   }
   return "ours";
 }
@@ -160,9 +161,11 @@ class ClosedLoop {
   DriveStep ego_step(int t) const;
   void forecast(int t);
   void note_added_agents(int t);
-  bool collides(int t, const Vec2& pos) const;
+  void add_vanished_forecast(int t, std::size_t i);
+  bool collides(int t, const Vec2& pos);
   const TrajectoryBatch* plan(DriveStep& ds, int& pick);
   void select_candidate(DriveStep& ds, int& pick);
+  bool use_feasible_fallback(DriveStep& ds);
   void brake_along_path();
   void copy_chosen(const TrajectoryBatch& from, int pick);
   void follow(const Vec2& pos, bool replan, const TrajectoryBatch* from);
@@ -183,6 +186,9 @@ class ClosedLoop {
   double heading_ = 0;
   int t0_ = 0;
   std::vector<ObstacleForecast> forecasts_;
+  std::vector<Observation> truth_;  // every obstacle's true pose at the current step
+  std::vector<int> last_seen_;      // per obstacle: the last step it was visible (-1: never)
+  std::vector<Observation> last_obs_;
   std::vector<TrajectoryRisk> risks_;
   TrajectoryBatch chosen_;
   DriveResult res_;
@@ -192,7 +198,8 @@ class ClosedLoop {
 
 EngineConfig mode_config(const DriveOptions& o) {
   EngineConfig cfg = o.cfg;
-  if (o.mode == DriveMode::NoTrack) cfg.tracking = false;
+  if (o.mode == DriveMode::NoTrack || o.mode == DriveMode::FrenetixOcclusion) cfg.tracking = false;
+  if (o.mode == DriveMode::FrenetixOcclusion) cfg.safety.max_tracked = 0;
   return cfg;
 }
 
@@ -231,6 +238,8 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
   start_state();
   chosen_.resize(1, planner_.steps());
   res_.agent_visible_step.assign(o.agents.size(), -1);
+  last_seen_.assign(sc.obstacles.size(), -1);
+  last_obs_.assign(sc.obstacles.size(), {});
   res_.agent_visible_s_m.assign(o.agents.size(), 0.0);
   res_.min_velocity_mps = 1e300;
 }
@@ -285,7 +294,14 @@ void ClosedLoop::forecast(int t) {
     const auto pose = ob.pose_at(t);
     if (!pose) continue;
     const bool known = o_.mode == DriveMode::Omniscient || obs[i].visible;
-    if (!known) continue;
+    if (obs[i].visible) {
+      last_seen_[i] = t;
+      last_obs_[i] = obs[i];
+    }
+    if (!known) {
+      add_vanished_forecast(t, i);
+      continue;
+    }
     ObstacleForecast f;
     f.length_m = obs[i].length_m;
     f.width_m = obs[i].width_m;
@@ -307,6 +323,26 @@ void ClosedLoop::forecast(int t) {
   }
 }
 
+// An obstacle out of sight (ours, notrack): its last constant-velocity
+// prediction, replayed shifted in time, for track_timeout_s after it was last
+// seen (the reference replays it into the planner's predictions for 2 s).
+void ClosedLoop::add_vanished_forecast(int t, std::size_t i) {
+  if (o_.mode != DriveMode::Ours && o_.mode != DriveMode::NoTrack) return;
+  const int unseen = last_seen_[i] < 0 ? -1 : t - last_seen_[i];
+  if (unseen < 0 || unseen * sc_.dt_s > cfg_.safety.track_timeout_s + 1e-9) return;
+  const Observation& last = last_obs_[i];
+  if (last.length_m <= 0 || sc_.obstacles[i].role != ObstacleRole::Dynamic) return;
+  ObstacleForecast f;
+  f.length_m = last.length_m;
+  f.width_m = last.width_m;
+  const Vec2 dir(std::cos(last.orientation_rad), std::sin(last.orientation_rad));
+  for (int j = unseen; j < planner_.steps(); ++j) {
+    f.centre.push_back(last.position + last.velocity_mps * j * sc_.dt_s * dir);
+    f.heading_rad.push_back(last.orientation_rad);
+  }
+  if (!f.centre.empty()) forecasts_.push_back(std::move(f));
+}
+
 void ClosedLoop::note_added_agents(int t) {
   const std::span<const Observation> obs = replay_.observations();
   for (std::size_t a = 0; a < o_.agents.size(); ++a)
@@ -316,9 +352,11 @@ void ClosedLoop::note_added_agents(int t) {
     }
 }
 
-// Collision of the ego box with a real obstacle now.
-bool ClosedLoop::collides(int t, const Vec2& pos) const {
-  const std::span<const Observation> obs = replay_.observations();
+// Collision of the ego box with a real obstacle now (their true poses at t,
+// also between the module's steps).
+bool ClosedLoop::collides(int t, const Vec2& pos) {
+  scenario_observations(sc_, t, {}, truth_);
+  const std::vector<Observation>& obs = truth_;
   bool hit = false;
   for (std::size_t i = 0; i < sc_.obstacles.size(); ++i) {
     if (!sc_.obstacles[i].pose_at(t) || obs[i].length_m <= 0) continue;
@@ -346,6 +384,20 @@ void ClosedLoop::select_candidate(DriveStep& ds, int& pick) {
   if (safety_) ds.max_risk = risks_[static_cast<std::size_t>(pick)].max_risk;
 }
 
+// Nothing passed the risk check and fallback is "feasible" (the reference):
+// the planner's lowest end speed among the kinematically feasible candidates,
+// collisions not considered. False when the planner has none.
+bool ClosedLoop::use_feasible_fallback(DriveStep& ds) {
+  if (!planner_.has_fallback()) return false;
+  ds.fallback = true;
+  plan_frenet_.assign(static_cast<std::size_t>(planner_.steps()), {});
+  for (int j = 0; j < planner_.steps(); ++j) plan_frenet_[static_cast<std::size_t>(j)] = planner_.fallback_frenet(j);
+  risks_.resize(1);
+  safety_->assess(planner_.fallback_batch(), risks_);
+  ds.max_risk = risks_[0].max_risk;
+  return true;
+}
+
 // Nothing drivable at all: brake along the path at the limit.
 void ClosedLoop::brake_along_path() {
   plan_frenet_.assign(static_cast<std::size_t>(planner_.steps()), fs_);
@@ -369,8 +421,11 @@ const TrajectoryBatch* ClosedLoop::plan(DriveStep& ds, int& pick) {
   ds.feasible = fb.count;
   const TrajectoryBatch* from = nullptr;
   const auto steps = static_cast<std::size_t>(planner_.steps());
-  if (fb.count > 0) {
-    select_candidate(ds, pick);
+  if (fb.count > 0) select_candidate(ds, pick);
+  if (fb.count > 0 && ds.fallback && cfg_.safety.fallback == "feasible" && use_feasible_fallback(ds)) {
+    from = &planner_.fallback_batch();
+    pick = 0;
+  } else if (fb.count > 0) {
     from = &fb;
     plan_frenet_.assign(steps, {});
     for (int j = 0; j < planner_.steps(); ++j) plan_frenet_[static_cast<std::size_t>(j)] = planner_.frenet(pick, j);
@@ -411,10 +466,17 @@ void ClosedLoop::follow(const Vec2& pos, bool replan, const TrajectoryBatch* fro
   const FrenetState nf = plan_frenet_[next];
   if (from || !replan) {
     const Vec2 np = route_.reference.point(nf.s, nf.d);
-    if ((np - pos).norm() > 1e-6) heading_ = std::atan2(np.y() - pos.y(), np.x() - pos.x());
+    const double moved = (np - pos).norm();
+    // A car turns only as it moves: at most max_curvature per metre. (Taken
+    // from the displacement alone, the heading of a creeping ego swings with
+    // every centimetre sideways, and its box sweeps into what stands beside it.)
+    if (moved > 1e-6) {
+      const double turn = wrap_angle(std::atan2(np.y() - pos.y(), np.x() - pos.x()) - heading_);
+      const double most = pc_.max_curvature_1pm * moved;
+      heading_ = wrap_angle(heading_ + std::clamp(turn, -most, most));
+    }
   }
   fs_ = nf;
-  if (plan_age_ >= o_.replan_every) plan_frenet_.clear();
 }
 
 DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step) {
@@ -428,7 +490,8 @@ DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step
     forecast(t);
     note_added_agents(t);
     ds.collision = collides(t, pos);
-    const bool replan = plan_frenet_.empty() || plan_age_ >= o_.replan_every;
+    // The module ran this step (cadence_steps): a plan that is due is made now.
+    const bool replan = plan_frenet_.empty() || (replay_.ran() && plan_age_ >= o_.replan_every);
     int pick = -1;
     const TrajectoryBatch* from = replan ? plan(ds, pick) : nullptr;
     if (!replan && !res_.steps.empty()) {  // following the last plan: its figures still hold
@@ -443,6 +506,7 @@ DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step
       ds.tracked = safety_->tracked_count();
     }
     ds.step_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
+    ds.module_ran = replay_.ran();
     res_.steps.push_back(ds);
     res_.min_velocity_mps = std::min(res_.min_velocity_mps, ds.velocity_mps);
     if (on_step)

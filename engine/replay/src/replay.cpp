@@ -16,6 +16,7 @@ void scenario_observations(const Scenario& sc, int step, const std::vector<char>
     ob.id = o.id;
     ob.type = agent_type_of(o.type);
     ob.is_static = o.role != ObstacleRole::Dynamic;
+    ob.is_building = o.type == ObstacleType::Building;
     const auto pose = o.pose_at(step);
     ob.visible = pose && k < visible_obstacle.size() && visible_obstacle[k];
     ob.length_m = ob.width_m = 0;
@@ -41,6 +42,10 @@ Replay::Replay(const Scenario& sc, OcclusionModel& model, SafetyModule* safety)
 }
 
 const StepResult& Replay::step(int t, const EgoState& ego) {
+  const int cadence = model_.config().cadence_steps;
+  if (first_step_ < 0) first_step_ = t;
+  ran_ = cadence <= 1 || (t - first_step_) % cadence == 0;
+  if (!ran_) return result_;
   scenario_occluders(sc_, t, model_, occluders_, targets_);
   result_ = model_.step(t, ego, occluders_, targets_);
   scenario_observations(sc_, t, model_.visible_obstacle(), observations_);

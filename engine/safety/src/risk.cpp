@@ -107,6 +107,7 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
   rp.ego_mass_kg = cfg_.ego_mass_kg;
   rp.max_distance_m = cfg_.max_distance_m;
   rp.harm_probability_min = cfg_.harm_probability_min;
+  rp.harm_both_parties = cfg_.harm_parties == "both";
   auto one = [&](int i) {
     TrajectoryRisk r;
     const double* tb = m.tbox.data() + 4 * static_cast<std::size_t>(i);
@@ -119,10 +120,9 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
         r.worst_agent = pred.agent[static_cast<std::size_t>(j)];
         r.worst_step = p.risk_step;
       }
-      if (p.max_probability > r.max_probability) {
-        r.max_probability = p.max_probability;
-        r.max_harm = p.harm_at_max_probability;
-      }
+      // The harm check per prediction, at its own most probable step.
+      r.max_probability = std::max(r.max_probability, p.max_probability);
+      r.max_harm = std::max(r.max_harm, p.harm_at_max_probability);
     }
     r.passes = r.max_risk <= cfg_.r_max && r.max_harm <= cfg_.harm_max;
     out[static_cast<std::size_t>(i)] = r;

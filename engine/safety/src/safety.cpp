@@ -1,5 +1,7 @@
 #include "umbra/safety.hpp"
 
+#include "safety_impl.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,18 +13,16 @@
 
 namespace umbra {
 namespace {
+using safety_detail::phantom_id;
 
 using u64 = std::uint64_t;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-// Occluded regions examined per lanelet, from its downstream end: bounds the
-// candidate buffer (the front regions are the critical ones).
-constexpr int kMaxRegionsPerLane = 4;
+// Vehicle candidates per candidate lane at most (phantom_vehicles.cpp's
+// regions per lane x classes): sizes the candidate buffer.
+constexpr int kMaxVehicleCandidatesPerLane = 4 * 3;
 // A car's mass from its footprint area (reference notes); tiny footprints
 // would give nonsense, so it is floored here.
 constexpr double kMinCarMassKg = 500.0;
-// A pedestrian behind an obstacle stands this far inside the shadow beyond
-// half its width, so that a cell-sized error of the silhouette does not put it in view.
-constexpr double kShadowInsetM = 0.1;
 // The reference path is sampled this densely for the area-of-interest test
 // (a point's distance to it is then exact to a quarter of this).
 constexpr double kPathSampleM = 0.5;
@@ -54,58 +54,6 @@ bool protected_type(AgentType t) { return t == AgentType::Car || t == AgentType:
 // Predictions: the position variance after k steps.
 double prediction_variance(const SafetyConfig& cfg, double k) {
   return cfg.variance0_m2 * std::pow(cfg.variance_growth_per_step, k);
-}
-
-// Phantom placement: whether a footprint (centre c, heading h, l x w) overlaps a visible obstacle.
-bool touches_visible(std::span<const Observation> observations, const Vec2& c, double h, double l, double w) {
-  for (const Observation& ob : observations)
-    if (ob.visible && boxes_overlap(c, h, l, w, ob.position, ob.orientation_rad, ob.length_m, ob.width_m)) return true;
-  return false;
-}
-
-// A vehicle phantom class as the search for vehicle candidates uses it.
-struct VehicleKind {
-  bool on;
-  AgentType type;
-  const PhantomClass* cls;
-  bool right;  // fit in the rightmost columns (else nearest the centre)
-};
-
-// Vehicle candidates: the classes tried in each occluded region, in this order.
-std::array<VehicleKind, 3> vehicle_kinds(const SafetyConfig& cfg) {
-  return {{{cfg.spawn_cars, AgentType::Car, &cfg.car, false},
-           {cfg.spawn_bicycles, AgentType::Bicycle, &cfg.bicycle, true},
-           {cfg.spawn_trucks, AgentType::Truck, &cfg.truck, false}}};
-}
-
-// Pedestrians behind an obstacle: the two corners of its box that bound its
-// silhouette seen from `eye` (least and greatest angle from the line to its centre).
-void silhouette_corners(const Observation& ob, const Vec2& eye, Vec2& lo_corner, Vec2& hi_corner) {
-  const Vec2 u(std::cos(ob.orientation_rad), std::sin(ob.orientation_rad)), v(-u.y(), u.x());
-  const Vec2 to_c = (ob.position - eye).normalized();
-  lo_corner = ob.position;
-  hi_corner = ob.position;
-  double lo_a = 1e9, hi_a = -1e9;
-  for (int k = 0; k < 4; ++k) {
-    const Vec2 corner = ob.position + (k & 1 ? 0.5 : -0.5) * ob.length_m * u + (k & 2 ? 0.5 : -0.5) * ob.width_m * v;
-    const Vec2 rel = corner - eye;
-    const double ang = std::atan2(to_c.x() * rel.y() - to_c.y() * rel.x(), to_c.dot(rel));
-    if (ang < lo_a) {
-      lo_a = ang;
-      lo_corner = corner;
-    }
-    if (ang > hi_a) {
-      hi_a = ang;
-      hi_corner = corner;
-    }
-  }
-}
-
-// Phantoms: same place, same id: lane (or obstacle slot) | row | column | type.
-std::uint64_t phantom_id(int lane, int row, int col, AgentType type) {
-  return (std::uint64_t{1} << 63) | (static_cast<std::uint64_t>(lane + 1) << 40) |
-         (static_cast<std::uint64_t>(row & 0xFFFFF) << 20) | (static_cast<std::uint64_t>(col & 0xFFFF) << 4) |
-         static_cast<std::uint64_t>(type);
 }
 
 // Constructor, first check: the time step and the horizon; returns the horizon's steps.
@@ -176,130 +124,6 @@ AgentType agent_type_of(ObstacleType t) {
   }
 }
 
-struct SafetyModule::Impl {
-  // A successor chain from a lanelet that crosses the reference path.
-  struct Path {
-    std::array<int, 3> lanes{-1, -1, -1};
-    int n = 0;
-    double cross_s = 0;        // along the chain from the start of its first lanelet (m)
-    double cross_gamma_s = 0;  // along the reference path (m)
-    CurvilinearFrame frame;    // the chain's centre line
-  };
-  struct Track {
-    bool seen = false;
-    bool lane_known = false;
-    int last_step = 0;
-    Observation last;
-    int lane = -1;
-    double s = 0, d = 0;
-  };
-  struct Candidate {
-    double time_to_path_s;
-    AgentType type;
-    int lane, row, col;
-    Vec2 position;
-    double orientation_rad;
-    double s, d;  // in the lanelet (vehicles)
-    Vec2 target;  // pedestrians: the point of the path they walk to
-  };
-
-  CurvilinearFrame gamma;
-  bool have_reference = false;
-  std::vector<char> on_route;
-  std::vector<Path> paths;
-  std::vector<std::size_t> paths_begin;  // per lane, into paths
-  std::vector<int> candidate_lanes, walkable_lanes;
-  // Per cell of candidate and walkable lanes: the nearest point of the
-  // reference path (arc length, distance) and the arc-length hull of the path
-  // points within aoi_half_width_m (NaN: none, or not a relevant lane).
-  std::vector<float> cell_gs, cell_gd, cell_lo, cell_hi;
-  std::vector<Vec2> gpts;          // the reference path, densified
-  std::vector<double> garc;        // arc length of each gpts vertex
-  std::vector<int> straight_next;  // per lane: the successor with the least turn (-1: none)
-  std::vector<Track> tracks;
-  std::vector<Candidate> candidates;
-  std::vector<u64> rowmask, acc;  // per-lane scratch: occluded cells in the area of interest
-  std::vector<double> row_area;
-  // This update's occluded cells and area of interest (in the cells'
-  // precision), set by SafetyModule::set_area_of_interest for the phantom search.
-  std::span<const u64> occ;
-  std::span<const float> area;
-  float aoi_s0 = 0, aoi_s1 = 0;
-
-  // Nearest vertex of the densified reference path to p (arc length,
-  // distance) and the arc-length hull of the vertices within r. O(vertices).
-  bool near_path(const Vec2& p, double r, double& s_near, double& dist, double& lo, double& hi) const {
-    double best = 1e300;
-    lo = 1e300;
-    hi = -1e300;
-    const double r2 = r * r;
-    for (std::size_t i = 0; i < gpts.size(); ++i) {
-      const double d2 = (gpts[i] - p).squaredNorm();
-      if (d2 < best) {
-        best = d2;
-        s_near = garc[i];
-      }
-      if (d2 <= r2) {
-        lo = std::min(lo, garc[i]);
-        hi = std::max(hi, garc[i]);
-      }
-    }
-    dist = std::sqrt(best);
-    return hi >= lo;
-  }
-
-  // (lane, s) moved by `dist` along the straightest successors; past the last
-  // lanelet the end is extrapolated along its tangent.
-  Vec2 advance(const RoadNetwork& net, int lane, double s, double d, double dist, double& heading) const {
-    s += dist;
-    for (int hop = 0; hop < 64; ++hop) {
-      const double len = net.lane(lane).length();
-      const int nx = straight_next[static_cast<std::size_t>(lane)];
-      if (s <= len || nx < 0) break;
-      s -= len;
-      lane = nx;
-    }
-    const Lane& l = net.lane(lane);
-    const double len = l.length();
-    if (s <= len) {
-      heading = l.frame.heading(std::max(0.0, s));
-      return l.frame.point(std::max(0.0, s),
-                           std::clamp(d, -l.frame.half_width(std::max(0.0, s)), l.frame.half_width(std::max(0.0, s))));
-    }
-    heading = l.frame.heading(len);
-    return l.frame.point(len, 0.0) + (s - len) * l.frame.tangent(len);
-  }
-
-  // The constructor's and set_reference()'s steps.
-  void find_straight_successors(const RoadNetwork& net);
-  void set_route(const RoadNetwork& net, const CurvilinearFrame& reference, const std::vector<int>& route_lanes);
-  void find_crossing_paths(const RoadNetwork& net, const CurvilinearFrame& reference, int route_depth);
-  void add_crossing_paths(const RoadNetwork& net, const CurvilinearFrame& reference, int lane, int route_depth);
-  bool first_crossing(const RoadNetwork& net, const CurvilinearFrame& reference, const std::vector<int>& chain,
-                      Path& out) const;
-  static bool build_path_frame(const RoadNetwork& net, Path& p);
-  void place_cells(const GridOcclusion& eng, const CurvilinearFrame& reference, double half_width_m);
-  void project_cells(const GridOcclusion& eng, int lane, double half_width_m, std::size_t& max_words, int& max_rows);
-  void size_scratch(int max_rows, std::size_t max_words);
-
-  // update(), step 2: tracked obstacles.
-  static void locate_lane(const RoadNetwork& net, Track& tr);
-  Vec2 tracked_position(const RoadNetwork& net, const Track& tr, int lane, double t_s, double& heading) const;
-
-  // update(), steps 4 and 5: the phantom search. in_aoi: within aoi_half_width_m
-  // of the path between the area of interest's ends (false for NaN).
-  bool in_aoi(std::size_t c) const { return cell_hi[c] >= aoi_s0 && cell_lo[c] <= aoi_s1; }
-  double build_masks(const LaneGrid& g);
-  bool row_any(const LaneGrid& g, int r) const;
-  void and_rows(const LaneGrid& g, int lo, int hi);
-  double first_aoi_crossing(int lane, double s0, double s1) const;
-  bool region_continues(const RoadNetwork& net, std::span<const LaneGrid> grids, int lane) const;
-  bool fit(const Lane& lane, const LaneGrid& g, int lo, int hi, const VehicleKind& k,
-           std::span<const Observation> observations, Candidate& out);
-  int fit_column(const LaneGrid& g, int nw, bool right) const;
-  double crossing_gap(int lane, double s, double length_m, double s0, double s1) const;
-};
-
 // Constructor: per lanelet, the successor with the least turn.
 void SafetyModule::Impl::find_straight_successors(const RoadNetwork& net) {
   straight_next.assign(net.size(), -1);
@@ -346,7 +170,7 @@ void SafetyModule::set_reference(const CurvilinearFrame& gamma, const std::vecto
   const RoadNetwork& net = eng_.network();
   Impl& m = *impl_;
   m.set_route(net, gamma, route_lanes);
-  m.find_crossing_paths(net, gamma, cfg_.route_depth);
+  m.find_crossing_paths(net, gamma, cfg_.route_depth, cfg_.phantoms_on_route);
   m.place_cells(eng_, gamma, cfg_.aoi_half_width_m);
 }
 
@@ -361,17 +185,19 @@ void SafetyModule::Impl::set_route(const RoadNetwork& net, const CurvilinearFram
 }
 
 // set_reference(), step 2: the crossing paths of every lanelet off the route
-// (those with some are the candidate lanes), and the walkable lanes.
-void SafetyModule::Impl::find_crossing_paths(const RoadNetwork& net, const CurvilinearFrame& reference,
-                                             int route_depth) {
+// and, with route_lanes_too, the route lanes' own chains (lanes with some
+// are the candidate lanes), and the walkable lanes.
+void SafetyModule::Impl::find_crossing_paths(const RoadNetwork& net, const CurvilinearFrame& reference, int route_depth,
+                                             bool route_lanes_too) {
   paths.clear();
   paths_begin.assign(net.size() + 1, 0);
   candidate_lanes.clear();
   walkable_lanes.clear();
   for (const Lane& l : net.lanes()) {
     paths_begin[static_cast<std::size_t>(l.index)] = paths.size();
-    if (!have_reference || l.walkable || on_route[static_cast<std::size_t>(l.index)]) continue;
-    add_crossing_paths(net, reference, l.index, route_depth);
+    if (!have_reference || l.walkable) continue;
+    if (!on_route[static_cast<std::size_t>(l.index)]) add_crossing_paths(net, reference, l.index, route_depth);
+    else if (route_lanes_too) add_route_paths(net, reference, l.index, route_depth);
   }
   paths_begin[net.size()] = paths.size();
   for (const Lane& l : net.lanes())
@@ -395,6 +221,27 @@ void SafetyModule::Impl::add_crossing_paths(const RoadNetwork& net, const Curvil
   }
   std::sort(paths.begin() + static_cast<std::ptrdiff_t>(first), paths.end(),
             [](const Path& a, const Path& b) { return a.cross_s < b.cross_s; });
+  if (paths.size() > first) candidate_lanes.push_back(lane);
+}
+
+// set_reference(), step 2 for a route lane: its successor chains as paths a
+// phantom on it follows; it is on the reference path already (on_route).
+void SafetyModule::Impl::add_route_paths(const RoadNetwork& net, const CurvilinearFrame& reference, int lane,
+                                         int route_depth) {
+  const std::size_t first = paths.size();
+  const auto start = reference.project(net.lane(lane).frame.centre().front());
+  for (const std::vector<int>& leaf : successor_chains(net, lane, route_depth)) {
+    Path p;
+    p.on_route = true;
+    p.n = static_cast<int>(std::min<std::size_t>(leaf.size(), p.lanes.size()));
+    for (int k = 0; k < p.n; ++k) {
+      p.lanes[static_cast<std::size_t>(k)] = leaf[static_cast<std::size_t>(k)];
+      p.cross_s += net.lane(leaf[static_cast<std::size_t>(k)]).length();
+    }
+    p.cross_gamma_s = start ? start->s : 0.0;
+    if (!build_path_frame(net, p)) continue;
+    paths.push_back(std::move(p));
+  }
   if (paths.size() > first) candidate_lanes.push_back(lane);
 }
 
@@ -455,11 +302,15 @@ void SafetyModule::Impl::place_cells(const GridOcclusion& eng, const Curvilinear
   for (std::size_t i = 1; i < gpts.size(); ++i) garc[i] = garc[i - 1] + (gpts[i] - gpts[i - 1]).norm();
   for (auto* v : {&cell_gs, &cell_gd, &cell_lo, &cell_hi})
     v->assign(eng.cell_count(), std::numeric_limits<float>::quiet_NaN());
-  std::size_t max_words = 1;
+  std::size_t max_words = 1, max_table = 1;
   int max_rows = 1;
   for (int l : candidate_lanes) project_cells(eng, l, half_width_m, max_words, max_rows);
   for (int l : walkable_lanes) project_cells(eng, l, half_width_m, max_words, max_rows);
-  size_scratch(max_rows, max_words);
+  for (int l : candidate_lanes) {
+    const LaneGrid& g = eng.grids()[static_cast<std::size_t>(l)];
+    max_table = std::max(max_table, static_cast<std::size_t>(g.rows + 1) * static_cast<std::size_t>(g.cols + 1));
+  }
+  size_scratch(max_rows, max_words, max_table);
 }
 
 // set_reference(), step 3 for one lane: its cells' nearest path points and
@@ -483,11 +334,17 @@ void SafetyModule::Impl::project_cells(const GridOcclusion& eng, int lane, doubl
 }
 
 // set_reference(), step 4: the per-lane masks and the candidate buffer, so that update() allocates nothing.
-void SafetyModule::Impl::size_scratch(int max_rows, std::size_t max_words) {
+void SafetyModule::Impl::size_scratch(int max_rows, std::size_t max_words, std::size_t max_table) {
   rowmask.assign(static_cast<std::size_t>(max_rows) * max_words, 0);
   acc.assign(max_words, 0);
   row_area.assign(static_cast<std::size_t>(max_rows), 0.0);
-  const std::size_t cand = candidate_lanes.size() * kMaxRegionsPerLane * 3 + walkable_lanes.size() + tracks.size() + 1;
+  sat_area.assign(max_table, 0.0);
+  sat_count.assign(max_table, 0);
+  order.clear();
+  order.reserve(static_cast<std::size_t>(max_rows));
+  // Vehicles, walkable lanes, obstacles (at most one per slot) and the turn.
+  const std::size_t cand =
+      candidate_lanes.size() * kMaxVehicleCandidatesPerLane + walkable_lanes.size() + tracks.size() + 1;
   candidates.clear();
   candidates.reserve(cand);
 }
@@ -540,7 +397,10 @@ void SafetyModule::add_prediction(int a, Pos&& pos) {
     pred_.var_xy[k] = 0.0;
   }
   const std::size_t jj = static_cast<std::size_t>(j);
-  pred_.mass_kg[jj] = mass_of(ag.type, ag.length_m, ag.width_m, cfg_);
+  // Phantoms are predicted with their body scaled (the reference's shapes), and weigh what that shape weighs.
+  const double sl = ag.phantom ? cfg_.prediction_length_scale : 1.0,
+               sw = ag.phantom ? cfg_.prediction_width_scale : 1.0;
+  pred_.mass_kg[jj] = mass_of(ag.type, sl * ag.length_m, sw * ag.width_m, cfg_);
   pred_.is_protected[jj] = protected_type(ag.type);
   pred_.isotropic[jj] = 1;
   pred_.agent[jj] = a;
@@ -648,291 +508,18 @@ void SafetyModule::set_area_of_interest(const EgoState& ego) {
   const double s_ego = fe ? fe->s : 0.0;
   aoi_s0_ = s_ego;
   aoi_s1_ = s_ego + std::max(cfg_.aoi_time_s * std::max(0.0, ego.velocity_mps), cfg_.aoi_min_length_m);
+  m.s_ego = s_ego;
   m.aoi_s0 = static_cast<float>(aoi_s0_);
   m.aoi_s1 = static_cast<float>(aoi_s1_);
   m.occ = eng_.occluded_bits();
   m.area = eng_.cell_area();
 }
 
-// update(), steps 4 and 5: the row masks of lane g, its occluded cells in the
-// area of interest; returns their total area.
-double SafetyModule::Impl::build_masks(const LaneGrid& g) {
-  double total = 0;
-  for (int r = 0; r < g.rows; ++r) {
-    double ra = 0;
-    for (int w = 0; w < g.words; ++w) {
-      const std::size_t wi = g.word0 + static_cast<std::size_t>(r) * g.words + w;
-      u64 x = occ[wi], keep = 0;
-      while (x) {
-        const int b = std::countr_zero(x);
-        x &= x - 1;
-        const std::size_t c = g.cell0 + static_cast<std::size_t>(r) * g.cols + static_cast<std::size_t>(w * 64 + b);
-        if (in_aoi(c)) {
-          keep |= u64{1} << b;
-          ra += area[c];
-        }
-      }
-      rowmask[static_cast<std::size_t>(r) * g.words + w] = keep;
-    }
-    row_area[static_cast<std::size_t>(r)] = ra;
-    total += ra;
-  }
-  return total;
-}
-
-// update(), steps 4 and 5: whether row r of the masks has a cell.
-bool SafetyModule::Impl::row_any(const LaneGrid& g, int r) const {
-  for (int w = 0; w < g.words; ++w)
-    if (rowmask[static_cast<std::size_t>(r) * g.words + w]) return true;
-  return false;
-}
-
-// update(), steps 4 and 5: acc = AND of the row masks of rows [lo, hi]: cells
-// occluded along a footprint's whole length.
-void SafetyModule::Impl::and_rows(const LaneGrid& g, int lo, int hi) {
-  for (int w = 0; w < g.words; ++w) {
-    u64 a = ~u64{0};
-    for (int q = lo; q <= hi; ++q) a &= rowmask[static_cast<std::size_t>(q) * g.words + w];
-    acc[static_cast<std::size_t>(w)] = a;
-  }
-}
-
-// update(), step 4: vehicle candidates in the occluded regions of each
-// candidate lane, from its downstream end.
-void SafetyModule::find_vehicle_candidates(std::span<const Observation> observations) {
-  if (!(cfg_.max_vehicles > 0)) return;
-  const RoadNetwork& net = eng_.network();
-  Impl& m = *impl_;
-  const std::span<const LaneGrid> grids = eng_.grids();
-  for (int li : m.candidate_lanes) {
-    const LaneGrid& g = grids[static_cast<std::size_t>(li)];
-    // Paths from here whose crossing lies in the area of interest.
-    if (m.first_aoi_crossing(li, aoi_s0_, aoi_s1_) < 0) continue;
-    if (m.build_masks(g) < cfg_.min_occluded_area_m2) continue;
-    int r = g.rows - 1, regions = 0;
-    while (r >= 0 && regions < kMaxRegionsPerLane) {
-      while (r >= 0 && !m.row_any(g, r)) --r;
-      if (r < 0) break;
-      const int hi = r;
-      double reg_area = 0;
-      while (r >= 0 && m.row_any(g, r)) reg_area += m.row_area[static_cast<std::size_t>(r--)];
-      const int lo = r + 1;
-      ++regions;
-      if (reg_area < cfg_.min_occluded_area_m2) continue;
-      // A region running into a successor that is itself a candidate with
-      // occluded cells at its start belongs to that successor's front.
-      if (hi == g.rows - 1 && m.region_continues(net, grids, li)) continue;
-      add_region_candidates(li, lo, hi, reg_area, observations);
-    }
-  }
-}
-
-// update(), step 4 for one lane: cross_s of its first path whose crossing
-// lies in the area of interest [s0, s1] (-1: none).
-double SafetyModule::Impl::first_aoi_crossing(int lane, double s0, double s1) const {
-  for (std::size_t p = paths_begin[static_cast<std::size_t>(lane)]; p < paths_begin[static_cast<std::size_t>(lane) + 1];
-       ++p)
-    if (paths[p].cross_gamma_s >= s0 && paths[p].cross_gamma_s <= s1) return paths[p].cross_s;
-  return -1;
-}
-
-// update(), step 4 for a region at the end of a lane: whether a successor that
-// is a candidate lane has occluded cells in the area of interest.
-bool SafetyModule::Impl::region_continues(const RoadNetwork& net, std::span<const LaneGrid> grids, int lane) const {
-  bool continues = false;
-  for (int sx : net.lane(lane).successors) {
-    if (!std::binary_search(candidate_lanes.begin(), candidate_lanes.end(), sx)) continue;
-    const LaneGrid& sg = grids[static_cast<std::size_t>(sx)];
-    for (int w = 0; w < sg.words && !continues; ++w) {
-      u64 x = occ[sg.word0 + static_cast<std::size_t>(w)];
-      while (x && !continues) {
-        const int b = std::countr_zero(x);
-        x &= x - 1;
-        continues = in_aoi(sg.cell0 + static_cast<std::size_t>(w * 64 + b));
-      }
-    }
-  }
-  return continues;
-}
-
-// update(), step 4 for one region (rows [lo, hi] of lane li): a candidate of
-// each enabled vehicle class that fits in it with a crossing ahead.
-void SafetyModule::add_region_candidates(int li, int lo, int hi, double reg_area,
-                                         std::span<const Observation> observations) {
-  Impl& m = *impl_;
-  const LaneGrid& g = eng_.grids()[static_cast<std::size_t>(li)];
-  const Lane& lane = eng_.network().lane(g.lane);
-  for (const VehicleKind& k : vehicle_kinds(cfg_)) {
-    if (!k.on || reg_area < k.cls->min_area_m2) continue;
-    Impl::Candidate c{};
-    c.type = k.type;
-    if (!m.fit(lane, g, lo, hi, k, observations, c)) continue;
-    // Time to the nearest crossing ahead of the phantom's front.
-    const double best = m.crossing_gap(li, c.s, k.cls->length_m, aoi_s0_, aoi_s1_);
-    if (best < 0) continue;
-    c.time_to_path_s = best / k.cls->speed_mps;
-    m.candidates.push_back(c);
-  }
-}
-
-// update(), step 4: the front fit of class k's fit_length x fit_width rectangle
-// in rows [lo, hi] of lane g (scanning upstream from hi) clear of visible obstacles.
-bool SafetyModule::Impl::fit(const Lane& lane, const LaneGrid& g, int lo, int hi, const VehicleKind& k,
-                             std::span<const Observation> observations, Candidate& out) {
-  const double fl = k.cls->fit_length_m, fw = k.cls->fit_width_m;
-  const int nl = std::max(1, static_cast<int>(std::ceil(fl / g.ds_m - 1e-9)));
-  for (int r = hi; r - nl + 1 >= lo; --r) {
-    and_rows(g, r - nl + 1, r);
-    const double sc = (r + 1 - 0.5 * nl) * g.ds_m;
-    const double col_w = 2.0 * lane.frame.half_width(sc) / g.cols;
-    const int nw = std::max(1, static_cast<int>(std::ceil(fw / col_w - 1e-9)));
-    if (nw > g.cols) return false;
-    const int best_c = fit_column(g, nw, k.right);
-    if (best_c < 0) continue;
-    const double dc = (2.0 * (best_c + 0.5 * nw) / g.cols - 1.0) * lane.frame.half_width(sc);
-    const Vec2 p = lane.frame.point(sc, dc);
-    const double h = lane.frame.heading(sc);
-    if (touches_visible(observations, p, h, fl, fw)) continue;
-    out.lane = g.lane;
-    out.row = r;
-    out.col = best_c;
-    out.position = p;
-    out.orientation_rad = h;
-    out.s = sc;
-    out.d = dc;
-    return true;
-  }
-  return false;
-}
-
-// update(), step 4: the first column of a run of nw occluded columns in acc,
-// the rightmost run when `right`, else the one nearest the centre (-1: none).
-int SafetyModule::Impl::fit_column(const LaneGrid& g, int nw, bool right) const {
-  int run = 0, best_c = -1;
-  double best_off = 1e9;
-  for (int c = 0; c < g.cols; ++c) {
-    run = (acc[static_cast<std::size_t>(c / 64)] >> (c % 64) & 1u) ? run + 1 : 0;
-    if (run < nw) continue;
-    const int start = c - nw + 1;
-    const double off = std::fabs(start + 0.5 * nw - 0.5 * g.cols);
-    if (right) {
-      best_c = start;
-      break;
-    }
-    if (off < best_off) {
-      best_off = off;
-      best_c = start;
-    }
-  }
-  return best_c;
-}
-
-// update(), step 4 for one candidate: the distance from its front (centre at
-// s, length_m long) to the nearest crossing ahead in the area of interest (-1: none).
-double SafetyModule::Impl::crossing_gap(int lane, double s, double length_m, double s0, double s1) const {
-  double best = -1;
-  for (std::size_t p = paths_begin[static_cast<std::size_t>(lane)]; p < paths_begin[static_cast<std::size_t>(lane) + 1];
-       ++p) {
-    const auto& path = paths[p];
-    if (path.cross_gamma_s < s0 || path.cross_gamma_s > s1) continue;
-    const double gap = path.cross_s - (s + 0.5 * length_m);
-    if (gap > -0.5 * length_m && (best < 0 || gap < best)) best = std::max(0.0, gap);
-  }
-  return best;
-}
-
-// update(), step 5: pedestrian candidates, on walkable lanelets and behind visible static obstacles near the ego.
-void SafetyModule::find_pedestrian_candidates(const EgoState& ego, std::span<const Observation> observations) {
-  if (!(cfg_.max_pedestrians > 0)) return;
-  for (int li : impl_->walkable_lanes) add_walkable_candidate(li, observations);
-  for (const Observation& ob : observations) {
-    if (!ob.visible || !ob.is_static || (ob.position - ego.position).norm() > cfg_.pedestrian_obstacle_range_m)
-      continue;
-    add_obstacle_candidate(ob, ego, observations);
-  }
-}
-
-// update(), step 5 for one walkable lanelet: the fitting occluded cell nearest the path.
-void SafetyModule::add_walkable_candidate(int li, std::span<const Observation> observations) {
-  Impl& m = *impl_;
-  const double pl = std::max(cfg_.pedestrian_length_m, cfg_.pedestrian_width_m);
-  const LaneGrid& g = eng_.grids()[static_cast<std::size_t>(li)];
-  if (m.build_masks(g) < cfg_.min_occluded_area_m2) return;
-  const Lane& lane = eng_.network().lane(li);
-  const int nl = std::max(1, static_cast<int>(std::ceil(pl / g.ds_m - 1e-9)));
-  Impl::Candidate best{};
-  best.time_to_path_s = 1e300;
-  for (int r = nl - 1; r < g.rows; ++r) {
-    m.and_rows(g, r - nl + 1, r);
-    const double sc = (r + 1 - 0.5 * nl) * g.ds_m;
-    const double col_w = 2.0 * lane.frame.half_width(sc) / g.cols;
-    const int nw = std::max(1, static_cast<int>(std::ceil(pl / col_w - 1e-9)));
-    int run = 0;
-    for (int c = 0; c < g.cols; ++c) {
-      run = (m.acc[static_cast<std::size_t>(c / 64)] >> (c % 64) & 1u) ? run + 1 : 0;
-      if (run < nw) continue;
-      const int start = c - nw + 1;
-      const int mid_r = r - nl / 2, mid_c = start + nw / 2;
-      const std::size_t cell = g.cell0 + static_cast<std::size_t>(mid_r) * g.cols + static_cast<std::size_t>(mid_c);
-      if (!m.in_aoi(cell)) continue;
-      const double dc = (2.0 * (start + 0.5 * nw) / g.cols - 1.0) * lane.frame.half_width(sc);
-      const Vec2 p = lane.frame.point(sc, dc);
-      const Vec2 target = m.gamma.point(std::clamp(static_cast<double>(m.cell_gs[cell]), aoi_s0_, aoi_s1_), 0.0);
-      const double t = (target - p).norm() / cfg_.pedestrian_speed_mps;
-      if (!(t < best.time_to_path_s)) continue;
-      if (touches_visible(observations, p, 0.0, pl, pl)) continue;
-      best.time_to_path_s = t;
-      best.type = AgentType::Pedestrian;
-      best.lane = li;
-      best.row = r;
-      best.col = start;
-      best.position = p;
-      best.target = target;
-    }
-  }
-  if (best.lane == li && best.time_to_path_s < 1e300) m.candidates.push_back(best);
-}
-
-// update(), step 5 for one static obstacle near the ego: just outside the
-// silhouette corner nearer the path.
-void SafetyModule::add_obstacle_candidate(const Observation& ob, const EgoState& ego,
-                                          std::span<const Observation> observations) {
-  Impl& m = *impl_;
-  Vec2 lo_corner, hi_corner;
-  silhouette_corners(ob, ego.position, lo_corner, hi_corner);
-  Impl::Candidate best{};
-  best.time_to_path_s = 1e300;
-  const Vec2 corners[2] = {lo_corner, hi_corner};
-  for (int ci = 0; ci < 2; ++ci) {
-    const Vec2& corner = corners[ci];
-    // Past the corner along the sight line, then sideways into the shadow
-    // (a silhouette ray only grazes the obstacle, so this stays outside it).
-    const Vec2 radial = (corner - ego.position).normalized();
-    Vec2 side(-radial.y(), radial.x());
-    if (side.dot(ob.position - corner) < 0) side = -side;
-    const Vec2 p = corner + cfg_.pedestrian_offset_m * radial + (0.5 * cfg_.pedestrian_width_m + kShadowInsetM) * side;
-    if (eng_.point_visible(p)) continue;
-    double sn, dist, lo, hi;
-    if (!m.near_path(p, cfg_.aoi_half_width_m, sn, dist, lo, hi) || hi < aoi_s0_ || lo > aoi_s1_) continue;
-    const Vec2 target = m.gamma.point(std::clamp(sn, aoi_s0_, aoi_s1_), 0.0);
-    const double t = (target - p).norm() / cfg_.pedestrian_speed_mps;
-    if (!(t < best.time_to_path_s)) continue;
-    if (touches_visible(observations, p, 0.0, cfg_.pedestrian_length_m, cfg_.pedestrian_width_m)) continue;
-    best.time_to_path_s = t;
-    best.type = AgentType::Pedestrian;
-    best.lane = -1;
-    best.row = ob.slot;
-    best.col = ci;
-    best.position = p;
-    best.target = target;
-  }
-  if (best.time_to_path_s < 1e300) m.candidates.push_back(best);
-}
-
-// update(), step 6: soonest at the path first; ties by type, place (deterministic).
+// update(), step 6: smallest rank key first (the time to the path; vehicles
+// by distance under vehicle_order nearest); ties by type, place (deterministic).
 void SafetyModule::rank_candidates() {
   std::sort(impl_->candidates.begin(), impl_->candidates.end(), [](const Impl::Candidate& a, const Impl::Candidate& b) {
-    if (a.time_to_path_s != b.time_to_path_s) return a.time_to_path_s < b.time_to_path_s;
+    if (a.rank_key != b.rank_key) return a.rank_key < b.rank_key;
     if (a.type != b.type) return a.type < b.type;
     if (a.lane != b.lane) return a.lane < b.lane;
     if (a.row != b.row) return a.row < b.row;

@@ -17,7 +17,8 @@ struct PhantomClass {
 };
 
 // Every parameter of the safety assessment, with its default and unit. The
-// defaults are the reference implementation's (docs/safety.md).
+// defaults are the `paper` profile: the reference implementation's semantics
+// (docs/safety.md, "Profiles"); strict_profile() lists umbra's stricter choices.
 struct SafetyConfig {
   // Area of interest: along the reference path from the ego to
   // max(aoi_time_s * v_ego, aoi_min_length_m) ahead, within aoi_half_width_m.
@@ -26,6 +27,29 @@ struct SafetyConfig {
   double aoi_half_width_m = 20.0;
   double min_occluded_area_m2 = 2.0;  // smaller occluded regions are ignored
   int route_depth = 2;                // successors followed from a phantom's lanelet
+  // Vehicle phantoms (cars, bicycles, trucks). Their search area: occluded
+  // cells within aoi_half_width_m of the path, from s_ego + begin to s_ego +
+  // end along it (the reference: 2 and 52 m; the pedestrians' area of
+  // interest above does not apply to them); spawn points at least
+  // vehicle_point_min_ahead_m ahead of the ego along the path.
+  double vehicle_search_begin_m = 2.0;
+  double vehicle_search_end_m = 52.0;
+  double vehicle_point_min_ahead_m = 5.0;
+  // Lanes of the ego's own route hold vehicle phantoms too (a car hidden
+  // behind a truck parked in the ego's lane), as in the reference.
+  bool phantoms_on_route = true;
+  // How a vehicle phantom fits an occluded region:
+  //   "partial" (the reference): its fit rectangle's overlap with the occluded
+  //             cells of the search area is at least the class's min_area_m2;
+  //   "whole"   (strict): every cell under the fit rectangle is occluded.
+  std::string vehicle_fit = "partial";
+  // Which spawn point of a region is taken, and which vehicles are kept:
+  //   "nearest" (the reference): points along the region's skeleton, nearest
+  //             the ego first ((s - s_ego)^2 + d^2 along the path); the
+  //             max_vehicles nearest are kept;
+  //   "front"   (strict): the region's downstream front; the max_vehicles
+  //             soonest at their crossing are kept.
+  std::string vehicle_order = "nearest";
   // Caps: at most this many phantoms of each group (phantoms are ranked by the
   // time they need to reach the reference path; the first ones are kept).
   int max_pedestrians = 3;
@@ -39,12 +63,28 @@ struct SafetyConfig {
   double pedestrian_length_m = 0.36, pedestrian_width_m = 0.65;
   double pedestrian_obstacle_range_m = 30.0;  // behind visible static obstacles this close to the ego
   double pedestrian_offset_m = 0.6;  // spawn point this far past the obstacle's silhouette corner, along the sight line
+  // Where pedestrian phantoms hide. The reference: behind visible static
+  // obstacles that are not buildings, and behind turns of the path. strict
+  // adds every walkable lanelet's occluded cells and buildings.
+  bool pedestrians_on_walkable = false;
+  bool pedestrians_behind_buildings = false;
+  bool pedestrians_behind_turns = true;
+  // A turn: the path's heading changes by at least turn_min_angle_rad over
+  // turn_window_m, within pedestrian_obstacle_range_m ahead of the ego. The
+  // pedestrian stands at the first occluded point on the inner side of the
+  // turn, at most turn_probe_m from the path.
+  double turn_min_angle_rad = 0.5235987755982988;  // 30 deg
+  double turn_window_m = 10.0;
+  double turn_probe_m = 15.0;
   // Predictions over horizon_s at the scenario dt: vehicle phantoms get one
   // per (path, end-speed factor), at most max_predictions_per_agent; the
   // speed changes linearly from v to factor * v over the horizon.
   double horizon_s = 3.0;
   std::vector<double> end_speed_factors{0.6, 1.0, 1.3};
   int max_predictions_per_agent = 6;
+  // A phantom's prediction shape is its body scaled by these (the
+  // reference's 1.2 and 1.3); a car's mass follows from that shape.
+  double prediction_length_scale = 1.2, prediction_width_scale = 1.3;
   // Position covariance at prediction step k: variance0_m2 * growth^k * I.
   double variance0_m2 = 0.1;
   double variance_growth_per_step = 1.05;
@@ -58,14 +98,30 @@ struct SafetyConfig {
   double ego_mass_kg = 1093.0;
   double max_distance_m = 10.0;        // centres farther apart: probability 0
   double r_max = 0.10;                 // reject when max risk > r_max
-  double harm_max = 0.20;              // or harm at the most probable collision > harm_max
+  double harm_max = 0.20;              // or, for some prediction, the harm at its most probable step > harm_max
   double harm_probability_min = 0.01;  // ... when that probability exceeds this
+  // Whose harm counts: "phantom" (the reference: the other party's) or
+  // "both" (strict: the larger of the ego occupants' and the other party's).
+  std::string harm_parties = "phantom";
+  // When no candidate passes: "feasible" (the reference: the lowest end speed
+  // among the kinematically feasible candidates, collisions not considered)
+  // or "collision_free" (strict: the lowest end speed among those that pass
+  // the planner's collision check).
+  std::string fallback = "feasible";
   double pedestrian_mass_kg = 75, bicycle_mass_kg = 90, motorcycle_mass_kg = 250;
   double bus_mass_kg = 13000, truck_mass_kg = 25000;
   int max_trajectories = 2000;  // budget of one assess() call
 };
 
 struct EngineConfig {
+  // The preset this configuration started from: "paper" (the default, the
+  // reference's semantics) or "strict" (umbra's stricter choices); see
+  // profile_config(). Informational once the fields are set.
+  std::string profile = "paper";
+  // The whole module (visibility, tracking, phantoms, risk) and replanning
+  // run every K steps; the occluded area is logged at those steps. 1: every
+  // step (0.1 s), the cautious real-time choice; 3 reproduces the published code.
+  int cadence_steps = 1;
   double resolution_m = 0.25;     // lane grid cell size along s and across d
   double sensor_range_m = 60.0;   // sensor disc radius
   double sensor_fov_deg = 360.0;  // field of view, centred on the ego heading
@@ -121,5 +177,13 @@ struct EngineConfig {
 // update_every < 1, negative speeds, threads outside [0, 1024], budgets < 1.
 // config_from_yaml_* and GridOcclusion call it.
 void check_config(const EngineConfig& c, const std::string& file);
+
+// The names profile_config() takes, in the order docs list them.
+inline constexpr const char* kProfiles[] = {"paper", "strict"};
+// The defaults of a profile: "paper" is EngineConfig{}; "strict" changes
+// harm_parties, vehicle_fit, vehicle_order, the vehicle search area,
+// pedestrians_on_walkable, pedestrians_behind_buildings and fallback
+// (docs/safety.md, "Profiles"). Throws std::invalid_argument for another name.
+EngineConfig profile_config(const std::string& name);
 
 }  // namespace umbra

@@ -28,6 +28,10 @@ enum class DriveMode {
   NoTrack,     // phantoms from the memoryless occlusion, risk check
   Baseline,    // no occlusion module: the cheapest collision-free candidate
   Omniscient,  // sees every obstacle and its true future, no phantoms
+  // The paper's predecessor (Frenetix-Occlusion) as the paper describes it:
+  // phantoms from what is not visible now, no occlusion tracking and no
+  // obstacles tracked out of sight.
+  FrenetixOcclusion,
 };
 const char* to_string(DriveMode m);
 
@@ -58,8 +62,9 @@ struct DriveStep {
   int phantoms = 0, tracked = 0;
   bool collision = false;
   int candidates = 0, feasible = 0;
-  bool fallback = false;  // nothing passed: the lowest end speed (or the hardest brake)
-  double step_us = 0;     // engine + safety + planning + risk of this cycle
+  bool fallback = false;   // nothing passed: the lowest end speed (or the hardest brake)
+  double step_us = 0;      // engine + safety + planning + risk of this cycle
+  bool module_ran = true;  // the occlusion module ran this step (every cadence_steps-th)
 };
 
 struct DriveResult {

@@ -50,8 +50,11 @@ class Replay {
 
   // One step at scenario time step `t` with the ego's state: outlines at t,
   // the model's step, the observations and (with a safety module) its
-  // update. Throws what the model throws (InputError for a bad ego state).
+  // update. With the model's cadence_steps K > 1 this runs only every K-th
+  // step from the first one given; in between it returns the last result and
+  // ran() is false. Throws what the model throws (InputError for a bad ego state).
   const StepResult& step(int t, const EgoState& ego);
+  bool ran() const { return ran_; }  // whether the last step() ran the module
 
   // Of the last step:
   const StepResult& result() const { return result_; }
@@ -72,6 +75,8 @@ class Replay {
   SafetyModule* safety_;
   Outlines occluders_, targets_;
   std::vector<Observation> observations_;
+  bool ran_ = false;
+  int first_step_ = -1;  // the first step given: the cadence counts from it
   StepResult result_;
   double safety_us_ = 0;
 };

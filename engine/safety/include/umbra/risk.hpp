@@ -41,8 +41,10 @@ struct TrajectoryRisk {
   int worst_agent = -1;  // index into agents() of that maximum (-1: none)
   int worst_step = -1;
   double max_probability = 0;  // max collision probability over agents and steps
-  double max_harm = 0;         // harm at that most probable collision (0 if it is below harm_probability_min)
-  bool passes = true;          // max_risk <= r_max and max_harm <= harm_max
+  // max over predictions of the harm at that prediction's most probable step
+  // (a prediction counts when that probability exceeds harm_probability_min)
+  double max_harm = 0;
+  bool passes = true;  // max_risk <= r_max and max_harm <= harm_max
 };
 
 struct Selection {

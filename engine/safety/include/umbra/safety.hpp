@@ -55,6 +55,7 @@ struct Observation {
   Id id = 0;
   AgentType type = AgentType::Car;
   bool is_static = false;
+  bool is_building = false;  // pedestrians hide behind it only with pedestrians_behind_buildings
   bool visible = false;
   Vec2 position{0, 0};
   double orientation_rad = 0, velocity_mps = 0, length_m = 0, width_m = 0;
@@ -102,8 +103,9 @@ class SafetyModule {
 
  private:
   struct Impl;
-  // The steps of the constructor and of update(), in safety.cpp (those of
-  // set_reference() are Impl's).
+  // The steps of the constructor and of update(), in safety.cpp, the
+  // phantom search in phantom_vehicles.cpp and phantom_pedestrians.cpp
+  // (those of set_reference() are Impl's).
   void size_predictions();
   void clear_outputs();
   void track_unseen_obstacles(int step, std::span<const Observation> observations);
@@ -114,6 +116,7 @@ class SafetyModule {
   void find_pedestrian_candidates(const EgoState& ego, std::span<const Observation> observations);
   void add_walkable_candidate(int li, std::span<const Observation> observations);
   void add_obstacle_candidate(const Observation& ob, const EgoState& ego, std::span<const Observation> observations);
+  void add_turn_candidate(std::span<const Observation> observations);
   void rank_candidates();
   void place_phantoms();
   void place_pedestrian_phantom(Agent a, const Vec2& target);

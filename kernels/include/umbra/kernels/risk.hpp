@@ -104,6 +104,7 @@ struct RiskParams {
   double max_distance_m = 10;          // centres farther apart: probability 0
   double min_variance_m2 = 1e-6;       // floor on variances (a point mass is not integrable)
   double harm_probability_min = 0.01;  // harm counts for the rejection at probabilities above this
+  bool harm_both_parties = false;      // harm = max(ego occupants', other party's); false: the other party's only
   HarmCoefficients harm;
 };
 
@@ -138,7 +139,8 @@ struct PairRisk {
 // Risk of trajectory i against prediction j over the first
 // min(tr.steps, pr.steps) steps (at most kMaxRiskSteps). Per step:
 // probability = mass of the prediction's Gaussian inside the ego box (in the
-// ego frame), harm = max(harm to the ego's occupants, harm to the agent),
+// ego frame), harm = harm to the agent (the reference), or with
+// harm_both_parties max(harm to the ego's occupants, harm to the agent),
 // with the change of speed split by the mass ratio and the crash angle from
 // the bearing of each party seen from the other. O(steps).
 PairRisk pair_risk(const TrajectoryView& tr, int i, const PredictionView& pr, int j, const RiskParams& p);
