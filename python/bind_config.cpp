@@ -46,7 +46,7 @@ void bind_config(py::module_& m) {
           },
           py::arg("yaml"), py::arg("profile") = "paper")
       .def_static(
-          "profile", [](const std::string& name) { return profile_config_or_input_error(name, "<profile>"); },
+          "from_profile", [](const std::string& name) { return profile_config_or_input_error(name, "<profile>"); },
           py::arg("name"), "The defaults of a profile: paper (the reference's semantics) or strict")
       .def("to_yaml", [](const EngineConfig& c) { return config_to_yaml(c); })
       .def_readwrite("resolution_m", &EngineConfig::resolution_m)

@@ -48,6 +48,7 @@ py::dict observation_dict(const Observation& o) {
   d["id"] = o.id;
   d["type"] = to_string(o.type);
   d["static"] = o.is_static;
+  d["building"] = o.is_building;
   d["visible"] = o.visible;
   d["x"] = o.position.x();
   d["y"] = o.position.y();
@@ -100,6 +101,7 @@ Observation observation_of_dict(const py::dict& d, int k) {
   o.velocity_mps = d.contains("velocity") ? py::cast<double>(d["velocity"]) : 0.0;
   if (d.contains("type")) o.type = agent_type_from(py::cast<std::string>(d["type"]));
   if (d.contains("static")) o.is_static = py::cast<bool>(d["static"]);
+  if (d.contains("building")) o.is_building = py::cast<bool>(d["building"]);
   return o;
 }
 

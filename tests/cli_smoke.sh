@@ -83,4 +83,21 @@ check 1 "$umbra" drive --mode fastest
 check 1 "$umbra" drive --add-agent bicycle,1e6,1e6,5,3
 check 1 "$umbra" drive --add-agent spaceship,0,0,1,1
 check 2 "$umbra" drive /nonexistent.xml
+# Profiles and cadence (docs/safety.md, "Profiles").
+check 0 "$umbra" config --profile strict
+"$umbra" config --profile strict | grep -q "^harm_parties: both " || { echo "FAIL: config --profile strict"; fail=1; }
+"$umbra" config | grep -q "^profile: paper " || { echo "FAIL: config default profile"; fail=1; }
+"$umbra" config --parity | grep -q '^| `vehicle_fit` | partial | whole |' || { echo "FAIL: config --parity"; fail=1; }
+check 1 "$umbra" config --profile lenient
+check 1 "$umbra" config --bogus
+check 1 "$umbra" run --profile lenient
+check 1 "$umbra" run --cadence 0
+check 1 "$umbra" drive --cadence 2.5
+printf 'profile: strict\nr_max: 0.2\n' > "$tmp/strict.yaml"
+"$umbra" config --config "$tmp/strict.yaml" | grep -q "^vehicle_fit: whole " || { echo "FAIL: config file profile"; fail=1; }
+check 0 "$umbra" run --steps 9 --cadence 3 --profile strict --out "$tmp/k3"
+[ "$(wc -l < "$tmp/k3/steps.csv")" = 4 ] || { echo "FAIL: run --cadence 3 logs every 3rd step"; fail=1; }
+grep -q '"profile": "strict"' "$tmp/k3/summary.json" || { echo "FAIL: run summary profile"; fail=1; }
+check 0 "$umbra" drive --steps 9 --cadence 3 --mode frenetix-occlusion --out "$tmp/dk3"
+[ "$(tail -n +2 "$tmp/dk3/steps.csv" | awk -F, '{print $17}' | tr -d '\n')" = 100100100 ] || { echo "FAIL: drive module_ran"; fail=1; }
 exit $fail

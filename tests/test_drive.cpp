@@ -2,6 +2,7 @@
 // planner's candidates.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -121,21 +122,30 @@ TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
 TEST(Drive, EveryRmaxCompletesTheTJunctionAndStricterIsSlowerAtTheTurn) {
   UMBRA_REQUIRE_SHARED();
   const Scenario sc = read_commonroad_file(test::tjunction());
-  double last_turn_v = -1;
-  for (double r_max : {0.05, 0.10, 0.20, std::numeric_limits<double>::infinity()}) {
-    DriveOptions o;
-    o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
-    o.cfg.safety.r_max = r_max;
-    const DriveResult r = drive(sc, o);
-    EXPECT_FALSE(r.collision) << "R_max " << r_max << " at step " << r.collision_step;
-    EXPECT_TRUE(r.goal_reached) << "R_max " << r_max;
-    // Slowest speed through the left turn, 20 m to 40 m past the start.
-    double turn_v = 1e9;
-    for (const DriveStep& st : r.steps)
-      if (st.s_m >= r.steps.front().s_m + 20 && st.s_m <= r.steps.front().s_m + 40)
-        turn_v = std::min(turn_v, st.velocity_mps);
-    EXPECT_GE(turn_v, last_turn_v - 1e-9) << "R_max " << r_max;
-    last_turn_v = turn_v;
+  for (int cadence : {1, 3}) {  // every step, and the published code's every 3rd
+    double last_turn_v = -1, turn_010 = -1;
+    for (double r_max : {0.05, 0.10, 0.20, std::numeric_limits<double>::infinity()}) {
+      DriveOptions o;
+      o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
+      o.cfg.safety.r_max = r_max;
+      o.cfg.cadence_steps = cadence;
+      const DriveResult r = drive(sc, o);
+      EXPECT_FALSE(r.collision) << "R_max " << r_max << " cadence " << cadence << " at step " << r.collision_step;
+      EXPECT_TRUE(r.goal_reached) << "R_max " << r_max << " cadence " << cadence;
+      // Slowest speed through the left turn, 20 m to 40 m past the start.
+      double turn_v = 1e9;
+      for (const DriveStep& st : r.steps)
+        if (st.s_m >= r.steps.front().s_m + 20 && st.s_m <= r.steps.front().s_m + 40)
+          turn_v = std::min(turn_v, st.velocity_mps);
+      // Stricter is slower: 0.05 <= 0.10 <= 0.20 at the turn. Infinity leaves
+      // only the harm check, which governs 0.20 too: between those two the
+      // closed loop may differ either way (0.2 m/s at cadence 3), so infinity
+      // is held against 0.10.
+      if (std::isinf(r_max)) EXPECT_GE(turn_v, turn_010 - 1e-9) << "cadence " << cadence;
+      else EXPECT_GE(turn_v, last_turn_v - 1e-9) << "R_max " << r_max << " cadence " << cadence;
+      if (r_max == 0.10) turn_010 = turn_v;
+      last_turn_v = turn_v;
+    }
   }
   EXPECT_FALSE(drive_cyclist(DriveMode::Ours).collision);
 }
@@ -192,6 +202,46 @@ TEST(Drive, CadenceRunsTheModuleEveryKthStep) {
   }
   // The ego still moves every step.
   for (std::size_t k = 1; k < r.steps.size(); ++k) EXPECT_GT(r.steps[k].s_m, r.steps[k - 1].s_m);
+}
+
+// Obstacles out of sight enter the planner's predictions (ours): their last
+// constant-velocity prediction, shifted in time, for track_timeout_s; never
+// longer, and only the part of it still ahead.
+TEST(Drive, VanishedObstaclesStayInThePlannersPredictionsFor2s) {
+  UMBRA_REQUIRE_SHARED();
+  DriveOptions o;
+  o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
+  const Scenario sc = with_added_agents(read_commonroad_file(test::tjunction()),
+                                        RoadNetwork(read_commonroad_file(test::tjunction())), o.agents);
+  o.agents.clear();  // already in sc
+  std::vector<int> last_seen(sc.obstacles.size(), -1);
+  int vanished = 0;
+  drive(sc, o, [&](const DriveView& v) {
+    const std::vector<char>& vis = v.eng.visible_obstacle();
+    for (std::size_t k = 0; k < sc.obstacles.size(); ++k)
+      if (k < vis.size() && vis[k]) last_seen[k] = v.step.step;
+    for (const ObstacleForecast& f : v.forecasts) {
+      ASSERT_GE(f.obstacle, 0);
+      const auto k = static_cast<std::size_t>(f.obstacle);
+      if (last_seen[k] == v.step.step) continue;  // visible now
+      ++vanished;
+      const int unseen = v.step.step - last_seen[k];
+      ASSERT_GE(last_seen[k], 0);
+      EXPECT_LE(unseen * sc.dt_s, o.cfg.safety.track_timeout_s + 1e-9);
+      EXPECT_EQ(static_cast<int>(f.centre.size()), v.planner.steps() - unseen);
+    }
+    // Every dynamic obstacle seen within the timeout is in the predictions.
+    for (std::size_t k = 0; k < sc.obstacles.size(); ++k) {
+      const int unseen = v.step.step - last_seen[k];
+      if (last_seen[k] < 0 || sc.obstacles[k].role != ObstacleRole::Dynamic ||
+          unseen * sc.dt_s > o.cfg.safety.track_timeout_s + 1e-9 || unseen >= v.planner.steps())
+        continue;
+      bool found = false;
+      for (const ObstacleForecast& f : v.forecasts) found = found || f.obstacle == static_cast<int>(k);
+      EXPECT_TRUE(found) << "obstacle " << k << " at step " << v.step.step;
+    }
+  });
+  EXPECT_GT(vanished, 0);  // the cyclist goes out of sight behind the ego after it crossed
 }
 
 }  // namespace

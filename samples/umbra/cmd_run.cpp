@@ -300,8 +300,10 @@ int cmd_run(const Args& args) {
 
 int cmd_config(const Args& args) {
   bool parity = false;
+  EngineConfig cfg;
   const auto stop = parse_or_exit(
       [&] {
+        cfg = base_config(args);
         for (std::size_t i = 0; i < args.size(); ++i) {
           const std::string& a = args[i];
           if (a == "-h" || a == "--help") throw HelpRequested();
@@ -318,7 +320,7 @@ int cmd_config(const Args& args) {
     std::fputs(profiles_markdown().c_str(), stdout);
     return 0;
   }
-  std::fputs(config_to_yaml(base_config(args)).c_str(), stdout);
+  std::fputs(config_to_yaml(cfg).c_str(), stdout);
   return 0;
 }
 

@@ -167,3 +167,18 @@ def test_sample_script_writes_pngs(tmp_path):
     for name in ("occluded_area.png", "phantoms.png"):
         f = tmp_path / name
         assert f.exists() and f.stat().st_size > 10_000
+
+
+def test_profiles_from_python():
+    paper = umbra.EngineConfig.from_profile("paper")
+    strict = umbra.EngineConfig.from_profile("strict")
+    assert paper.profile == "paper" and strict.profile == "strict"
+    assert paper.safety.harm_parties == "phantom" and strict.safety.harm_parties == "both"
+    assert paper.safety.vehicle_fit == "partial" and strict.safety.vehicle_fit == "whole"
+    assert umbra.EngineConfig().to_yaml() == paper.to_yaml()
+    c = umbra.EngineConfig.from_yaml_string("r_max: 0.2\n", profile="strict")
+    assert c.safety.fallback == "collision_free" and abs(c.safety.r_max - 0.2) < 1e-12
+    c.cadence_steps = 3
+    assert "cadence_steps: 3 " in c.to_yaml()
+    with pytest.raises(Exception):
+        umbra.EngineConfig.from_profile("lenient")

@@ -303,6 +303,7 @@ void ClosedLoop::forecast(int t) {
       continue;
     }
     ObstacleForecast f;
+    f.obstacle = static_cast<int>(i);
     f.length_m = obs[i].length_m;
     f.width_m = obs[i].width_m;
     const Vec2 offset = obs[i].position - pose->position;  // centre of a polygon's box
@@ -333,6 +334,7 @@ void ClosedLoop::add_vanished_forecast(int t, std::size_t i) {
   const Observation& last = last_obs_[i];
   if (last.length_m <= 0 || sc_.obstacles[i].role != ObstacleRole::Dynamic) return;
   ObstacleForecast f;
+  f.obstacle = static_cast<int>(i);
   f.length_m = last.length_m;
   f.width_m = last.width_m;
   const Vec2 dir(std::cos(last.orientation_rad), std::sin(last.orientation_rad));
@@ -510,7 +512,7 @@ DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step
     res_.steps.push_back(ds);
     res_.min_velocity_mps = std::min(res_.min_velocity_mps, ds.velocity_mps);
     if (on_step)
-      on_step(DriveView{o_.mode, sc_, net_, eng_, safety_.get(), planner_, chosen_,
+      on_step(DriveView{o_.mode, sc_, net_, eng_, safety_.get(), planner_, forecasts_, chosen_,
                         replan && from == &planner_.feasible() ? pick : -1, res_.steps.back(),
                         route_.reference.vertices()});
     if (ds.collision) {

@@ -86,8 +86,9 @@ struct DriveView {
   const GridOcclusion& eng;
   const SafetyModule* safety;  // null in omniscient mode
   const FrenetPlanner& planner;
-  const TrajectoryBatch& chosen;  // one trajectory
-  int chosen_index;               // into planner.feasible(); the ones before it failed the risk check (-1: none)
+  const std::vector<ObstacleForecast>& forecasts;  // what the planner was told about the obstacles this step
+  const TrajectoryBatch& chosen;                   // one trajectory
+  int chosen_index;  // into planner.feasible(); the ones before it failed the risk check (-1: none)
   const DriveStep& step;
   const std::vector<Vec2>& route;
 };

@@ -45,6 +45,7 @@ struct FrenetState {
 
 // An obstacle's predicted box per step (world frame), step 0 = now.
 struct ObstacleForecast {
+  int obstacle = -1;  // index into the scenario's obstacles (-1: none given)
   std::vector<Vec2> centre;
   std::vector<double> heading_rad;
   double length_m = 0, width_m = 0;
