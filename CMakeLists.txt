@@ -18,6 +18,12 @@ option(UMBRA_BUILD_TESTS "Build the tests" ON)
 option(UMBRA_BUILD_BENCH "Build the benchmarks" ON)
 set(UMBRA_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "The shared folder with real scenarios (tests skip what it lacks)")
+# CI always has the shared folder: there a test that would skip for want of
+# it fails instead (tests/test_util.hpp, soak, cli_smoke).
+option(UMBRA_REQUIRE_SHARED_DATA "Fail, not skip, the tests that need UMBRA_SHARED_DIR when it is missing" OFF)
+if(UMBRA_REQUIRE_SHARED_DATA AND NOT EXISTS "${UMBRA_SHARED_DIR}/scenarios")
+  message(FATAL_ERROR "UMBRA_REQUIRE_SHARED_DATA is ON but ${UMBRA_SHARED_DIR}/scenarios does not exist")
+endif()
 
 include(cmake/UmbraDependencies.cmake)
 include(cmake/UmbraWarnings.cmake)

@@ -26,6 +26,7 @@ target_link_libraries(umbra_tests PRIVATE umbra_core umbra_io umbra_polygon umbr
                       pugixml::pugixml PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
 target_compile_definitions(umbra_tests PRIVATE
   UMBRA_SHARED_DIR="${UMBRA_SHARED_DIR}"
+  UMBRA_SHARED_REQUIRED=$<BOOL:${UMBRA_REQUIRE_SHARED_DATA}>
   UMBRA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   UMBRA_BINARY="$<TARGET_FILE:umbra>")
 # Sanitizer builds: fontconfig's process-long cache is not a leak of ours.
@@ -37,16 +38,18 @@ if(UMBRA_SANITIZE STREQUAL "thread")
 endif()
 gtest_discover_tests(umbra_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:umbra>
-         ${PROJECT_SOURCE_DIR} ${UMBRA_SHARED_DIR})
+         ${PROJECT_SOURCE_DIR} ${UMBRA_SHARED_DIR} $<BOOL:${UMBRA_REQUIRE_SHARED_DATA}>)
 set_tests_properties(cli_smoke PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 # Fault tests of the program: exit codes and messages for unusable input.
 add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_faults.sh $<TARGET_FILE:umbra>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_faults PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 # Soak (docs/reliability.md): the full run is 100,000 steps by hand; ctest
-# runs 5,000 steps of the same scenario. Skips (77) without the shared folder.
+# runs 5,000 steps of the same scenario. Skips (77) without the shared folder
+# (fails with UMBRA_REQUIRE_SHARED_DATA).
 add_executable(umbra_soak soak.cpp)
 target_link_libraries(umbra_soak PRIVATE umbra_core umbra_io umbra_options)
+target_compile_definitions(umbra_soak PRIVATE UMBRA_SHARED_REQUIRED=$<BOOL:${UMBRA_REQUIRE_SHARED_DATA}>)
 add_test(NAME soak_5000 COMMAND umbra_soak
          ${UMBRA_SHARED_DIR}/scenarios/extra/ZAM_Tjunction-1_97_P-48837.xml 5000)
 set_tests_properties(soak_5000 PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")

@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
 # The command line as a user meets it: help, version, exit codes.
 set -u
-umbra=$1; src=$2; shared=$3
+umbra=$1; src=$2; shared=$3; required=${4:-0}
 fail=0
+# Built with UMBRA_REQUIRE_SHARED_DATA (CI): the blocks below that need the
+# shared folder must not drop out silently.
+if [ "$required" = 1 ] && [ ! -d "$shared/scenarios" ]; then
+  echo "FAIL: shared scenarios required (UMBRA_REQUIRE_SHARED_DATA) but not found at $shared/scenarios"; exit 1
+fi
 check() { local want=$1; shift; "$@" >/tmp/umbra_cli_out 2>&1; local rc=$?; if [ "$rc" != "$want" ]; then echo "FAIL (rc $rc, want $want): $*"; cat /tmp/umbra_cli_out; fail=1; fi; }
 check 0 "$umbra" --help
 check 0 "$umbra" --version
@@ -72,6 +77,17 @@ check 0 "$umbra" run --steps 3 --safety off --out "$tmp/nosafety"
 check 1 "$umbra" run --safety maybe
 check 0 "$umbra" drive --help
 check 0 "$umbra" reproduce --help
+check 0 "$umbra" reproduce --steps 12 --out "$tmp/repro"
+for f in modes rmax modes_k3 rmax_k3; do
+  [ "$(wc -l < "$tmp/repro/$f.csv")" -ge 5 ] || { echo "FAIL: reproduce $f.csv"; fail=1; }
+done
+grep -q '^frenetix-occlusion,frenetix-occlusion,paper,1,' "$tmp/repro/modes.csv" || { echo "FAIL: reproduce modes"; fail=1; }
+grep -q '^ours_k3,ours,paper,3,' "$tmp/repro/modes_k3.csv" || { echo "FAIL: reproduce cadence 3"; fail=1; }
+check 1 "$umbra" reproduce --profile lenient
+# Without the shared folder reproduce drives the bundled scenario with its own hidden cyclist.
+check 0 "$umbra" reproduce "$src/samples/scenarios/umbra_t_junction.xml" --steps 12 --out "$tmp/repro_bundled"
+grep -q '^ours,ours,paper,1,0.1,12,' "$tmp/repro_bundled/modes.csv" || { echo "FAIL: reproduce on the bundled scenario"; fail=1; }
+check 1 "$umbra" reproduce "$src/samples/scenarios/umbra_t_junction.xml" --steps 5 --add-agent bicycle,1e6,1e6,5,3 --out "$tmp/r2"
 check 0 "$umbra" drive --steps 12 --out "$tmp/drive" --frames
 head -1 "$tmp/drive/steps.csv" | grep -q "^step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,collision," || { echo "FAIL: drive steps.csv header"; fail=1; }
 [ "$(wc -l < "$tmp/drive/steps.csv")" = 13 ] || { echo "FAIL: drive --steps 12 rows"; fail=1; }
@@ -83,6 +99,13 @@ check 1 "$umbra" drive --mode fastest
 check 1 "$umbra" drive --add-agent bicycle,1e6,1e6,5,3
 check 1 "$umbra" drive --add-agent spaceship,0,0,1,1
 check 2 "$umbra" drive /nonexistent.xml
+# The bundled scenario does not open with the ego inside another obstacle;
+# an ego CSV that drives into the parked truck gets a warning naming it.
+check 0 "$umbra" run --steps 120
+grep -q "sensor is inside" /tmp/umbra_cli_out && { echo "FAIL: the bundled run puts the sensor inside an obstacle"; fail=1; }
+printf 'step,x,y,orientation,velocity\n0,-10,6.5,0,0\n1,-10,6.5,0,0\n2,-30,-1.75,0,0\n' > "$tmp/into_truck.csv"
+check 0 "$umbra" run --ego "$tmp/into_truck.csv"
+grep -q "warning: .*sensor is inside obstacle 1000 (truck) at steps 0-1" /tmp/umbra_cli_out || { echo "FAIL: sensor-inside warning"; cat /tmp/umbra_cli_out; fail=1; }
 # Profiles and cadence (docs/safety.md, "Profiles").
 check 0 "$umbra" config --profile strict
 "$umbra" config --profile strict | grep -q "^harm_parties: both " || { echo "FAIL: config --profile strict"; fail=1; }

@@ -100,8 +100,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (!std::ifstream(file)) {
-    std::printf("skipped: %s not found (the shared scenarios)\n", file.c_str());
-    return 77;  // ctest's SKIP_RETURN_CODE
+    std::printf("%s: %s not found (the shared scenarios)\n", UMBRA_SHARED_REQUIRED ? "error" : "skipped", file.c_str());
+    return UMBRA_SHARED_REQUIRED ? 1 : 77;  // 77: ctest's SKIP_RETURN_CODE
   }
   try {
     Scenario sc = read_commonroad_file(file);

@@ -244,5 +244,35 @@ TEST(Drive, VanishedObstaclesStayInThePlannersPredictionsFor2s) {
   EXPECT_GT(vanished, 0);  // the cyclist goes out of sight behind the ego after it crossed
 }
 
+// The closed loop is deterministic whatever the thread count: the same steps
+// with 1 and 2 worker threads (everything but the measured times).
+TEST(Drive, SameStepsWithOneAndTwoThreads) {
+  UMBRA_REQUIRE_SHARED();
+  const Scenario sc = read_commonroad_file(test::tjunction());
+  DriveResult r[2];
+  for (int k = 0; k < 2; ++k) {
+    DriveOptions o;
+    o.steps = 60;
+    o.cfg.threads = k + 1;
+    o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
+    r[k] = drive(sc, o);
+  }
+  ASSERT_EQ(r[0].steps.size(), r[1].steps.size());
+  for (std::size_t i = 0; i < r[0].steps.size(); ++i) {
+    const DriveStep &a = r[0].steps[i], &b = r[1].steps[i];
+    EXPECT_EQ(a.s_m, b.s_m) << i;
+    EXPECT_EQ(a.x, b.x) << i;
+    EXPECT_EQ(a.y, b.y) << i;
+    EXPECT_EQ(a.orientation_rad, b.orientation_rad) << i;
+    EXPECT_EQ(a.velocity_mps, b.velocity_mps) << i;
+    EXPECT_EQ(a.max_risk, b.max_risk) << i;
+    EXPECT_EQ(a.phantoms, b.phantoms) << i;
+    EXPECT_EQ(a.tracked, b.tracked) << i;
+    EXPECT_EQ(a.feasible, b.feasible) << i;
+    EXPECT_EQ(a.fallback, b.fallback) << i;
+    EXPECT_EQ(a.collision, b.collision) << i;
+  }
+}
+
 }  // namespace
 }  // namespace umbra

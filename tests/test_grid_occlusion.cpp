@@ -22,6 +22,28 @@
 // (GCC cannot see that these new/delete pairs match.)
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 std::atomic<long> g_allocations{0};  // also read by test_safety.cpp
+// C allocations count too (the zero-allocation tests): malloc, calloc and
+// realloc forward to glibc's own. Not under the sanitizers, whose runtimes
+// own these symbols; there only operator new is counted.
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* malloc(std::size_t n) {
+  ++g_allocations;
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  ++g_allocations;
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) {
+  ++g_allocations;
+  return __libc_realloc(p, n);
+}
+}
+#endif
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;

@@ -248,6 +248,8 @@ TEST(PolygonOcclusion, AgreesWithGridOnShippedScenarios) {
   if (std::filesystem::exists(test::tjunction())) {
     files.push_back(test::tjunction());
     for (const std::string& f : test::evaluation_scenarios()) files.push_back(f);
+  } else {
+    test::note_missing_shared();  // without it only the bundled file is compared
   }
   for (const std::string& f : files) {
     SCOPED_TRACE(f);

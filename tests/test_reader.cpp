@@ -147,5 +147,38 @@ TEST(Reader, DynamicObstaclePoseInterpolatesAndEnds) {
   EXPECT_TRUE(dyn->footprint_at(dyn->last_step() + 1).empty());
 }
 
+// Skipped trajectory time steps: read, interpolated linearly, and warned once
+// per obstacle with the line of the state after its first gap and the count (the shared
+// pedestrian-crowd file holds 34 such obstacles).
+TEST(Reader, SkippedTimeStepsAreInterpolatedAndWarnedWithTheirLine) {
+  auto st = [](int t, double x) {
+    return "<state><position><point><x>" + std::to_string(x) +
+           "</x><y>0</y></point></position><orientation><exact>0</exact></orientation><time><exact>" +
+           std::to_string(t) + "</exact></time><velocity><exact>10</exact></velocity></state>\n";
+  };
+  const std::string xml =
+      "<?xml version=\"1.0\"?>\n<commonRoad timeStepSize=\"0.1\" commonRoadVersion=\"2020a\">\n"
+      "<dynamicObstacle id=\"7\"><type>car</type><shape><rectangle><length>4</length><width>2</width></rectangle>"
+      "</shape><initialState><position><point><x>0</x><y>0</y></point></position><orientation><exact>0</exact>"
+      "</orientation><time><exact>0</exact></time><velocity><exact>10</exact></velocity></initialState>\n"
+      "<trajectory>\n" +
+      st(1, 1) + st(4, 4) + st(5, 5) + st(9, 9) + "</trajectory></dynamicObstacle>\n</commonRoad>\n";
+  const Scenario sc = read_commonroad_string(xml, "gaps.xml");
+  std::vector<std::string> gaps;
+  for (const auto& w : sc.warnings)
+    if (w.find("skips time steps") != std::string::npos) gaps.push_back(w);
+  ASSERT_EQ(gaps.size(), 1u);
+  EXPECT_NE(gaps[0].find("gaps.xml:6: obstacle 7 skips time steps 2-3 (5 missing in all)"), std::string::npos)
+      << gaps[0];
+  const auto p = sc.obstacles.at(0).pose_at(7);
+  ASSERT_TRUE(p);
+  EXPECT_NEAR(p->position.x(), 7.0, 1e-9);
+  UMBRA_REQUIRE_SHARED();
+  const Scenario crowd = read_commonroad_file(test::shared_scenarios() + "/extra/ZAM_Urban-3_34_P-48837.xml");
+  int n = 0;
+  for (const auto& w : crowd.warnings) n += w.find("skips time steps") != std::string::npos;
+  EXPECT_EQ(n, 34);
+}
+
 }  // namespace
 }  // namespace umbra

@@ -138,5 +138,42 @@ TEST(Replay, CadenceRunsEveryKthStepAndHoldsTheResult) {
   }
 }
 
+// A sensor inside an obstacle's footprint (a replayed ego overlapping it): that
+// obstacle occludes nothing, is reported, and counts as seen, in both models;
+// a box beside the ego still occludes; an open outline (one wall segment
+// across the ray) is never taken for a footprint.
+TEST(OcclusionModel, AnOccluderThatHoldsTheSensorOccludesNothing) {
+  Rig r;
+  EngineConfig cfg;
+  cfg.threads = 1;
+  std::vector<std::unique_ptr<OcclusionModel>> models;
+  models.push_back(std::make_unique<GridOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
+  models.push_back(std::make_unique<PolygonOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
+  const EgoState ego = r.ego.states.front();
+  for (auto& m : models) {
+    m->set_obstacle_capacity(3);
+    Outlines none, around, beside, wall;
+    add_box(around, m->origin(), ego.position, 0.3, 4.8, 2.0, 1);
+    add_box(beside, m->origin(), ego.position + Vec2(6, 0), 0.0, 4.8, 2.0, 2);
+    const Vec2 w0 = m->to_local(ego.position + Vec2(8, -3)), w1 = m->to_local(ego.position + Vec2(8, 3));
+    wall.segments.push_back({static_cast<float>(w0.x()), static_cast<float>(w0.y()), static_cast<float>(w1.x()),
+                             static_cast<float>(w1.y()), 0});
+    const StepResult clean = m->step(0, ego, none, none);
+    m->reset();
+    const StepResult inside = m->step(0, ego, around, around);
+    EXPECT_EQ(inside.sensor_inside, 1) << m->variant();
+    EXPECT_EQ(inside.visible_area_m2, clean.visible_area_m2) << m->variant();
+    EXPECT_TRUE(m->visible_obstacle()[1]) << m->variant();
+    m->reset();
+    const StepResult near = m->step(0, ego, beside, beside);
+    EXPECT_EQ(near.sensor_inside, -1) << m->variant();
+    EXPECT_LT(near.visible_area_m2, clean.visible_area_m2 - 1.0) << m->variant();
+    m->reset();
+    const StepResult open = m->step(0, ego, wall, none);
+    EXPECT_EQ(open.sensor_inside, -1) << m->variant();
+    EXPECT_LT(open.visible_area_m2, clean.visible_area_m2 - 1.0) << m->variant();
+  }
+}
+
 }  // namespace
 }  // namespace umbra

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
 #include <string>
@@ -342,17 +343,26 @@ TEST(Safety, SteadyStateAllocatesNothing) {
   const int T = rig.safety->horizon_steps();
   TrajectoryBatch b = standing({Vec2(10, 0), Vec2(-10, 0), Vec2(0, 0)}, T);
   std::vector<TrajectoryRisk> r(3);
+  // 600 trajectories x the phantoms' predictions: above the 2,000 pairs where
+  // assess() goes parallel (TBB), so that path is counted too.
+  std::vector<Vec2> many;
+  for (int i = 0; i < 600; ++i) many.emplace_back(-10 + 0.04 * i, 0.001 * i);
+  TrajectoryBatch wide = standing(many, T);
+  std::vector<TrajectoryRisk> rw(many.size());
   for (int t = 0; t < 5; ++t) {
     rig.step(t, EgoState{Vec2(-10 + 0.1 * t, 0), 0, 8});
     rig.safety->assess(b, r);
+    rig.safety->assess(wide, rw);
   }
-  const long before = g_allocations.load();
+  const long before = g_allocations.load();  // operator new, malloc, calloc, realloc
   for (int t = 5; t < 40; ++t) {
     rig.step(t, EgoState{Vec2(-10 + 0.1 * t, 0), 0, 8});
     rig.safety->assess(b, r);
+    rig.safety->assess(wide, rw);
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_GT(rig.safety->phantom_count(), 0);
+  EXPECT_GE(static_cast<long>(many.size()) * rig.safety->predictions().count, 2000);
 }
 
 // The paper's T-junction and the bundled one: phantoms appear, only in
@@ -576,6 +586,87 @@ TEST(Assess, HarmCheckedPerPrediction) {
   ra.assess(ego, p, r);
   EXPECT_LT(r[0].max_harm, 0.05);
   EXPECT_TRUE(r[0].passes);
+}
+
+// The correlated branch of the probability against an independent
+// computation: anisotropic, rotated covariances; the Gaussian's mass in the
+// ego box by a brute-force midpoint sum in the world frame (the box's cells
+// mapped out, the density evaluated there), not the kernel's ego-frame
+// quadrature. Harm from the formulas (kernels::collision_harm, checked on its own
+// in test_risk.cpp).
+TEST(Assess, CorrelatedCovariancesAgainstBruteForceIntegration) {
+  SafetyConfig cfg;
+  cfg.max_distance_m = 1e9;  // no cut-off: the sum covers every step
+  RiskAssessor ra(cfg, 1);
+  const int T = 3;
+  const double eh = 0.3, ev = 6.0;
+  TrajectoryBatch ego;
+  ego.resize(1, T);
+  for (int t = 0; t < T; ++t) {
+    ego.x[static_cast<std::size_t>(t)] = 0.6 * t * std::cos(eh);
+    ego.y[static_cast<std::size_t>(t)] = 0.6 * t * std::sin(eh);
+    ego.orientation_rad[static_cast<std::size_t>(t)] = eh;
+    ego.velocity_mps[static_cast<std::size_t>(t)] = ev;
+  }
+  const double a = 0.5 * (cfg.ego_length_m + cfg.margin_length_m), b = 0.5 * (cfg.ego_width_m + cfg.margin_width_m);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> pos(-3, 3), sd(0.15, 1.5), ang(-M_PI, M_PI), spd(0, 12);
+  double worst = 0;
+  for (int j = 0; j < 40; ++j) {
+    Predictions p;
+    p.count = 1;
+    p.steps = T;
+    for (auto* v : {&p.x, &p.y, &p.cos_h, &p.sin_h, &p.v, &p.var_xx, &p.var_xy, &p.var_yy}) v->assign(T, 0.0);
+    const double th = ang(rng), s1 = sd(rng), s2 = sd(rng), h = ang(rng), v = spd(rng);
+    const double c = std::cos(th), sn = std::sin(th);
+    const double xx = c * c * s1 * s1 + sn * sn * s2 * s2, yy = sn * sn * s1 * s1 + c * c * s2 * s2,
+                 xy = c * sn * (s1 * s1 - s2 * s2);
+    const double mx = pos(rng), my = pos(rng);
+    for (int t = 0; t < T; ++t) {
+      const auto k = static_cast<std::size_t>(t);
+      p.x[k] = mx + 0.3 * t;
+      p.y[k] = my;
+      p.cos_h[k] = std::cos(h);
+      p.sin_h[k] = std::sin(h);
+      p.v[k] = v;
+      p.var_xx[k] = xx;
+      p.var_xy[k] = xy;
+      p.var_yy[k] = yy;
+    }
+    p.mass_kg = {j % 2 ? 75.0 : 1500.0};
+    p.is_protected = {static_cast<std::uint8_t>(j % 2 ? 0 : 1)};
+    p.isotropic = {0};
+    p.agent = {0};
+    std::vector<TrajectoryRisk> r(1);
+    ra.assess(ego, p, r);
+    // Brute force: 400 x 200 midpoint cells of the box, in the world frame.
+    const double det = xx * yy - xy * xy, norm = 1.0 / (2 * M_PI * std::sqrt(det));
+    double expected = 0, expected_p = 0;
+    for (int t = 0; t < T; ++t) {
+      const auto k = static_cast<std::size_t>(t);
+      const double ex = ego.x[k], ey = ego.y[k];
+      constexpr int NU = 400, NW = 200;
+      const double du = 2 * a / NU, dw = 2 * b / NW;
+      double prob = 0;
+      for (int iu = 0; iu < NU; ++iu)
+        for (int iw = 0; iw < NW; ++iw) {
+          const double u = -a + (iu + 0.5) * du, w = -b + (iw + 0.5) * dw;
+          const double dx = ex + u * std::cos(eh) - w * std::sin(eh) - p.x[k];
+          const double dy = ey + u * std::sin(eh) + w * std::cos(eh) - p.y[k];
+          const double q = (yy * dx * dx - 2 * xy * dx * dy + xx * dy * dy) / det;
+          prob += norm * std::exp(-0.5 * q) * du * dw;
+        }
+      const double harm =
+          kernels::collision_harm(ev, std::cos(eh), std::sin(eh), v, std::cos(h), std::sin(h), p.x[k] - ex, p.y[k] - ey,
+                                  p.mass_kg[0], p.is_protected[0] != 0, kernels::RiskParams{});
+      expected = std::max(expected, prob * harm);
+      expected_p = std::max(expected_p, prob);
+    }
+    EXPECT_NEAR(r[0].max_probability, expected_p, 2e-4) << j;
+    EXPECT_NEAR(r[0].max_risk, expected, 2e-4) << j;
+    worst = std::max(worst, std::fabs(r[0].max_probability - expected_p));
+  }
+  std::printf("correlated assess vs brute force: worst probability error %.2e\n", worst);
 }
 
 }  // namespace

@@ -12,6 +12,15 @@
 namespace umbra::test {
 
 inline std::string shared_scenarios() { return std::string(UMBRA_SHARED_DIR) + "/scenarios"; }
+// Built with UMBRA_REQUIRE_SHARED_DATA (CI): a missing shared folder fails
+// the tests that need it instead of skipping them.
+inline constexpr bool kSharedRequired = UMBRA_SHARED_REQUIRED;
+// For helpers that list shared files: records a failure when the folder is
+// required and missing (an empty list would let a loop pass silently).
+inline void note_missing_shared() {
+  if (kSharedRequired && !std::filesystem::exists(shared_scenarios()))
+    ADD_FAILURE() << "shared scenarios required (UMBRA_REQUIRE_SHARED_DATA) but not found at " << shared_scenarios();
+}
 inline std::string source_dir() { return UMBRA_SOURCE_DIR; }
 inline std::string tjunction() { return shared_scenarios() + "/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml"; }
 inline std::string default_scenario() { return source_dir() + "/samples/scenarios/umbra_t_junction.xml"; }
@@ -20,6 +29,7 @@ inline std::string default_scenario() { return source_dir() + "/samples/scenario
 inline std::vector<std::string> all_shared_scenarios() {
   std::vector<std::string> out;
   namespace fs = std::filesystem;
+  note_missing_shared();
   if (!fs::exists(shared_scenarios())) return out;
   for (const auto& e : fs::recursive_directory_iterator(shared_scenarios()))
     if (e.path().extension() == ".xml") out.push_back(e.path().string());
@@ -31,6 +41,7 @@ inline std::vector<std::string> evaluation_scenarios() {
   std::vector<std::string> out;
   namespace fs = std::filesystem;
   const std::string dir = shared_scenarios() + "/OcclusionAwareMotionPlanning/evaluation_occlusion_tracking";
+  note_missing_shared();
   if (!fs::exists(dir)) return out;
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().extension() == ".xml") out.push_back(e.path().string());
@@ -66,8 +77,11 @@ inline std::string straight_scenario(
   return x + "</commonRoad>\n";
 }
 
-#define UMBRA_REQUIRE_SHARED()                              \
-  if (!std::filesystem::exists(::umbra::test::tjunction())) \
-  GTEST_SKIP() << "shared scenarios not found at " << ::umbra::test::shared_scenarios()
+#define UMBRA_REQUIRE_SHARED()                                                          \
+  if (std::filesystem::exists(::umbra::test::tjunction())) {                            \
+  } else if (::umbra::test::kSharedRequired)                                            \
+    FAIL() << "shared scenarios required (UMBRA_REQUIRE_SHARED_DATA) but not found at " \
+           << ::umbra::test::shared_scenarios();                                        \
+  else GTEST_SKIP() << "shared scenarios not found at " << ::umbra::test::shared_scenarios()
 
 }  // namespace umbra::test

@@ -46,7 +46,7 @@ SPEED_LIMIT = 13.89  # 50 km/h, sign 274
 EGO_START = (-45.0, -1.75)
 EGO_V = 7.0
 CAR_START_X = 55.0
-CAR_V = 8.0
+CAR_V = 12.0
 PED_START_X = -25.0
 PED_V = 1.4
 TRUCK = dict(center=(-10.0, 6.5), length=10.0, width=3.0, orientation=0.0)

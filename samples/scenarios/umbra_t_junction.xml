@@ -2794,14 +2794,14 @@
         <exact>0</exact>
       </time>
       <velocity>
-        <exact>8</exact>
+        <exact>12</exact>
       </velocity>
     </initialState>
     <trajectory>
       <state>
         <position>
           <point>
-            <x>54.2</x>
+            <x>53.8</x>
             <y>1.75</y>
           </point>
         </position>
@@ -2812,24 +2812,7 @@
           <exact>1</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>53.4</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>2</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -2843,44 +2826,27 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
+          <exact>2</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>51.4</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
           <exact>3</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>51.8</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>4</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>51</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>5</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -2894,16 +2860,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>6</exact>
+          <exact>4</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>49.4</x>
+            <x>49</x>
             <y>1.75</y>
           </point>
         </position>
@@ -2911,27 +2877,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>7</exact>
+          <exact>5</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>48.6</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>8</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -2945,16 +2894,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>9</exact>
+          <exact>6</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>47</x>
+            <x>46.6</x>
             <y>1.75</y>
           </point>
         </position>
@@ -2962,27 +2911,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>10</exact>
+          <exact>7</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>46.2</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>11</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -2996,16 +2928,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
+          <exact>8</exact>
+        </time>
+        <velocity>
           <exact>12</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>44.6</x>
+            <x>44.2</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3013,27 +2945,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>13</exact>
+          <exact>9</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>43.8</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>14</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3047,16 +2962,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>15</exact>
+          <exact>10</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>42.2</x>
+            <x>41.8</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3064,27 +2979,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>16</exact>
+          <exact>11</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>41.4</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>17</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3098,16 +2996,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>18</exact>
+          <exact>12</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>39.8</x>
+            <x>39.4</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3115,27 +3013,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>19</exact>
+          <exact>13</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>39</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>20</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3149,16 +3030,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>21</exact>
+          <exact>14</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>37.4</x>
+            <x>37</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3166,27 +3047,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>22</exact>
+          <exact>15</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>36.6</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>23</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3200,16 +3064,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>24</exact>
+          <exact>16</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>35</x>
+            <x>34.6</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3217,27 +3081,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>25</exact>
+          <exact>17</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>34.2</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>26</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3251,16 +3098,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>27</exact>
+          <exact>18</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>32.6</x>
+            <x>32.2</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3268,27 +3115,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>28</exact>
+          <exact>19</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>31.8</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>29</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3302,16 +3132,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>30</exact>
+          <exact>20</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>30.2</x>
+            <x>29.8</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3319,27 +3149,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>31</exact>
+          <exact>21</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>29.4</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>32</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3353,16 +3166,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>33</exact>
+          <exact>22</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>27.8</x>
+            <x>27.4</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3370,27 +3183,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>34</exact>
+          <exact>23</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>27</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>35</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3404,16 +3200,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>36</exact>
+          <exact>24</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>25.4</x>
+            <x>25</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3421,27 +3217,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>37</exact>
+          <exact>25</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>24.6</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>38</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3455,16 +3234,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>39</exact>
+          <exact>26</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>23</x>
+            <x>22.6</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3472,27 +3251,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>40</exact>
+          <exact>27</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>22.2</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>41</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3506,16 +3268,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>42</exact>
+          <exact>28</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>20.6</x>
+            <x>20.2</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3523,27 +3285,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>43</exact>
+          <exact>29</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>19.8</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>44</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3557,16 +3302,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>45</exact>
+          <exact>30</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>18.2</x>
+            <x>17.8</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3574,27 +3319,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>46</exact>
+          <exact>31</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>17.4</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>47</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3608,16 +3336,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>48</exact>
+          <exact>32</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>15.8</x>
+            <x>15.4</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3625,27 +3353,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>49</exact>
+          <exact>33</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>15</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>50</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3659,16 +3370,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>51</exact>
+          <exact>34</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>13.4</x>
+            <x>13</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3676,27 +3387,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>52</exact>
+          <exact>35</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>12.6</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>53</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3710,16 +3404,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>54</exact>
+          <exact>36</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>11</x>
+            <x>10.6</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3727,27 +3421,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>55</exact>
+          <exact>37</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>10.2</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>56</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3761,16 +3438,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>57</exact>
+          <exact>38</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>8.6</x>
+            <x>8.2</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3778,27 +3455,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>58</exact>
+          <exact>39</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>7.8</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>59</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3812,16 +3472,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>60</exact>
+          <exact>40</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>6.2</x>
+            <x>5.8</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3829,27 +3489,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>61</exact>
+          <exact>41</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>5.4</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>62</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3863,16 +3506,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>63</exact>
+          <exact>42</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>3.8</x>
+            <x>3.4</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3880,27 +3523,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>64</exact>
+          <exact>43</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>3</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>65</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3914,16 +3540,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>66</exact>
+          <exact>44</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>1.4</x>
+            <x>1</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3931,27 +3557,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>67</exact>
+          <exact>45</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>0.6</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>68</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -3965,16 +3574,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>69</exact>
+          <exact>46</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>-1</x>
+            <x>-1.4</x>
             <y>1.75</y>
           </point>
         </position>
@@ -3982,27 +3591,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>70</exact>
+          <exact>47</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>-1.8</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>71</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -4016,16 +3608,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>72</exact>
+          <exact>48</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>-3.4</x>
+            <x>-3.8</x>
             <y>1.75</y>
           </point>
         </position>
@@ -4033,27 +3625,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>73</exact>
+          <exact>49</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>-4.2</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>74</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -4067,16 +3642,16 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>75</exact>
+          <exact>50</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>-5.8</x>
+            <x>-6.2</x>
             <y>1.75</y>
           </point>
         </position>
@@ -4084,27 +3659,10 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>76</exact>
+          <exact>51</exact>
         </time>
         <velocity>
-          <exact>8</exact>
-        </velocity>
-      </state>
-      <state>
-        <position>
-          <point>
-            <x>-6.6</x>
-            <y>1.75</y>
-          </point>
-        </position>
-        <orientation>
-          <exact>3.1416</exact>
-        </orientation>
-        <time>
-          <exact>77</exact>
-        </time>
-        <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
@@ -4118,16 +3676,458 @@
           <exact>3.1416</exact>
         </orientation>
         <time>
-          <exact>78</exact>
+          <exact>52</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>-8.2</x>
+            <x>-8.6</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>53</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-9.8</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>54</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-11</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>55</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-12.2</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>56</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-13.4</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>57</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-14.6</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>58</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-15.8</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>59</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-17</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>60</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-18.2</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>61</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-19.4</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>62</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-20.6</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>63</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-21.8</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>64</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-23</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>65</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-24.2</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>66</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-25.4</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>67</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-26.6</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>68</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-27.8</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>69</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-29</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>70</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-30.2</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>71</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-31.4</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>72</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-32.6</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>73</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-33.8</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>74</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-35</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>75</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-36.2</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>76</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-37.4</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>77</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-38.6</x>
+            <y>1.75</y>
+          </point>
+        </position>
+        <orientation>
+          <exact>3.1416</exact>
+        </orientation>
+        <time>
+          <exact>78</exact>
+        </time>
+        <velocity>
+          <exact>12</exact>
+        </velocity>
+      </state>
+      <state>
+        <position>
+          <point>
+            <x>-39.8</x>
             <y>1.75</y>
           </point>
         </position>
@@ -4138,13 +4138,13 @@
           <exact>79</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
       <state>
         <position>
           <point>
-            <x>-9</x>
+            <x>-41</x>
             <y>1.75</y>
           </point>
         </position>
@@ -4155,7 +4155,7 @@
           <exact>80</exact>
         </time>
         <velocity>
-          <exact>8</exact>
+          <exact>12</exact>
         </velocity>
       </state>
     </trajectory>

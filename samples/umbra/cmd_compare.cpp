@@ -107,6 +107,7 @@ struct Row {
 
 void add_step(Row& r, const StepResult& g, const StepResult& p, const PolygonOcclusion& poly,
               const GridOcclusion& grid) {
+  ++r.steps;
   r.grid_occ += g.occluded_area_m2;
   r.poly_occ += p.occluded_area_m2;
   r.grid_vis += g.visible_area_m2;
@@ -142,13 +143,14 @@ std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
     Row r;
     r.scenario = file;
     r.resolution_m = res;
-    r.steps = steps;
+    r.steps = 0;  // counted by add_step: the module's steps (cadence_steps)
     rows.push_back(r);
   }
   for (int k = 0; k < steps; ++k) {
     const EgoState& e = ego.states[static_cast<std::size_t>(k)];
     const int t = ego.steps[static_cast<std::size_t>(k)];
     const StepResult p = poly_replay.step(t, e);
+    if (!poly_replay.ran()) continue;  // cadence_steps: both variants run on the module's steps only
     for (std::size_t i = 0; i < grids.size(); ++i)
       add_step(rows[i], grids[i]->step(t, e, poly_replay.occluders(), poly_replay.targets()), p, poly, *grids[i]);
   }

@@ -52,7 +52,7 @@ const char* kDriveHelp =
     "  -h, --help             this help\n";
 
 const char* kReproduceHelp =
-    "usage: umbra reproduce [SCENARIO] [--out DIR] [--steps N] [--profile P] [--config FILE]\n"
+    "usage: umbra reproduce [SCENARIO] [--out DIR] [--steps N] [--profile P] [--config FILE] [--add-agent SPEC]\n"
     "\n"
     "The paper's T-junction experiments (default scenario: the shared\n"
     "OcclusionAwareMotionPlanning/T-Junction-left-turn.xml when present, else the bundled\n"
@@ -62,7 +62,10 @@ const char* kReproduceHelp =
     "Writes DIR/modes.csv, DIR/rmax.csv, DIR/modes_k3.csv, DIR/rmax_k3.csv, the plots\n"
     "DIR/modes_velocity.png, DIR/modes_risk.png, DIR/rmax_velocity.png, DIR/rmax_risk.png\n"
     "(and _k3) over s, and each run's steps.csv and summary.json under DIR/<run>/.\n"
-    "--profile P (paper, the default, or strict) and --config FILE as for drive.\n";
+    "--profile P (paper, the default, or strict) and --config FILE as for drive.\n"
+    "--add-agent SPEC replaces the hidden cyclist (default: the paper's on its T-junction;\n"
+    "on the bundled scenario bicycle,-1.75,14,5.5,35,-1.5708: hidden by its truck, riding\n"
+    "south on the side road into the ego's left turn).\n";
 
 struct Cli {
   std::string scenario = UMBRA_DEFAULT_SCENARIO;
@@ -290,8 +293,8 @@ void plots_over_s(const std::vector<Run>& runs, const std::string& out, const st
 
 // The modes and the R_max sweep at one cadence, each with the paper's hidden
 // cyclist, from configuration `base`.
-void reproduction_runs(int steps, const EngineConfig& base, std::vector<Run>& modes, std::vector<Run>& sweep) {
-  const AddedAgent cyclist = parse_added_agent("bicycle,16.2,9.5,5.5,15");
+void reproduction_runs(int steps, const EngineConfig& base, const AddedAgent& cyclist, std::vector<Run>& modes,
+                       std::vector<Run>& sweep) {
   for (DriveMode m : {DriveMode::Ours, DriveMode::Baseline, DriveMode::Omniscient, DriveMode::FrenetixOcclusion,
                       DriveMode::NoTrack}) {
     Run run;
@@ -317,11 +320,11 @@ void reproduction_runs(int steps, const EngineConfig& base, std::vector<Run>& mo
 
 // The reproduction at one cadence: tables, each run's folder and the plots,
 // under `out` (file names end in `suffix`).
-void reproduce_at(const std::string& scenario, int steps, EngineConfig base, int cadence, const std::string& out,
-                  const std::string& suffix) {
+void reproduce_at(const std::string& scenario, int steps, EngineConfig base, const AddedAgent& cyclist, int cadence,
+                  const std::string& out, const std::string& suffix) {
   base.cadence_steps = cadence;
   std::vector<Run> modes, sweep;
-  reproduction_runs(steps, base, modes, sweep);
+  reproduction_runs(steps, base, cyclist, modes, sweep);
   for (Run& r : modes) r.name += suffix;
   for (Run& r : sweep) r.name += suffix;
   run_table(scenario, modes, out, "modes" + suffix + ".csv");
@@ -351,8 +354,19 @@ int cmd_drive(const Args& args) {
   return 0;
 }
 
+// The hidden cyclist of the reproduction: the paper's on its T-junction; on
+// the bundled one the same role by that scenario's geometry (hidden by its
+// truck on the side road's southbound lane, riding south into the ego's left
+// turn); on any other scenario --add-agent gives it.
+std::string default_cyclist(const std::string& scenario) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::equivalent(scenario, UMBRA_DEFAULT_SCENARIO, ec)) return "bicycle,-1.75,14,5.5,35,-1.5707963267948966";
+  return "bicycle,16.2,9.5,5.5,15";
+}
+
 int cmd_reproduce(const Args& args) {
-  std::string scenario, out = "out/reproduce";
+  std::string scenario, out = "out/reproduce", cyclist;
   int steps = -1;
   EngineConfig base;
   const auto stop = parse_or_exit(
@@ -365,6 +379,7 @@ int cmd_reproduce(const Args& args) {
           else if (a == "--out") out = value();
           else if (a == "--steps") steps = static_cast<int>(parse_number(a, value(), true));
           else if (a == "--profile" || a == "--config") value();
+          else if (a == "--add-agent") cyclist = value();
           else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra reproduce --help");
           else scenario = a;
         }
@@ -376,10 +391,19 @@ int cmd_reproduce(const Args& args) {
         std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml";
     scenario = std::filesystem::exists(shared) ? shared : UMBRA_DEFAULT_SCENARIO;
   }
+  AddedAgent agent;
+  if (const auto stop2 = parse_or_exit(
+          [&] { agent = parse_added_agent(cyclist.empty() ? default_cyclist(scenario) : cyclist); }, kReproduceHelp))
+    return *stop2;
   std::filesystem::create_directories(out);
   // Every step (the default, 0.1 s) and every 3rd step (the published code).
-  reproduce_at(scenario, steps, base, 1, out, "");
-  reproduce_at(scenario, steps, base, 3, out, "_k3");
+  try {
+    reproduce_at(scenario, steps, base, agent, 1, out, "");
+    reproduce_at(scenario, steps, base, agent, 3, out, "_k3");
+  } catch (const AgentPlacementError& e) {
+    print_error(std::string(e.what()) + " (give the hidden road user with --add-agent)");
+    return 1;
+  }
   std::printf("wrote %s/modes.csv, rmax.csv, modes_k3.csv, rmax_k3.csv and the plots\n", out.c_str());
   return 0;
 }

@@ -149,7 +149,26 @@ struct RunTotals {
   std::vector<double> times, t_s, occ_series, memoryless_series;
   double sum_occ = 0, sum_occ_all = 0, max_risk = 0;
   int phantoms_max = 0;
+  std::vector<std::pair<int, int>> sensor_inside;  // (step, obstacle index) where the sensor was inside it
 };
+
+// The steps where the ego's sensor was inside an obstacle (a replayed ego
+// that overlaps it), one warning per run of consecutive steps of one obstacle.
+void warn_sensor_inside(const Scenario& sc, const std::vector<std::pair<int, int>>& events) {
+  for (std::size_t i = 0; i < events.size();) {
+    std::size_t j = i;
+    while (j + 1 < events.size() && events[j + 1].second == events[i].second &&
+           events[j + 1].first == events[j].first + 1)
+      ++j;
+    const Obstacle& o = sc.obstacles[static_cast<std::size_t>(events[i].second)];
+    std::fprintf(stderr,
+                 "warning: %s: the ego's sensor is inside obstacle %lld (%s) at steps %d-%d (t = %.1f-%.1f s): the "
+                 "ego overlaps it; it occludes nothing there\n",
+                 sc.file.c_str(), static_cast<long long>(o.id), to_string(o.type), events[i].first, events[j].first,
+                 events[i].first * sc.dt_s, events[j].first * sc.dt_s);
+    i = j + 1;
+  }
+}
 
 std::ofstream open_steps_csv(const Options& o) {
   namespace fs = std::filesystem;
@@ -245,6 +264,7 @@ void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, std::
     tot.phantoms_max = std::max(tot.phantoms_max, safety->phantom_count());
   }
   const double risk = safety ? own_risk[0].max_risk : 0.0;
+  if (r.sensor_inside >= 0) tot.sensor_inside.emplace_back(t, r.sensor_inside);
   tot.times.push_back(r.step_us);
   tot.t_s.push_back(t * replay.scenario().dt_s);
   tot.occ_series.push_back(r.occluded_area_m2);
@@ -283,6 +303,7 @@ int cmd_run(const Args& args) {
                    k + 1, steps);
   }
   if (tty) std::fprintf(stderr, "\n");
+  warn_sensor_inside(sc, tot.sensor_inside);
   const double p50 = percentile(tot.times, 0.5), p99 = percentile(tot.times, 0.99),
                pmax = tot.times.empty() ? 0 : *std::max_element(tot.times.begin(), tot.times.end());
   std::printf(

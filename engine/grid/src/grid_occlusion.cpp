@@ -311,7 +311,8 @@ void GridOcclusion::size_tracking_buffers(std::size_t words) {
   // shift would: cap there (a huge dt or speed limit must not size buffers).
   int max_rows = 0;
   for (const LaneGrid& g : grids_) max_rows = std::max(max_rows, g.rows);
-  const double shift = grids_.empty() ? 0.0 : std::ceil(vmax * dt_s_ * cfg_.update_every / dsmin) + 1.0;
+  const double shift =
+      grids_.empty() ? 0.0 : std::ceil(vmax * dt_s_ * cfg_.update_every * cfg_.cadence_steps / dsmin) + 1.0;
   max_shift_ = static_cast<int>(std::min(shift, 2.0 * max_rows + 1.0));
   overflow0_.resize(grids_.size());
   std::size_t ow = 0;
@@ -403,9 +404,9 @@ kernels::PolarView GridOcclusion::build_depth_buffer(const EgoState& ego, const 
   // cannot produce them (the reader rejects such numbers); this guards
   // callers that fill Outlines themselves.
   for (const Segment& g : occluders.segments)
-    if (usable(g)) kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, g.owner);
+    if (usable(g) && occludes(g.owner)) kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, g.owner);
   for (const Circle& c : occluders.circles)
-    if (usable(c)) kernels::depth_add_circle(depth2_, owner_, v, c.cx, c.cy, c.radius_m, c.owner);
+    if (usable(c) && occludes(c.owner)) kernels::depth_add_circle(depth2_, owner_, v, c.cx, c.cy, c.radius_m, c.owner);
   return v;
 }
 

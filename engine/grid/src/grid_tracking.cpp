@@ -26,8 +26,8 @@ void GridOcclusion::update_tracking(int step) {
   }
   // The disc model takes the elapsed time from the step numbers (a replay
   // that skips steps grows by the time that passed); along_s keeps its
-  // fixed update_every * dt (its buffers are sized for it).
-  double dt = dt_s_ * cfg_.update_every;
+  // fixed update_every * cadence_steps * dt (its buffers are sized for it).
+  double dt = dt_s_ * cfg_.update_every * cfg_.cadence_steps;
   if (update && disc_ && step > last_update_step_) dt = dt_s_ * (step - last_update_step_);
   if (update) last_update_step_ = step;
   // The map's edge is hidden all the time: at an update it is a source (its

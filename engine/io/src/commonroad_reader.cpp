@@ -427,6 +427,49 @@ class Reader {
     return ObstacleType::Unknown;
   }
 
+  // obstacle(), a dynamic obstacle's <trajectory>: states strictly after the
+  // initial one; a repeated time step keeps its first state, a step back in
+  // time is an error, skipped steps are interpolated (warned once).
+  void read_trajectory(pugi::xml_node n, Obstacle& o) {
+    double last = o.initial_state.time_step->lo;
+    bool repeated_warned = false;
+    // Skipped time steps (commonroad-io wants consecutive ones): the states
+    // around a gap are interpolated (Obstacle::pose_at); said once per obstacle.
+    pugi::xml_node first_gap;
+    long long gap_from = 0, gap_to = 0, missing = 0;
+    if (pugi::xml_node tr = n.child("trajectory")) {
+      for (pugi::xml_node st : tr.children("state")) {
+        State s = state(st, false);
+        if (s.time_step->lo > last + 1) {
+          if (!first_gap) {
+            first_gap = st;
+            gap_from = static_cast<long long>(last) + 1;
+            gap_to = static_cast<long long>(s.time_step->lo) - 1;
+          }
+          missing += static_cast<long long>(s.time_step->lo - last) - 1;
+        }
+        if (s.time_step->lo < last)
+          fail(st, "trajectory time step " + std::to_string(static_cast<long long>(s.time_step->lo)) +
+                       " goes back in time (after " + std::to_string(static_cast<long long>(last)) + ")");
+        if (s.time_step->lo == last) {
+          // Real files repeat a time step (often the initial one): keep the
+          // first state for that time, as its successor in time is unknown.
+          if (!repeated_warned)
+            warn(st, "obstacle " + std::to_string(o.id) + " repeats time step " +
+                         std::to_string(static_cast<long long>(last)) + "; later states for it ignored");
+          repeated_warned = true;
+          continue;
+        }
+        last = s.time_step->lo;
+        o.trajectory.push_back(std::move(s));
+      }
+    }
+    if (first_gap)
+      warn(first_gap, "obstacle " + std::to_string(o.id) + " skips time steps " + std::to_string(gap_from) + "-" +
+                          std::to_string(gap_to) + " (" + std::to_string(missing) +
+                          " missing in all); its states there are interpolated linearly");
+  }
+
   Obstacle obstacle(pugi::xml_node n, std::optional<ObstacleRole> role) {
     Obstacle o;
     o.id = id_attr(n);
@@ -456,27 +499,7 @@ class Reader {
     pugi::xml_node is = n.child("initialState");
     if (!is) fail(n, "obstacle " + std::to_string(o.id) + " has no <initialState> (initialstate missing)");
     o.initial_state = state(is, false);
-    double last = o.initial_state.time_step->lo;
-    bool repeated_warned = false;
-    if (pugi::xml_node tr = n.child("trajectory")) {
-      for (pugi::xml_node st : tr.children("state")) {
-        State s = state(st, false);
-        if (s.time_step->lo < last)
-          fail(st, "trajectory time step " + std::to_string(static_cast<long long>(s.time_step->lo)) +
-                       " goes back in time (after " + std::to_string(static_cast<long long>(last)) + ")");
-        if (s.time_step->lo == last) {
-          // Real files repeat a time step (often the initial one): keep the
-          // first state for that time, as its successor in time is unknown.
-          if (!repeated_warned)
-            warn(st, "obstacle " + std::to_string(o.id) + " repeats time step " +
-                         std::to_string(static_cast<long long>(last)) + "; later states for it ignored");
-          repeated_warned = true;
-          continue;
-        }
-        last = s.time_step->lo;
-        o.trajectory.push_back(std::move(s));
-      }
-    }
+    read_trajectory(n, o);
     if (pugi::xml_node os = n.child("occupancySet")) {
       for (pugi::xml_node oc : os.children("occupancy")) {
         Occupancy occ;

@@ -513,10 +513,10 @@ std::vector<PolygonOcclusion::Edge> PolygonOcclusion::occluder_edges(const Vec2&
   };
   for (const Segment& g : static_segments_) add_edge(g.ax, g.ay, g.bx, g.by);
   for (const Segment& g : occluders.segments)
-    if (usable(g)) add_edge(g.ax, g.ay, g.bx, g.by);
+    if (usable(g) && occludes(g.owner)) add_edge(g.ax, g.ay, g.bx, g.by);
   const int cv = cfg_.polygon_circle_vertices;
   for (const Circle& c : occluders.circles) {
-    if (!usable(c)) continue;
+    if (!usable(c) || !occludes(c.owner)) continue;
     const Vec2 cc(c.cx, c.cy);
     const double r = c.radius_m;
     if ((cc - e).norm() < r) {
@@ -644,7 +644,7 @@ void PolygonOcclusion::track_chains(int step, const View& v, StepResult& res) {
 void PolygonOcclusion::grow_tracked(std::size_t i, const View& v) {
   Geos& G = *g_;
   const LaneChain& c = chains_[i];
-  const double grow = c.speed_mps * dt_s_ * cfg_.update_every;
+  const double grow = c.speed_mps * dt_s_ * cfg_.update_every * cfg_.cadence_steps;
   std::vector<Geom> grown;
   for (Geom& piece : G.components(G.tracked[i])) {
     const Geos::ChainPos start = G.smallest_s(c, piece);

@@ -18,7 +18,7 @@ struct PhantomClass {
 
 // Every parameter of the safety assessment, with its default and unit. The
 // defaults are the `paper` profile: the reference implementation's semantics
-// (docs/safety.md, "Profiles"); strict_profile() lists umbra's stricter choices.
+// (docs/safety.md, "Profiles"); profile_config("strict") holds umbra's stricter choices.
 struct SafetyConfig {
   // Area of interest: along the reference path from the ego to
   // max(aoi_time_s * v_ego, aoi_min_length_m) ahead, within aoi_half_width_m.

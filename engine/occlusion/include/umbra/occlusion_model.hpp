@@ -48,6 +48,10 @@ struct StepResult {
   double occluded_area_all_m2 = 0;         // tracked occluded, whole road
   double memoryless_occluded_area_m2 = 0;  // not visible, inside range (the baseline)
   int visible_obstacles = 0;
+  // An occluder whose outline holds the sensor (a replayed ego overlapping an
+  // obstacle) occludes nothing this step: the owner (-1: none), the first
+  // one if several.
+  int sensor_inside = -1;
   double step_us = 0;
 };
 
@@ -68,7 +72,10 @@ class OcclusionModel {
   // Static occluder segments (e.g. from an OctoMap), world frame.
   void set_static_segments(const std::vector<std::array<Vec2, 2>>& segments);
   // Number of obstacle ids that step() may report (owners < n).
-  void set_obstacle_capacity(std::size_t n) { visible_obstacle_.assign(n, 0); }
+  void set_obstacle_capacity(std::size_t n) {
+    visible_obstacle_.assign(n, 0);
+    sensor_inside_.assign(n, 0);
+  }
   // Of the last step: per owner, whether some part of its outline was seen.
   const std::vector<char>& visible_obstacle() const { return visible_obstacle_; }
   Vec2 origin() const { return origin_; }
@@ -88,6 +95,12 @@ class OcclusionModel {
   // the step on the update_every cadence); otherwise the tracked set only
   // loses what is seen.
   bool tracking_update_due(int step) const { return cfg_.tracking && initialised_ && step % cfg_.update_every == 0; }
+  // Whether an occluder outline of this owner casts shadows this step: not
+  // when its outline holds the sensor (step() finds those first).
+  bool occludes(std::int32_t owner) const {
+    return owner < 0 || static_cast<std::size_t>(owner) >= sensor_inside_.size() ||
+           !sensor_inside_[static_cast<std::size_t>(owner)];
+  }
   bool already_visible(std::int32_t owner) const {
     return owner >= 0 && static_cast<std::size_t>(owner) < visible_obstacle_.size() &&
            visible_obstacle_[static_cast<std::size_t>(owner)];
@@ -106,7 +119,9 @@ class OcclusionModel {
   bool initialised_ = false;  // tracking has a history
 
  private:
+  int find_sensor_inside(const Vec2& sensor_local, const Outlines& occluders);
   std::vector<char> visible_obstacle_;
+  std::vector<char> sensor_inside_;  // per owner, this step: its outline holds the sensor
 };
 
 // Propagation speed of hidden road users on a lanelet (both models): its
