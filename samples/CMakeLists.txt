@@ -1,7 +1,7 @@
 # samples/: the programs users run.
 # umbra: the command-line program (build/umbra), one file per command plus
 # its options, reports and frames (pictures with Cairo, render.cpp).
-add_library(umbra_render STATIC umbra/render.cpp)
+add_library(umbra_render STATIC umbra/render.cpp umbra/output_file.cpp)
 target_include_directories(umbra_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/umbra)
 target_link_libraries(umbra_render PUBLIC umbra_core PRIVATE umbra_options PkgConfig::CAIRO)
 add_executable(umbra umbra/main.cpp umbra/options.cpp umbra/report.cpp umbra/models.cpp umbra/frames.cpp

@@ -59,4 +59,19 @@ check 2 "beyond the limit of 10000" "$umbra" run "$src/tests/data/bad/lanelet_to
 printf '# Octomap OcTree binary file\nid OcTree\nsize 1000000\nres 0.1\ndata\n\x01' > "$tmp/cut.bt"
 timeout 60 "$umbra" run --occluder-map "$tmp/cut.bt" --steps 1 >"$out" 2>&1; rc=$?
 [ $rc = 0 ] || [ $rc = 2 ] || { echo "FAIL (rc $rc): truncated octomap"; cat "$out"; fail=1; }
+# Outputs: an output directory that cannot be made, and a full disk (a file
+# size limit of 4 KiB): a clear error, exit 2, and no file that looks complete
+# (each is written under a temporary name and renamed when done).
+touch "$tmp/afile"
+check 2 "error: $tmp/afile/sub: cannot create the output directory" "$umbra" run --steps 2 --out "$tmp/afile/sub"
+check 2 "error: $tmp/afile/d: cannot create the output directory" "$umbra" drive --steps 2 --out "$tmp/afile/d"
+mkdir -p "$tmp/full"
+(ulimit -f 4; exec timeout 60 "$umbra" run --steps 120 --out "$tmp/full") >"$out" 2>&1; rc=$?
+[ $rc = 2 ] || { echo "FAIL (rc $rc, want 2): run with a full disk"; cat "$out"; fail=1; }
+grep -q "error: $tmp/full/steps.csv: cannot write the file" "$out" || { echo "FAIL: full disk message"; cat "$out"; fail=1; }
+[ -z "$(ls -A "$tmp/full")" ] || { echo "FAIL: a full disk left files behind:"; ls -la "$tmp/full"; fail=1; }
+mkdir -p "$tmp/full2"
+(ulimit -f 2; exec timeout 60 "$umbra" drive --steps 40 --out "$tmp/full2") >"$out" 2>&1; rc=$?
+[ $rc = 2 ] || { echo "FAIL (rc $rc, want 2): drive with a full disk"; cat "$out"; fail=1; }
+[ ! -e "$tmp/full2/summary.json" ] && [ ! -e "$tmp/full2/steps.csv" ] || { echo "FAIL: drive left a partial file"; ls -la "$tmp/full2"; fail=1; }
 exit $fail

@@ -122,6 +122,10 @@ TEST(Phantoms, CarAndBicycleBehindTheTruckOnTheCrossingLane) {
     if (!a.phantom || a.type == AgentType::Pedestrian) continue;
     const std::size_t o = static_cast<std::size_t>(j) * p.steps;
     EXPECT_GT(p.y[o + p.steps - 1], p.y[o] + 5.0);
+    // Predicted with the body scaled by (1.2, 1.3): a car weighs what 5.76 x 2.6 m weighs.
+    if (a.type == AgentType::Car)
+      EXPECT_NEAR(p.mass_kg[static_cast<std::size_t>(j)], -1333.5 + 526.9 * std::pow(4.8 * 1.2 * 2.0 * 1.3, 0.8), 1e-9);
+    if (a.type == AgentType::Bicycle) EXPECT_EQ(p.mass_kg[static_cast<std::size_t>(j)], 90.0);
     EXPECT_NEAR(p.var_xx[o], 0.1, 1e-12);
     EXPECT_NEAR(p.var_xx[o + 30], 0.1 * std::pow(1.05, 30), 1e-12);
   }
@@ -490,9 +494,9 @@ TEST(Phantoms, PartialFitJustAboveAndJustBelowTheThresholds) {
   // strict's whole fit: the 2.5 m rectangle never fits a 1.7 m lane; a 3 m lane holds it.
   EXPECT_FALSE(has(crossing_phantoms(1.70, "whole"), AgentType::Car));
   EXPECT_TRUE(has(crossing_phantoms(3.0, "whole"), AgentType::Car));
-  // Placed before the crossing (y = 0), driving toward it, nearest the ego first.
+  // Placed before the crossing (y = 0) or on it, driving toward it, nearest the ego first.
   for (const Agent& a : crossing_phantoms(3.0, "partial")) {
-    EXPECT_LT(a.position.y(), 0.0);
+    EXPECT_LE(a.position.y(), 1e-6);
     EXPECT_GT(a.position.y(), -8.0);
     EXPECT_NEAR(a.orientation_rad, M_PI / 2, 1e-6);
   }

@@ -13,6 +13,7 @@
 #include "commands.hpp"
 #include "frames.hpp"
 #include "options.hpp"
+#include "output_file.hpp"
 #include "report.hpp"
 #include "umbra/cell_polygons.hpp"
 #include "umbra/commonroad.hpp"
@@ -163,12 +164,12 @@ int cmd_compare(const Args& args) {
   Options o;
   if (const auto stop = parse_or_exit([&] { o = parse(args); }, kCompareHelp)) return *stop;
   namespace fs = std::filesystem;
-  std::ofstream csv;
+  std::unique_ptr<OutputFile> csv_file;  // renamed into place when every scenario is done
   if (!o.out.empty()) {
-    fs::create_directories(o.out);
-    csv.open(fs::path(o.out) / "compare.csv");
-    if (!csv) throw InputError(o.out, 0, "cannot write compare.csv there");
-    csv << "scenario,resolution_m,steps,grid_sum_occluded_m2,polygon_sum_occluded_m2,occluded_rel_diff,"
+    make_output_dir(o.out);
+    csv_file = std::make_unique<OutputFile>(fs::path(o.out) / "compare.csv");
+    csv_file->stream()
+        << "scenario,resolution_m,steps,grid_sum_occluded_m2,polygon_sum_occluded_m2,occluded_rel_diff,"
            "grid_sum_visible_m2,polygon_sum_visible_m2,visible_rel_diff,iou_mean,iou_min,grid_step_us_p50,"
            "grid_step_us_p99,polygon_step_us_p50,polygon_step_us_p99,speed_ratio\n";
   }
@@ -190,15 +191,16 @@ int cmd_compare(const Args& args) {
       std::fflush(stdout);
       vis_err[si].push_back(100 * std::abs(dvis));
       ratio[si].push_back(sp);
-      if (csv) {
+      if (csv_file) {
         char line[1024];
         std::snprintf(line, sizeof line, "%s,%g,%d,%.3f,%.3f,%.6f,%.3f,%.3f,%.6f,%.6f,%.6f,%.1f,%.1f,%.1f,%.1f,%.2f\n",
                       r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, docc, r.grid_vis, r.poly_vis,
                       dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
-        csv << line;
+        csv_file->stream() << line;
       }
     }
   }
+  if (csv_file) csv_file->commit();
   if (!o.out.empty() && o.resolutions.size() > 1) {
     std::vector<render::Series> acc, spd;
     for (std::size_t si = 0; si < o.scenarios.size(); ++si) {

@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "frames.hpp"
 #include "options.hpp"
+#include "output_file.hpp"
 #include "report.hpp"
 #include "umbra/closed_loop.hpp"
 #include "umbra/commonroad.hpp"
@@ -120,9 +121,9 @@ std::string json_number(double v) {
 
 void write_outputs(const std::string& out, const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
   namespace fs = std::filesystem;
-  fs::create_directories(out);
-  std::ofstream csv(fs::path(out) / "steps.csv");
-  if (!csv) throw InputError(out, 0, "cannot write steps.csv there");
+  make_output_dir(out);
+  OutputFile csv_file(fs::path(out) / "steps.csv");
+  std::ofstream& csv = csv_file.stream();
   csv << "step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,"
          "collision,"
          "candidates,feasible,fallback,step_us,module_ran\n";
@@ -136,7 +137,9 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
     csv << line;
     if (s.module_ran) us.push_back(s.step_us);  // planning cycles only (cadence_steps)
   }
-  std::ofstream js(fs::path(out) / "summary.json");
+  csv_file.commit();
+  OutputFile js_file(fs::path(out) / "summary.json");
+  std::ofstream& js = js_file.stream();
   js << "{\n"
      << "  \"scenario\": \"" << json_escape(scenario) << "\",\n"
      << "  \"mode\": \"" << to_string(d.mode) << "\",\n"
@@ -155,6 +158,7 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
   js << "],\n  \"agents_visible_s_m\": [";
   for (std::size_t i = 0; i < r.agent_visible_s_m.size(); ++i) js << (i ? ", " : "") << r.agent_visible_s_m[i];
   js << "]\n}\n";
+  js_file.commit();
 }
 
 void print_summary(const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
@@ -227,7 +231,8 @@ struct Run {
 // Drives each run and writes its folder and a table row.
 void run_table(const std::string& scenario, std::vector<Run>& runs, const std::string& out, const std::string& file) {
   namespace fs = std::filesystem;
-  std::ofstream csv(fs::path(out) / file);
+  OutputFile csv_file(fs::path(out) / file);
+  std::ofstream& csv = csv_file.stream();
   csv << "run,mode,profile,cadence_steps,rmax,steps,collision,collision_step,min_velocity,goal_reached,"
          "cyclist_visible_step,cyclist_visible_s_m,max_risk\n";
   const Scenario sc = read_commonroad_file(scenario);
@@ -242,6 +247,7 @@ void run_table(const std::string& scenario, std::vector<Run>& runs, const std::s
         << "," << run.r.min_velocity_mps << "," << run.r.goal_reached << "," << run.r.agent_visible_step[0] << ","
         << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
   }
+  csv_file.commit();
 }
 
 // A run's velocity or risk resampled onto the grid x (+ s0); NaN where it has no data.

@@ -14,6 +14,7 @@
 #include "frames.hpp"
 #include "models.hpp"
 #include "options.hpp"
+#include "output_file.hpp"
 #include "report.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/config_yaml.hpp"
@@ -170,21 +171,22 @@ void warn_sensor_inside(const Scenario& sc, const std::vector<std::pair<int, int
   }
 }
 
-std::ofstream open_steps_csv(const Options& o) {
+// steps.csv under its temporary name (null without --out); renamed into
+// place when the run is complete.
+std::unique_ptr<OutputFile> open_steps_csv(const Options& o) {
   namespace fs = std::filesystem;
-  std::ofstream csv;
-  if (o.out.empty()) return csv;
-  fs::create_directories(o.out);
-  if (o.frames) fs::create_directories(fs::path(o.out) / "frames");
-  csv.open(fs::path(o.out) / "steps.csv");
-  if (!csv) throw InputError(o.out, 0, "cannot write steps.csv there");
+  if (o.out.empty()) return nullptr;
+  make_output_dir(o.out);
+  if (o.frames) make_output_dir(fs::path(o.out) / "frames");
+  auto file = std::make_unique<OutputFile>(fs::path(o.out) / "steps.csv");
+  std::ofstream& csv = file->stream();
   csv << "step,time_s,ego_x,ego_y,ego_orientation,ego_velocity,visible_area_m2,occluded_area_m2,"
          "occluded_area_all_m2,visible_obstacles,step_us,memoryless_occluded_area_m2,tracked_obstacles,phantoms,"
          "max_risk,safety_us\n";
-  return csv;
+  return file;
 }
 
-void write_steps_row(std::ofstream& csv, const Scenario& sc, int t, const EgoState& e, const StepResult& r,
+void write_steps_row(std::ostream& csv, const Scenario& sc, int t, const EgoState& e, const StepResult& r,
                      const SafetyModule* safety, double risk, double safety_us) {
   char line[512];
   std::snprintf(line, sizeof line, "%d,%.3f,%.4f,%.4f,%.5f,%.4f,%.3f,%.3f,%.3f,%d,%.1f,%.3f,%d,%d,%.6f,%.1f\n", t,
@@ -215,7 +217,8 @@ void write_run_frame(const Options& o, const Scenario& sc, const RoadNetwork& ne
 
 void write_summary(const Options& o, int steps, const OcclusionModel& model, bool safety, const RunTotals& tot,
                    double p50, double p99, double pmax) {
-  std::ofstream js(std::filesystem::path(o.out) / "summary.json");
+  OutputFile file(std::filesystem::path(o.out) / "summary.json");
+  std::ofstream& js = file.stream();
   js << "{\n"
      << "  \"scenario\": \"" << json_escape(o.scenario) << "\",\n"
      << "  \"variant\": \"" << o.variant << "\",\n"
@@ -238,6 +241,7 @@ void write_summary(const Options& o, int steps, const OcclusionModel& model, boo
      << "  \"max_risk\": " << tot.max_risk << ",\n"
      << "  \"phantoms_max\": " << tot.phantoms_max << "\n"
      << "}\n";
+  file.commit();
   if (o.frames)
     render::write_line_plot_png((std::filesystem::path(o.out) / "occluded_area.png").string(),
                                 "Occluded area in sensor range", "time (s)", "occluded area (m2)", tot.t_s,
@@ -246,7 +250,7 @@ void write_summary(const Options& o, int steps, const OcclusionModel& model, boo
 }
 
 // One step of the replay, the risk of the ego's own next horizon, the row.
-void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, std::ofstream& csv, RunTotals& tot,
+void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, OutputFile* csv, RunTotals& tot,
               TrajectoryBatch& own_path, std::vector<TrajectoryRisk>& own_risk) {
   const EgoState& e = ego.states[static_cast<std::size_t>(k)];
   const int t = ego.steps[static_cast<std::size_t>(k)];
@@ -271,7 +275,7 @@ void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, std::
   tot.memoryless_series.push_back(r.memoryless_occluded_area_m2);
   tot.sum_occ += r.occluded_area_m2;
   tot.sum_occ_all += r.occluded_area_all_m2;
-  if (csv) write_steps_row(csv, replay.scenario(), t, e, r, safety, risk, safety_us);
+  if (csv) write_steps_row(csv->stream(), replay.scenario(), t, e, r, safety, risk, safety_us);
   if (o.frames) write_run_frame(o, replay.scenario(), replay.model().network(), replay, ego, k, risk);
 }
 
@@ -293,11 +297,11 @@ int cmd_run(const Args& args) {
   Replay replay(sc, *model, safety.get());
   TrajectoryBatch own_path;
   std::vector<TrajectoryRisk> own_risk(1);
-  std::ofstream csv = open_steps_csv(o);
+  const std::unique_ptr<OutputFile> csv = open_steps_csv(o);
   RunTotals tot;
   const bool tty = isatty(STDERR_FILENO);
   for (int k = 0; k < steps; ++k) {
-    run_step(o, ego, k, replay, csv, tot, own_path, own_risk);
+    run_step(o, ego, k, replay, csv.get(), tot, own_path, own_risk);
     if (tty)
       std::fprintf(stderr, "\r[%-40s] %d/%d", std::string(static_cast<std::size_t>(40 * (k + 1) / steps), '#').c_str(),
                    k + 1, steps);
@@ -311,7 +315,8 @@ int cmd_run(const Args& args) {
       "(%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
       o.scenario.c_str(), o.variant.c_str(), steps, net.size(), model->cell_count(), o.cfg.resolution_m, tot.sum_occ,
       tot.sum_occ_all, p50, p99, pmax);
-  if (!o.out.empty()) {
+  if (csv) {
+    csv->commit();
     write_summary(o, steps, *model, safety != nullptr, tot, p50, p99, pmax);
     std::printf("wrote %s/steps.csv and summary.json%s\n", o.out.c_str(),
                 o.frames ? ", frames/ and occluded_area.png" : "");

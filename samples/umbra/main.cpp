@@ -1,4 +1,5 @@
 // umbra: occlusion awareness for automated vehicles, from the command line.
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
@@ -18,7 +19,7 @@ const char* kUsage =
     "  compare SCENARIO...  grid against polygon variant: areas, IoU, step times\n"
     "  drive [SCENARIO]     closed loop: a Frenet planner with the occlusion module\n"
     "  reproduce [SCENARIO] the paper's T-junction experiments (modes, R_max sweep), with plots\n"
-    "  config               print every parameter with its default and unit (YAML)\n"
+    "  config               print every parameter with its default and unit (YAML); --parity\n"
     "\n"
     "options:\n"
     "  -h, --help           this help; `umbra <command> --help` for a command\n"
@@ -32,6 +33,9 @@ const char* kUsage =
 void umbra::cli::print_error(const std::string& what) { std::cerr << "error: " << what << "\n"; }
 
 int main(int argc, char** argv) {
+  // A file size limit (ulimit -f) makes a write fail (EFBIG), reported as an
+  // error, instead of killing the program.
+  std::signal(SIGXFSZ, SIG_IGN);
   if (argc < 2) {
     std::fputs(kUsage, stderr);
     return 1;

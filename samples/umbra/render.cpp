@@ -3,6 +3,8 @@
 // whatever the zoom.
 #include "render.hpp"
 
+#include "output_file.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -158,7 +160,10 @@ class Canvas {
   void write() const {
     check(cairo_status(cr_.get()), "drawing failed");
     cairo_surface_flush(surface_.get());
-    check(cairo_surface_write_to_png(surface_.get(), path_.c_str()), "cannot write the PNG");
+    // Under a temporary name, renamed when complete (output_file.hpp).
+    cli::write_atomically(path_, [&](const std::string& tmp) {
+      check(cairo_surface_write_to_png(surface_.get(), tmp.c_str()), "cannot write the PNG");
+    });
   }
 
  private:

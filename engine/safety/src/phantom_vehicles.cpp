@@ -15,6 +15,8 @@ using safety_detail::VehicleKind;
 // Occluded regions examined per lanelet, from its downstream end: bounds the
 // candidate buffer (SafetyModule::Impl::size_scratch).
 constexpr int kMaxRegionsPerLane = 4;
+// A phantom centre this close to a crossing is on it (m).
+constexpr double kOnCrossingM = 1e-6;
 }  // namespace
 
 // update(), steps 4 and 5: the row masks of lane g, its occluded cells in the
@@ -315,8 +317,11 @@ double SafetyModule::Impl::crossing_gap(int lane, double s, double length_m, dou
     const auto& path = paths[p];
     if (path.on_route) return 0.0;
     if (path.cross_gamma_s < s0 || path.cross_gamma_s > s1) continue;
+    // Counts while the phantom's centre has not passed the crossing (a phantom
+    // in the crossing is the most critical one). The tolerance keeps a centre
+    // exactly on it from depending on the last bit of the arithmetic.
     const double gap = path.cross_s - (s + 0.5 * length_m);
-    if (gap > -0.5 * length_m && (best < 0 || gap < best)) best = std::max(0.0, gap);
+    if (gap >= -0.5 * length_m - kOnCrossingM && (best < 0 || gap < best)) best = std::max(0.0, gap);
   }
   return best;
 }
