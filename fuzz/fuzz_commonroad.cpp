@@ -27,8 +27,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Coarse and with a small budget, so that a huge lanelet in the input
     // meets the budget check rather than slow the fuzzer down.
     EngineConfig cfg;
-    cfg.resolution_m = 1.0;
-    cfg.max_cells = 200'000;
+    cfg.resolution_m = 2.0;
+    cfg.max_cells = 50'000;
     cfg.threads = 1;
     GridOcclusion eng(net, cfg, sc.dt_s, sc.file);
     Replay replay(sc, eng);

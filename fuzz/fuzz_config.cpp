@@ -2,6 +2,7 @@
 // configuration that is accepted must also build an engine on a small network
 // (or fail there with InputError, e.g. a budget) and run a step with finite
 // results.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -16,15 +17,18 @@
 #include "umbra/road_network.hpp"
 
 namespace {
-// Two short lanes in a row; small enough that any resolution the budget
-// allows builds quickly.
+// Two short lanes in a row (8 m x 3 m each: 768 cells at the default 0.25 m);
+// small enough that any resolution the budget allows builds quickly.
 const char* kNetwork = R"(<?xml version="1.0"?>
 <commonRoad timeStepSize="0.1" commonRoadVersion="2020a">
-<lanelet id="1"><leftBound><point><x>0</x><y>2</y></point><point><x>20</x><y>2</y></point></leftBound>
-<rightBound><point><x>0</x><y>-2</y></point><point><x>20</x><y>-2</y></point></rightBound><successor ref="2"/><laneletType>urban</laneletType></lanelet>
-<lanelet id="2"><leftBound><point><x>20</x><y>2</y></point><point><x>40</x><y>2</y></point></leftBound>
-<rightBound><point><x>20</x><y>-2</y></point><point><x>40</x><y>-2</y></point></rightBound><predecessor ref="1"/><laneletType>sidewalk</laneletType></lanelet>
+<lanelet id="1"><leftBound><point><x>0</x><y>1.5</y></point><point><x>8</x><y>1.5</y></point></leftBound>
+<rightBound><point><x>0</x><y>-1.5</y></point><point><x>8</x><y>-1.5</y></point></rightBound><successor ref="2"/><laneletType>urban</laneletType></lanelet>
+<lanelet id="2"><leftBound><point><x>8</x><y>1.5</y></point><point><x>16</x><y>1.5</y></point></leftBound>
+<rightBound><point><x>8</x><y>-1.5</y></point><point><x>16</x><y>-1.5</y></point></rightBound><predecessor ref="1"/><laneletType>sidewalk</laneletType></lanelet>
 </commonRoad>)";
+// See LLVMFuzzerTestOneInput: the engine each input builds stays small.
+constexpr std::size_t kMaxFuzzCells = 1'000;
+constexpr double kMaxFuzzRangeM = 1000.0;
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -37,9 +41,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const InputError&) {
     return 0;
   }
-  // The fuzzer's memory limit is 2 GB: keep the budget in what the machine
-  // running it can hold; the budget check itself is what is exercised.
-  cfg.max_cells = std::min<std::size_t>(cfg.max_cells, 2'000'000);
+  // Each accepted configuration builds an engine: keep it small, so that an
+  // input takes well under a millisecond (docs/reliability.md). Finer grids
+  // meet the cell budget (the check is what is exercised), and a range this
+  // long already spans every angular-bin count the two lanes can need (the
+  // bin budget itself is a fault test in tests/cli_faults.sh).
+  cfg.max_cells = std::min<std::size_t>(cfg.max_cells, kMaxFuzzCells);
+  cfg.sensor_range_m = std::min(cfg.sensor_range_m, kMaxFuzzRangeM);
   cfg.threads = 1;
   try {
     GridOcclusion eng(net, cfg, sc.dt_s, "fuzz.yaml");

@@ -26,7 +26,10 @@ struct World {
   double road = 0;
   World() {
     EngineConfig cfg;
-    cfg.resolution_m = 0.5;  // a quarter of the cells of the default: more executions
+    // Coarse (1/64 of the default's cells): a step must take well under a
+    // millisecond under the sanitizers for 2,000 executions per second; the
+    // step's code paths do not depend on the cell size.
+    cfg.resolution_m = 2.0;
     cfg.threads = 1;
     eng = std::make_unique<GridOcclusion>(net, cfg, sc.dt_s, sc.file);
     eng->set_obstacle_capacity(sc.obstacles.size());

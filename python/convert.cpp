@@ -152,6 +152,7 @@ py::dict result_dict(const StepResult& r, const SafetyModule* safety) {
   d["occluded_area_all_m2"] = r.occluded_area_all_m2;
   d["memoryless_occluded_area_m2"] = r.memoryless_occluded_area_m2;
   d["visible_obstacles"] = r.visible_obstacles;
+  d["sensor_inside"] = r.sensor_inside;  // obstacle index whose footprint holds the sensor (-1: none)
   d["step_us"] = r.step_us;
   d["phantoms"] = safety ? safety->phantom_count() : 0;
   d["tracked"] = safety ? safety->tracked_count() : 0;

@@ -66,7 +66,8 @@ def test_replay_keeps_what_it_reads_alive():
     assert r["visible_area_m2"] > 0
     assert r["phantoms"] == 0 and r["tracked"] == 0  # safety off
     assert set(r) == {"step", "visible_area_m2", "occluded_area_m2", "occluded_area_all_m2",
-                      "memoryless_occluded_area_m2", "visible_obstacles", "step_us", "phantoms", "tracked"}
+                      "memoryless_occluded_area_m2", "visible_obstacles", "sensor_inside", "step_us", "phantoms",
+                      "tracked"}
 
 
 def test_replay_with_safety_places_phantoms():

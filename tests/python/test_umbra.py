@@ -103,6 +103,11 @@ def test_box_occludes_array_and_dicts_agree():
     for k in ("visible_area_m2", "occluded_area_all_m2", "visible_obstacles"):
         assert ra[k] == rb[k] == rc[k]
     assert ra["visible_obstacles"] == 1
+    assert ra["sensor_inside"] == -1
+    # An ego inside the first box: that box occludes nothing and is reported.
+    d = umbra.Engine(net, max_obstacles=4)
+    rd = d.step([10.0, 0.0, 0.0, 0.0], boxes)
+    assert rd["sensor_inside"] == 0
     assert [o["visible"] for o in a.observations()] == [True, False]
     vis, occ = a.visible_cells(), a.occluded_cells()
     assert vis["x"].max() < 10 and occ["x"].min() > 9

@@ -142,15 +142,17 @@ void GridOcclusion::fill_cells() {
     const LaneGrid& g = grids_[gi];
     const Lane& l = net_.lane(g.lane);
     for (int r = 0; r < g.rows; ++r) {
-      const double s = (r + 0.5) * g.ds_m;
-      const double w = l.frame.half_width(s);
+      // A row's cells share three rungs (its centre line and both edges).
+      const LaneFrame::Rung mid = l.frame.rung((r + 0.5) * g.ds_m), lo = l.frame.rung(r * g.ds_m),
+                            hi = l.frame.rung((r + 1) * g.ds_m);
+      const double w = mid.half_width_m;
       for (int c = 0; c < g.cols; ++c) {
         const std::size_t i = g.cell0 + static_cast<std::size_t>(r) * g.cols + c;
         const double d = (2.0 * (c + 0.5) / g.cols - 1.0) * w;
-        const Vec2 p = l.frame.point(s, d) - origin_;
+        const Vec2 p = mid.at(d) - origin_;
         cx_[i] = static_cast<float>(p.x());
         cy_[i] = static_cast<float>(p.y());
-        auto q = cell_corners(g, r, c);
+        auto q = corners_between(g, lo, hi, c);
         double a = 0;
         for (int k = 0; k < 4; ++k) a += q[k].x() * q[(k + 1) % 4].y() - q[(k + 1) % 4].x() * q[k].y();
         a = 0.5 * a;
@@ -351,12 +353,16 @@ bool GridOcclusion::point_visible(const Vec2& world) const {
 }
 
 std::array<Vec2, 4> GridOcclusion::cell_corners(const LaneGrid& g, int r, int c) const {
-  const Lane& l = net_.lane(g.lane);
-  const double s0 = r * g.ds_m, s1 = (r + 1) * g.ds_m;
+  const LaneFrame& f = net_.lane(g.lane).frame;
+  return corners_between(g, f.rung(r * g.ds_m), f.rung((r + 1) * g.ds_m), c);
+}
+
+// The corners of column c between the rungs of its row's edges (at s0 and s1).
+std::array<Vec2, 4> GridOcclusion::corners_between(const LaneGrid& g, const LaneFrame::Rung& lo,
+                                                   const LaneFrame::Rung& hi, int c) {
   const double f0 = 2.0 * c / g.cols - 1.0, f1 = 2.0 * (c + 1) / g.cols - 1.0;
-  const double w0 = l.frame.half_width(s0), w1 = l.frame.half_width(s1);
-  return {l.frame.point(s0, f0 * w0), l.frame.point(s1, f0 * w1), l.frame.point(s1, f1 * w1),
-          l.frame.point(s0, f1 * w0)};
+  return {lo.at(f0 * lo.half_width_m), hi.at(f0 * hi.half_width_m), hi.at(f1 * hi.half_width_m),
+          lo.at(f1 * lo.half_width_m)};
 }
 
 void GridOcclusion::reset() {

@@ -47,7 +47,7 @@ LaneFrame::LaneFrame(const std::vector<Vec2>& left_in, const std::vector<Vec2>& 
 
 std::size_t LaneFrame::segment_at(double s) const { return segment_index(s_, s); }
 
-Vec2 LaneFrame::point(double s, double d) const {
+LaneFrame::Rung LaneFrame::rung(double s) const {
   const std::size_t i = segment_at(s);
   const double lam = (s - s_[i]) / (s_[i + 1] - s_[i]);
   const double lc = std::clamp(lam, 0.0, 1.0);  // rungs stay fixed past the ends
@@ -55,8 +55,10 @@ Vec2 LaneFrame::point(double s, double d) const {
   const double w = h.norm();
   const Vec2 dir =
       w > 0 ? Vec2(h / w) : Vec2(-(c_[i + 1] - c_[i]).normalized().y(), (c_[i + 1] - c_[i]).normalized().x());
-  return c_[i] + lam * (c_[i + 1] - c_[i]) + d * dir;
+  return {Vec2(c_[i] + lam * (c_[i + 1] - c_[i])), dir, w};
 }
+
+Vec2 LaneFrame::point(double s, double d) const { return rung(s).at(d); }
 
 double LaneFrame::half_width(double s) const {
   const std::size_t i = segment_at(s);

@@ -166,9 +166,11 @@ void RoadNetwork::make_links_symmetric() {
 void RoadNetwork::build_index() {
   double max_half_width = 0;
   for (const Lane& lane : lanes_) {
+    // The half width interpolates the half rungs linearly, so its maximum is
+    // at a vertex (a norm of a convex combination is at most the larger
+    // norm): O(vertices), where projecting every sample was O(samples x vertices).
+    for (double s : lane.frame.arc_lengths()) max_half_width = std::max(max_half_width, lane.frame.half_width(s));
     for (const Vec2& p : densify(lane.frame.centre(), kSampleStepM)) {
-      max_half_width =
-          std::max(max_half_width, lane.frame.project(p) ? lane.frame.half_width(lane.frame.project(p)->s) : 0.0);
       index_->cloud.pts.push_back(p);
       index_->cloud.lane.push_back(lane.index);
     }

@@ -96,6 +96,8 @@ class GridOcclusion final : public OcclusionModel {
   GridTotals size_grids();
   void size_cell_arrays(const GridTotals& n);
   void fill_cells();
+  static std::array<Vec2, 4> corners_between(const LaneGrid& g, const LaneFrame::Rung& lo, const LaneFrame::Rung& hi,
+                                             int c);
   void build_overlap_aliases();
   std::vector<std::vector<int>> overlap_candidates() const;
   std::vector<std::vector<Alias>> overlap_pairs(const std::vector<std::vector<int>>& cand);

@@ -30,6 +30,14 @@ class LaneFrame {
 
   double length() const { return s_.empty() ? 0.0 : s_.back(); }
   Vec2 point(double s, double d = 0.0) const;
+  // The rung at s: point(s, d) == centre + d * dir and half_width(s) == half_width_m,
+  // computed the same way; one lookup for every d of a row of cells.
+  struct Rung {
+    Vec2 centre, dir;
+    double half_width_m;
+    Vec2 at(double d) const { return centre + d * dir; }
+  };
+  Rung rung(double s) const;
   std::optional<FrenetPoint> project(const Vec2& p) const;
   // Half the lane width at s (half the rung): the offset of either bound.
   double half_width(double s) const;
