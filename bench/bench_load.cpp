@@ -1,0 +1,77 @@
+// Loading a scenario, stage by stage, on the paper's T-junction and one
+// evaluation scenario: the CommonRoad reader (XML to Scenario), the road
+// network (lane frames, links, spatial index), the grid engine's
+// construction (cells, overlaps, reach stencils, depth buffer) and the
+// safety module's reference path (crossing paths, each cell's place along
+// it). A set evaluation is load-bound when these take longer than many steps.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <string>
+
+#include "umbra/commonroad.hpp"
+#include "umbra/grid_occlusion.hpp"
+#include "umbra/route.hpp"
+#include "umbra/safety.hpp"
+
+namespace {
+using namespace umbra;
+
+std::string scenario_file(int which) {
+  const std::string dir = std::string(UMBRA_SHARED_DIR) + "/scenarios/OcclusionAwareMotionPlanning/";
+  return which == 0 ? dir + "T-Junction-left-turn.xml"
+                    : dir + "evaluation_occlusion_tracking/DEU_Wolfsburg-5_1_T-3.xml";
+}
+
+bool have(benchmark::State& st, const std::string& f) {
+  if (std::filesystem::exists(f)) return true;
+  st.SkipWithError("shared scenarios not found");
+  return false;
+}
+
+void BM_LoadRead(benchmark::State& st) {
+  const std::string f = scenario_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  for (auto _ : st) benchmark::DoNotOptimize(read_commonroad_file(f));
+}
+
+void BM_LoadNetwork(benchmark::State& st) {
+  const std::string f = scenario_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  const Scenario sc = read_commonroad_file(f);
+  for (auto _ : st) benchmark::DoNotOptimize(RoadNetwork(sc));
+}
+
+void BM_LoadGrid(benchmark::State& st) {
+  const std::string f = scenario_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  const Scenario sc = read_commonroad_file(f);
+  const RoadNetwork net(sc);
+  EngineConfig cfg;
+  cfg.threads = 1;
+  for (auto _ : st) benchmark::DoNotOptimize(GridOcclusion(net, cfg, sc.dt_s));
+}
+
+void BM_LoadSafetyReference(benchmark::State& st) {
+  const std::string f = scenario_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  const Scenario sc = read_commonroad_file(f);
+  const RoadNetwork net(sc);
+  EngineConfig cfg;
+  cfg.threads = 1;
+  const GridOcclusion eng(net, cfg, sc.dt_s);
+  const Route route = plan_route(net, sc.planning_problems.at(0), f);
+  for (auto _ : st) {
+    SafetyModule safety(eng, cfg.safety, sc.dt_s, sc.obstacles.size());
+    safety.set_reference(route.reference, route.lanes);
+    benchmark::ClobberMemory();
+  }
+}
+
+// 0: the paper's T-junction; 1: DEU_Wolfsburg-5_1_T-3 (the largest evaluation scenario).
+BENCHMARK(BM_LoadRead)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadNetwork)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadGrid)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadSafetyReference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+}  // namespace
