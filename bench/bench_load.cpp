@@ -23,6 +23,14 @@ std::string scenario_file(int which) {
                     : dir + "evaluation_occlusion_tracking/DEU_Wolfsburg-5_1_T-3.xml";
 }
 
+// The stages before the one measured: scenario, network, a one-thread config.
+struct Loaded {
+  Scenario sc;
+  RoadNetwork net;
+  EngineConfig cfg;
+  explicit Loaded(const std::string& f) : sc(read_commonroad_file(f)), net(sc) { cfg.threads = 1; }
+};
+
 bool have(benchmark::State& st, const std::string& f) {
   if (std::filesystem::exists(f)) return true;
   st.SkipWithError("shared scenarios not found");
@@ -45,24 +53,18 @@ void BM_LoadNetwork(benchmark::State& st) {
 void BM_LoadGrid(benchmark::State& st) {
   const std::string f = scenario_file(static_cast<int>(st.range(0)));
   if (!have(st, f)) return;
-  const Scenario sc = read_commonroad_file(f);
-  const RoadNetwork net(sc);
-  EngineConfig cfg;
-  cfg.threads = 1;
-  for (auto _ : st) benchmark::DoNotOptimize(GridOcclusion(net, cfg, sc.dt_s));
+  const Loaded l(f);
+  for (auto _ : st) benchmark::DoNotOptimize(GridOcclusion(l.net, l.cfg, l.sc.dt_s));
 }
 
 void BM_LoadSafetyReference(benchmark::State& st) {
   const std::string f = scenario_file(static_cast<int>(st.range(0)));
   if (!have(st, f)) return;
-  const Scenario sc = read_commonroad_file(f);
-  const RoadNetwork net(sc);
-  EngineConfig cfg;
-  cfg.threads = 1;
-  const GridOcclusion eng(net, cfg, sc.dt_s);
-  const Route route = plan_route(net, sc.planning_problems.at(0), f);
+  const Loaded l(f);
+  const GridOcclusion eng(l.net, l.cfg, l.sc.dt_s);
+  const Route route = plan_route(l.net, l.sc.planning_problems.at(0), f);
   for (auto _ : st) {
-    SafetyModule safety(eng, cfg.safety, sc.dt_s, sc.obstacles.size());
+    SafetyModule safety(eng, l.cfg.safety, l.sc.dt_s, l.sc.obstacles.size());
     safety.set_reference(route.reference, route.lanes);
     benchmark::ClobberMemory();
   }

@@ -86,15 +86,21 @@ TEST(Replay, GridStepAllocatesNothingInSteadyState) {
   EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
-// Both models through the interface: the same ego check (message and type),
-// and outlines that bound no region are skipped, not errors.
-TEST(OcclusionModel, BothModelsCheckTheEgoAndSkipUnusableOutlines) {
-  Rig r;
+// The grid and the polygon model on the rig's network, one thread each.
+std::vector<std::unique_ptr<OcclusionModel>> both_models(const Rig& r) {
   EngineConfig cfg;
   cfg.threads = 1;
   std::vector<std::unique_ptr<OcclusionModel>> models;
   models.push_back(std::make_unique<GridOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
   models.push_back(std::make_unique<PolygonOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
+  return models;
+}
+
+// Both models through the interface: the same ego check (message and type),
+// and outlines that bound no region are skipped, not errors.
+TEST(OcclusionModel, BothModelsCheckTheEgoAndSkipUnusableOutlines) {
+  Rig r;
+  std::vector<std::unique_ptr<OcclusionModel>> models = both_models(r);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   Outlines none, bad;
   bad.segments.push_back({nan, 0, 1, 1, 0});
@@ -144,11 +150,7 @@ TEST(Replay, CadenceRunsEveryKthStepAndHoldsTheResult) {
 // across the ray) is never taken for a footprint.
 TEST(OcclusionModel, AnOccluderThatHoldsTheSensorOccludesNothing) {
   Rig r;
-  EngineConfig cfg;
-  cfg.threads = 1;
-  std::vector<std::unique_ptr<OcclusionModel>> models;
-  models.push_back(std::make_unique<GridOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
-  models.push_back(std::make_unique<PolygonOcclusion>(r.net, cfg, r.sc.dt_s, "t.xml"));
+  std::vector<std::unique_ptr<OcclusionModel>> models = both_models(r);
   const EgoState ego = r.ego.states.front();
   for (auto& m : models) {
     m->set_obstacle_capacity(3);

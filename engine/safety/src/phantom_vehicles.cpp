@@ -178,7 +178,7 @@ void SafetyModule::add_region_candidates(int li, int lo, int hi, double reg_area
   Impl& m = *impl_;
   const LaneGrid& g = eng_.grids()[static_cast<std::size_t>(li)];
   const Lane& lane = eng_.network().lane(g.lane);
-  const bool nearest = cfg_.vehicle_order == "nearest";
+  const bool nearest = m.nearest_first;
   m.order_rows(g, lo, hi, nearest);
   for (const VehicleKind& k : safety_detail::vehicle_kinds(cfg_)) {
     if (!k.on || reg_area < k.cls->min_area_m2) continue;
@@ -262,7 +262,7 @@ bool SafetyModule::Impl::place_at(const Lane& lane, const LaneGrid& g, const Row
   const double half_w = lane.frame.half_width(std::clamp(sc, 0.0, lane.length()));
   const int nw = std::max(1, static_cast<int>(std::ceil(fw / (2.0 * half_w / g.cols) - 1e-9)));
   int c0 = -1;
-  if (cfg.vehicle_fit == "whole") {
+  if (whole_fit) {
     if (nw > g.cols) return false;
     c0 = whole_fit_column(g, r0, r1, nw, k.right);
   } else {

@@ -137,6 +137,8 @@ SafetyModule::SafetyModule(const GridOcclusion& engine, const SafetyConfig& cfg,
   steps_ = checked_horizon_steps(cfg, dt_s);
   check_caps(cfg);
   impl_->tracks.assign(obstacle_slots, {});
+  impl_->whole_fit = cfg.vehicle_fit == "whole";
+  impl_->nearest_first = cfg.vehicle_order == "nearest";
   impl_->find_straight_successors(eng_.network());
   size_predictions();
   assessor_ = std::make_unique<RiskAssessor>(cfg, engine.config().threads);

@@ -138,6 +138,9 @@ struct SafetyModule::Impl {
   float win_s0 = 0,
         win_s1 = 0;  // the window build_masks() and in_window() use: the area of interest or the vehicle search
   double s_ego = 0;
+  // SafetyConfig's vehicle_fit and vehicle_order, read once at construction
+  // (the phantom search tests them per spawn row).
+  bool whole_fit = false, nearest_first = true;
 
   // Nearest vertex of the densified reference path to p (arc length,
   // distance) and the arc-length hull of the vertices within r. O(vertices).
