@@ -123,4 +123,19 @@ check 0 "$umbra" run --steps 9 --cadence 3 --profile strict --out "$tmp/k3"
 grep -q '"profile": "strict"' "$tmp/k3/summary.json" || { echo "FAIL: run summary profile"; fail=1; }
 check 0 "$umbra" drive --steps 9 --cadence 3 --mode frenetix-occlusion --out "$tmp/dk3"
 [ "$(tail -n +2 "$tmp/dk3/steps.csv" | awk -F, '{print $17}' | tr -d '\n')" = 100100100 ] || { echo "FAIL: drive module_ran"; fail=1; }
+# Typed options (CLI11): no silent conversion of fractions, infinities or
+# numbers beyond an int; --name=value; options after the scenario.
+check 1 "$umbra" run --steps 2.5
+check 1 "$umbra" run --steps inf
+check 1 "$umbra" run --threads 1e10
+check 1 "$umbra" drive --replan-every 1e12
+check 1 "$umbra" drive --steps inf
+check 1 "$umbra" run --steps
+check 0 "$umbra" run --steps=2 --resolution=0.5 --out="$tmp/eq"
+[ "$(wc -l < "$tmp/eq/steps.csv")" = 3 ] || { echo "FAIL: --steps=2"; fail=1; }
+check 0 "$umbra" drive --steps=3 --rmax=inf
+check 0 "$umbra" run "$src/samples/scenarios/umbra_t_junction.xml" --steps 1
+# Options apply over the profile whatever their order on the line.
+check 0 "$umbra" run --resolution 0.5 --profile strict --steps 1 --out "$tmp/order"
+grep -q '"resolution_m": 0.5' "$tmp/order/summary.json" || { echo "FAIL: option before --profile lost"; fail=1; }
 exit $fail

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -63,34 +64,22 @@ struct Options {
 
 Options parse(const Args& args) {
   Options o;
-  o.cfg = base_config(args);
-  bool resolution_given = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&] { return option_value(args, i); };
-    if (a == "-h" || a == "--help") throw HelpRequested();
-    else if (a == "--resolution") {
-      o.cfg.resolution_m = parse_number(a, value());
-      resolution_given = true;
-    } else if (a == "--sweep") {
-      std::stringstream ss(value());
-      std::string item;
-      while (std::getline(ss, item, ',')) o.resolutions.push_back(parse_number(a, item));
-      if (o.resolutions.empty()) throw UsageError("--sweep needs resolutions, e.g. 1,0.5,0.25,0.1");
-    } else if (a == "--ego") o.ego = value();
-    else if (a == "--steps") o.steps = static_cast<int>(parse_number(a, value()));
-    else if (a == "--threads") o.cfg.threads = static_cast<int>(parse_number(a, value()));
-    else if (a == "--config" || a == "--profile") value();
-    else if (a == "--out") o.out = value();
-    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra compare --help");
-    else o.scenarios.push_back(a);
-  }
-  if (o.scenarios.empty()) throw UsageError("compare needs at least one SCENARIO");
-  if (resolution_given && !o.resolutions.empty()) throw UsageError("give --resolution or --sweep, not both");
+  OptionSet set("compare");
+  CLI::App& app = set.app();
+  set.add_profile_and_config(o.cfg);  // first: the other options override them
+  app.add_option("scenario", o.scenarios)->required();
+  CLI::Option* res = app.add_option("--resolution", o.cfg.resolution_m)->check(positive_number());
+  app.add_option("--sweep", o.resolutions)
+      ->delimiter(',')
+      ->allow_extra_args(false)
+      ->check(positive_number())
+      ->excludes(res);
+  app.add_option("--ego", o.ego);
+  app.add_option("--steps", o.steps)->check(whole_number(0, kMaxSteps));
+  app.add_option("--threads", o.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
+  app.add_option("--out", o.out);
+  set.parse(args);
   if (o.resolutions.empty()) o.resolutions.push_back(o.cfg.resolution_m);
-  for (double r : o.resolutions)
-    if (!(r > 0)) throw UsageError("resolutions must be positive");
-  if (o.cfg.threads < 0) throw UsageError("--threads must be at least 0");
   return o;
 }
 
@@ -192,11 +181,11 @@ int cmd_compare(const Args& args) {
       vis_err[si].push_back(100 * std::abs(dvis));
       ratio[si].push_back(sp);
       if (csv_file) {
-        char line[1024];
-        std::snprintf(line, sizeof line, "%s,%g,%d,%.3f,%.3f,%.6f,%.3f,%.3f,%.6f,%.6f,%.6f,%.1f,%.1f,%.1f,%.1f,%.2f\n",
-                      r.scenario.c_str(), r.resolution_m, r.steps, r.grid_occ, r.poly_occ, docc, r.grid_vis, r.poly_vis,
-                      dvis, iou_mean, iou_min, gp50, gp99, pp50, pp99, sp);
-        csv_file->stream() << line;
+        char line[512];  // numbers only: the path goes in as a CSV field of any length
+        std::snprintf(line, sizeof line, ",%g,%d,%.3f,%.3f,%.6f,%.3f,%.3f,%.6f,%.6f,%.6f,%.1f,%.1f,%.1f,%.1f,%.2f\n",
+                      r.resolution_m, r.steps, r.grid_occ, r.poly_occ, docc, r.grid_vis, r.poly_vis, dvis, iou_mean,
+                      iou_min, gp50, gp99, pp50, pp99, sp);
+        csv_file->stream() << csv_field(r.scenario) << line;
       }
     }
   }

@@ -50,6 +50,10 @@ const char* kDriveHelp =
     "  --out DIR              write DIR/steps.csv and DIR/summary.json\n"
     "  --frames               also DIR/frames/step_NNNN.png with the chosen trajectory\n"
     "                         and the rejected candidates\n"
+    "  --report               also write DIR/report.html (umbra report DIR; implies --frames)\n"
+    "  --video FILE.mp4       also encode the frames with ffmpeg (implies --frames)\n"
+    "  --solution FILE.xml    the driven trajectory as a CommonRoad solution (ksTrajectory)\n"
+    "  Options take --name value or --name=value.\n"
     "  -h, --help             this help\n";
 
 const char* kReproduceHelp =
@@ -73,50 +77,37 @@ struct Cli {
   DriveOptions d;
   std::string out;
   bool frames = false;
+  bool report = false;
+  std::string video, solution;
 };
 
 Cli parse(const Args& args) {
   Cli c;
-  c.d.cfg = base_config(args);
-  bool have = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&] { return option_value(args, i); };
-    if (a == "-h" || a == "--help") throw HelpRequested();
-    else if (a == "--mode") c.d.mode = parse_mode(value());
-    else if (a == "--rmax") c.d.cfg.safety.r_max = parse_number(a, value(), true);
-    else if (a == "--add-agent") c.d.agents.push_back(parse_added_agent(value()));
-    else if (a == "--steps") c.d.steps = static_cast<int>(parse_number(a, value(), true));
-    else if (a == "--replan-every") c.d.replan_every = static_cast<int>(parse_number(a, value(), true));
-    else if (a == "--desired-speed") c.d.planner.desired_speed_mps = parse_number(a, value(), true);
-    else if (a == "--resolution") c.d.cfg.resolution_m = parse_number(a, value(), true);
-    else if (a == "--threads") c.d.cfg.threads = static_cast<int>(parse_number(a, value(), true));
-    else if (a == "--config" || a == "--profile") value();
-    else if (a == "--cadence") c.d.cfg.cadence_steps = parse_cadence(value());
-    else if (a == "--out") c.out = value();
-    else if (a == "--frames") c.frames = true;
-    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra drive --help");
-    else if (have) throw UsageError("more than one scenario given");
-    else {
-      c.scenario = a;
-      have = true;
-    }
-  }
-  if (!(c.d.cfg.safety.r_max >= 0)) throw UsageError("--rmax must be >= 0");
-  if (c.d.replan_every < 1) throw UsageError("--replan-every must be at least 1");
-  if (!(c.d.planner.desired_speed_mps > 0) || !std::isfinite(c.d.planner.desired_speed_mps))
-    throw UsageError("--desired-speed must be a positive number");
-  if (!(c.d.cfg.resolution_m > 0) || !std::isfinite(c.d.cfg.resolution_m))
-    throw UsageError("--resolution must be positive");
-  if (c.frames && c.out.empty()) throw UsageError("--frames needs --out DIR");
+  OptionSet set("drive");
+  CLI::App& app = set.app();
+  set.add_profile_and_config(c.d.cfg);  // first: the other options override them
+  std::vector<std::string> agents;
+  app.add_option("scenario", c.scenario);
+  app.add_option_function<std::string>("--mode", [&c](const std::string& m) { c.d.mode = parse_mode(m); });
+  app.add_option("--rmax", c.d.cfg.safety.r_max)->check(number_in(0, 1e300, true));
+  app.add_option("--add-agent", agents)->allow_extra_args(false);
+  app.add_option("--steps", c.d.steps)->check(whole_number(0, kMaxSteps));
+  app.add_option("--replan-every", c.d.replan_every)->check(whole_number(1, kMaxSteps));
+  app.add_option("--desired-speed", c.d.planner.desired_speed_mps)->check(positive_number());
+  app.add_option("--resolution", c.d.cfg.resolution_m)->check(positive_number());
+  app.add_option("--threads", c.d.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
+  app.add_option("--cadence", c.d.cfg.cadence_steps)->check(whole_number(1, kMaxCadenceSteps));
+  app.add_option("--out", c.out);
+  app.add_flag("--frames", c.frames);
+  app.add_flag("--report", c.report);
+  app.add_option("--video", c.video);
+  app.add_option("--solution", c.solution);
+  set.parse(args);
+  for (const std::string& a : agents) c.d.agents.push_back(parse_added_agent(a));
+  if ((c.frames || c.report || !c.video.empty()) && c.out.empty())
+    throw UsageError("--frames, --report and --video need --out DIR");
+  if (c.report || !c.video.empty()) c.frames = true;  // both are made of the frames
   return c;
-}
-
-std::string json_number(double v) {
-  if (std::isinf(v)) return "\"inf\"";
-  std::ostringstream os;
-  os << v;
-  return os.str();
 }
 
 void write_outputs(const std::string& out, const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
@@ -138,27 +129,24 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
     if (s.module_ran) us.push_back(s.step_us);  // planning cycles only (cadence_steps)
   }
   csv_file.commit();
-  OutputFile js_file(fs::path(out) / "summary.json");
-  std::ofstream& js = js_file.stream();
-  js << "{\n"
-     << "  \"scenario\": \"" << json_escape(scenario) << "\",\n"
-     << "  \"mode\": \"" << to_string(d.mode) << "\",\n"
-     << "  \"profile\": \"" << json_escape(d.cfg.profile) << "\",\n"
-     << "  \"cadence_steps\": " << d.cfg.cadence_steps << ",\n"
-     << "  \"rmax\": " << json_number(d.cfg.safety.r_max) << ",\n"
-     << "  \"steps\": " << r.steps.size() << ",\n"
-     << "  \"collision\": " << (r.collision ? "true" : "false") << ",\n"
-     << "  \"collision_step\": " << r.collision_step << ",\n"
-     << "  \"min_velocity\": " << r.min_velocity_mps << ",\n"
-     << "  \"goal_reached\": " << (r.goal_reached ? "true" : "false") << ",\n"
-     << "  \"step_us_p50\": " << percentile(us, 0.5) << ",\n"
-     << "  \"step_us_p99\": " << percentile(us, 0.99) << ",\n"
-     << "  \"agents_visible_step\": [";
-  for (std::size_t i = 0; i < r.agent_visible_step.size(); ++i) js << (i ? ", " : "") << r.agent_visible_step[i];
-  js << "],\n  \"agents_visible_s_m\": [";
-  for (std::size_t i = 0; i < r.agent_visible_s_m.size(); ++i) js << (i ? ", " : "") << r.agent_visible_s_m[i];
-  js << "]\n}\n";
-  js_file.commit();
+  Json j;
+  j["scenario"] = scenario;
+  j["mode"] = to_string(d.mode);
+  j["profile"] = d.cfg.profile;
+  j["cadence_steps"] = d.cfg.cadence_steps;
+  j["rmax"] = json_number(d.cfg.safety.r_max);
+  j["steps"] = r.steps.size();
+  j["collision"] = r.collision;
+  j["collision_step"] = r.collision_step;
+  j["min_velocity"] = json_number(r.min_velocity_mps);
+  j["goal_reached"] = r.goal_reached;
+  j["step_us_p50"] = json_number(percentile(us, 0.5));
+  j["step_us_p99"] = json_number(percentile(us, 0.99));
+  j["agents_visible_step"] = r.agent_visible_step;
+  Json s_m = Json::array();
+  for (double v : r.agent_visible_s_m) s_m.push_back(json_number(v));
+  j["agents_visible_s_m"] = s_m;
+  write_json_file(fs::path(out) / "summary.json", j);
 }
 
 void print_summary(const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
@@ -242,10 +230,10 @@ void run_table(const std::string& scenario, std::vector<Run>& runs, const std::s
     print_summary(scenario, run.d, run.r);
     double max_risk = 0;
     for (const DriveStep& s : run.r.steps) max_risk = std::max(max_risk, s.max_risk);
-    csv << run.name << "," << to_string(run.d.mode) << "," << run.d.cfg.profile << "," << run.d.cfg.cadence_steps << ","
-        << run.d.cfg.safety.r_max << "," << run.r.steps.size() << "," << run.r.collision << "," << run.r.collision_step
-        << "," << run.r.min_velocity_mps << "," << run.r.goal_reached << "," << run.r.agent_visible_step[0] << ","
-        << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
+    csv << csv_field(run.name) << "," << to_string(run.d.mode) << "," << csv_field(run.d.cfg.profile) << ","
+        << run.d.cfg.cadence_steps << "," << run.d.cfg.safety.r_max << "," << run.r.steps.size() << ","
+        << run.r.collision << "," << run.r.collision_step << "," << run.r.min_velocity_mps << "," << run.r.goal_reached
+        << "," << run.r.agent_visible_step[0] << "," << run.r.agent_visible_s_m[0] << "," << max_risk << "\n";
   }
   csv_file.commit();
 }
@@ -377,18 +365,14 @@ int cmd_reproduce(const Args& args) {
   EngineConfig base;
   const auto stop = parse_or_exit(
       [&] {
-        base = base_config(args);
-        for (std::size_t i = 0; i < args.size(); ++i) {
-          const std::string& a = args[i];
-          auto value = [&] { return option_value(args, i); };
-          if (a == "-h" || a == "--help") throw HelpRequested();
-          else if (a == "--out") out = value();
-          else if (a == "--steps") steps = static_cast<int>(parse_number(a, value(), true));
-          else if (a == "--profile" || a == "--config") value();
-          else if (a == "--add-agent") cyclist = value();
-          else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra reproduce --help");
-          else scenario = a;
-        }
+        OptionSet set("reproduce");
+        CLI::App& app = set.app();
+        set.add_profile_and_config(base);
+        app.add_option("scenario", scenario);
+        app.add_option("--out", out);
+        app.add_option("--steps", steps)->check(whole_number(0, kMaxSteps));
+        app.add_option("--add-agent", cyclist);
+        set.parse(args);
       },
       kReproduceHelp);
   if (stop) return *stop;

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 
 #include "commands.hpp"
@@ -58,6 +59,15 @@ const char* kRunHelp =
     "  --cadence K            the whole module (and replanning) every K steps (default 1)\n"
     "  --out DIR              write DIR/steps.csv and DIR/summary.json\n"
     "  --frames               also write DIR/frames/step_NNNN.png and DIR/occluded_area.png\n"
+    "  --report               also write DIR/report.html (umbra report DIR; implies --frames)\n"
+    "  --video FILE.mp4       also encode the frames with ffmpeg (implies --frames)\n"
+    "  --export-commonroad FILE.xml\n"
+    "                         a copy of the scenario with each step's phantoms as\n"
+    "                         <phantomObstacle> and the obstacles tracked out of sight\n"
+    "                         as dynamic obstacles with their predictions (grid variant)\n"
+    "  --export-areas FILE.geojson\n"
+    "                         the visible and occluded areas of every step as polygons\n"
+    "  Options take --name value or --name=value.\n"
     "  -h, --help             this help\n";
 
 // More warnings than this are summarised in one line.
@@ -72,49 +82,41 @@ struct Options {
   bool frames = false;
   std::string occluder_map;
   bool safety = true;
+  bool report = false;
+  std::string video, export_commonroad, export_areas;
   std::string config_file;
   EngineConfig cfg;
 };
 
 Options parse(const Args& args) {
   Options o;
-  // --profile and --config first, so that other options override them.
-  o.cfg = base_config(args, &o.config_file);
-  bool have_scenario = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&] { return option_value(args, i); };
-    if (a == "-h" || a == "--help") throw HelpRequested();
-    else if (a == "--ego") o.ego = value();
-    else if (a == "--steps") o.steps = static_cast<int>(parse_number(a, value()));
-    else if (a == "--variant") {
-      o.variant = value();
-      check_variant(o.variant);
-    } else if (a == "--resolution") o.cfg.resolution_m = parse_number(a, value());
-    else if (a == "--sensor-range") o.cfg.sensor_range_m = parse_number(a, value());
-    else if (a == "--sensor-fov") o.cfg.sensor_fov_deg = parse_number(a, value());
-    else if (a == "--tracking") o.cfg.tracking = parse_on_off(a, value());
-    else if (a == "--update-every") o.cfg.update_every = static_cast<int>(parse_number(a, value()));
-    else if (a == "--occluder-map") o.occluder_map = value();
-    else if (a == "--safety") o.safety = parse_on_off(a, value());
-    else if (a == "--rmax") o.cfg.safety.r_max = parse_number(a, value());
-    else if (a == "--threads") o.cfg.threads = static_cast<int>(parse_number(a, value()));
-    else if (a == "--config" || a == "--profile") value();
-    else if (a == "--cadence") o.cfg.cadence_steps = parse_cadence(value());
-    else if (a == "--out") o.out = value();
-    else if (a == "--frames") o.frames = true;
-    else if (!a.empty() && a[0] == '-') throw UsageError("unknown option " + a + "; see umbra run --help");
-    else if (have_scenario) throw UsageError("more than one scenario given");
-    else {
-      o.scenario = a;
-      have_scenario = true;
-    }
-  }
-  if (!(o.cfg.resolution_m > 0)) throw UsageError("--resolution must be positive");
-  if (!(o.cfg.sensor_range_m > 0)) throw UsageError("--sensor-range must be positive");
-  if (!(o.cfg.sensor_fov_deg > 0 && o.cfg.sensor_fov_deg <= 360)) throw UsageError("--sensor-fov must be in (0, 360]");
-  if (o.cfg.update_every < 1) throw UsageError("--update-every must be at least 1");
-  if (o.frames && o.out.empty()) throw UsageError("--frames needs --out DIR");
+  OptionSet set("run");
+  CLI::App& app = set.app();
+  set.add_profile_and_config(o.cfg, &o.config_file);  // first: the other options override them
+  app.add_option("scenario", o.scenario);
+  app.add_option("--ego", o.ego);
+  app.add_option("--steps", o.steps)->check(whole_number(0, kMaxSteps));
+  app.add_option("--variant", o.variant)->check(CLI::IsMember({"grid", "polygon"}));
+  app.add_option("--resolution", o.cfg.resolution_m)->check(positive_number());
+  app.add_option("--sensor-range", o.cfg.sensor_range_m)->check(positive_number());
+  app.add_option("--sensor-fov", o.cfg.sensor_fov_deg)->check(number_in(1e-9, 360));
+  add_on_off(app, "--tracking", o.cfg.tracking, "occlusion tracking");
+  app.add_option("--update-every", o.cfg.update_every)->check(whole_number(1, kMaxSteps));
+  app.add_option("--occluder-map", o.occluder_map);
+  add_on_off(app, "--safety", o.safety, "the safety assessment");
+  app.add_option("--rmax", o.cfg.safety.r_max)->check(number_in(0, 1e300, true));
+  app.add_option("--threads", o.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
+  app.add_option("--cadence", o.cfg.cadence_steps)->check(whole_number(1, kMaxCadenceSteps));
+  app.add_option("--out", o.out);
+  app.add_flag("--frames", o.frames);
+  app.add_flag("--report", o.report);
+  app.add_option("--video", o.video);
+  app.add_option("--export-commonroad", o.export_commonroad);
+  app.add_option("--export-areas", o.export_areas);
+  set.parse(args);
+  if ((o.frames || o.report || !o.video.empty()) && o.out.empty())
+    throw UsageError("--frames, --report and --video need --out DIR");
+  if (o.report || !o.video.empty()) o.frames = true;  // both are made of the frames
   return o;
 }
 
@@ -217,31 +219,28 @@ void write_run_frame(const Options& o, const Scenario& sc, const RoadNetwork& ne
 
 void write_summary(const Options& o, int steps, const OcclusionModel& model, bool safety, const RunTotals& tot,
                    double p50, double p99, double pmax) {
-  OutputFile file(std::filesystem::path(o.out) / "summary.json");
-  std::ofstream& js = file.stream();
-  js << "{\n"
-     << "  \"scenario\": \"" << json_escape(o.scenario) << "\",\n"
-     << "  \"variant\": \"" << o.variant << "\",\n"
-     << "  \"profile\": \"" << json_escape(o.cfg.profile) << "\",\n"
-     << "  \"cadence_steps\": " << o.cfg.cadence_steps << ",\n"
-     << "  \"tracking\": " << (o.cfg.tracking ? "true" : "false") << ",\n"
-     << "  \"update_every\": " << o.cfg.update_every << ",\n"
-     << "  \"resolution_m\": " << o.cfg.resolution_m << ",\n"
-     << "  \"sensor_range_m\": " << o.cfg.sensor_range_m << ",\n"
-     << "  \"steps\": " << steps << ",\n"
-     << "  \"cells\": " << model.cell_count() << ",\n"
-     << "  \"road_area_m2\": " << model.road_area_m2() << ",\n"
-     << "  \"sum_occluded_area_m2\": " << tot.sum_occ << ",\n"
-     << "  \"sum_occluded_area_all_m2\": " << tot.sum_occ_all << ",\n"
-     << "  \"step_us_p50\": " << p50 << ",\n"
-     << "  \"step_us_p99\": " << p99 << ",\n"
-     << "  \"step_us_max\": " << pmax << ",\n"
-     << "  \"safety\": " << (safety ? "true" : "false") << ",\n"
-     << "  \"rmax\": " << o.cfg.safety.r_max << ",\n"
-     << "  \"max_risk\": " << tot.max_risk << ",\n"
-     << "  \"phantoms_max\": " << tot.phantoms_max << "\n"
-     << "}\n";
-  file.commit();
+  Json j;
+  j["scenario"] = o.scenario;
+  j["variant"] = o.variant;
+  j["profile"] = o.cfg.profile;
+  j["cadence_steps"] = o.cfg.cadence_steps;
+  j["tracking"] = o.cfg.tracking;
+  j["update_every"] = o.cfg.update_every;
+  j["resolution_m"] = json_number(o.cfg.resolution_m);
+  j["sensor_range_m"] = json_number(o.cfg.sensor_range_m);
+  j["steps"] = steps;
+  j["cells"] = model.cell_count();
+  j["road_area_m2"] = json_number(model.road_area_m2());
+  j["sum_occluded_area_m2"] = json_number(tot.sum_occ);
+  j["sum_occluded_area_all_m2"] = json_number(tot.sum_occ_all);
+  j["step_us_p50"] = json_number(p50);
+  j["step_us_p99"] = json_number(p99);
+  j["step_us_max"] = json_number(pmax);
+  j["safety"] = safety;
+  j["rmax"] = json_number(o.cfg.safety.r_max);
+  j["max_risk"] = json_number(tot.max_risk);
+  j["phantoms_max"] = tot.phantoms_max;
+  write_json_file(std::filesystem::path(o.out) / "summary.json", j);
   if (o.frames)
     render::write_line_plot_png((std::filesystem::path(o.out) / "occluded_area.png").string(),
                                 "Occluded area in sensor range", "time (s)", "occluded area (m2)", tot.t_s,
@@ -329,14 +328,10 @@ int cmd_config(const Args& args) {
   EngineConfig cfg;
   const auto stop = parse_or_exit(
       [&] {
-        cfg = base_config(args);
-        for (std::size_t i = 0; i < args.size(); ++i) {
-          const std::string& a = args[i];
-          if (a == "-h" || a == "--help") throw HelpRequested();
-          else if (a == "--config" || a == "--profile") option_value(args, i);
-          else if (a == "--parity") parity = true;
-          else throw UsageError("unknown option " + a + "; see umbra config --help");
-        }
+        OptionSet set("config");
+        set.add_profile_and_config(cfg);
+        set.app().add_flag("--parity", parity);
+        set.parse(args);
       },
       "usage: umbra config [--profile paper|strict] [--config FILE.yaml] [--parity]\n"
       "Prints every engine parameter with its default (the profile's, or the file's value) and unit, as YAML.\n"

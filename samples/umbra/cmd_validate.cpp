@@ -5,6 +5,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/road_network.hpp"
@@ -30,17 +31,17 @@ std::string join_counts(const std::map<std::string, int>& m) {
 }  // namespace
 
 int cmd_validate(const Args& args) {
-  if (args.empty()) {
-    std::fputs(kHelp, stderr);
-    return 1;
-  }
-  for (const std::string& a : args)
-    if (a == "-h" || a == "--help") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
+  std::vector<std::string> files;
+  const auto stop = parse_or_exit(
+      [&] {
+        OptionSet set("validate");
+        set.app().add_option("FILE", files)->required();
+        set.parse(args);
+      },
+      kHelp);
+  if (stop) return *stop;
   int rc = 0;
-  for (const std::string& file : args) {
+  for (const std::string& file : files) {
     try {
       Scenario sc = read_commonroad_file(file);
       RoadNetwork net(sc);

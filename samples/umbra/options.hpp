@@ -1,6 +1,9 @@
-// The programs' command-line options: usage errors (exit 1), help, values.
+// The programs' command-line options, parsed by CLI11: typed values with
+// ranges, --opt=value, repeatable options; umbra's own help texts and exit
+// codes (0 after -h/--help, 1 for a usage error, printed as "error: ...").
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
@@ -12,6 +15,10 @@
 #include "umbra/config.hpp"
 
 namespace umbra::cli {
+
+// The most steps a run or drive takes (a day at 0.1 s), and the coarsest cadence.
+inline constexpr long long kMaxSteps = 1'000'000;
+inline constexpr long long kMaxCadenceSteps = 100;
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -35,27 +42,45 @@ std::optional<int> parse_or_exit(Parse&& parse, const char* help) {
   return std::nullopt;
 }
 
-// The value after option args[i] (advances i); throws UsageError when it is missing.
-std::string option_value(const std::vector<std::string>& args, std::size_t& i);
-// A number option's value; throws UsageError naming the option. `allow_inf`
-// also takes "inf" / "infinity" (thresholds).
-double parse_number(const std::string& opt, const std::string& v, bool allow_inf = false);
-// "on" or "off"; throws UsageError naming the option.
-bool parse_on_off(const std::string& opt, const std::string& v);
+// One command's options. Options write into their variables when given, in
+// the order they were added (not the command line's), so --profile and
+// --config, added first, set the configuration the others then override.
+class OptionSet {
+ public:
+  explicit OptionSet(const std::string& command);
+  CLI::App& app() { return app_; }
+  // --profile P (paper or strict) and --config FILE.yaml (whose own
+  // `profile:` key wins); `cfg` starts as the paper profile. Add these first.
+  void add_profile_and_config(EngineConfig& cfg, std::string* config_file = nullptr);
+  // Throws HelpRequested for -h/--help and UsageError for anything wrong,
+  // naming the option and ending "; see umbra COMMAND --help".
+  void parse(const Args& args);
 
-// The configuration the other options start from: the --profile preset
-// (default paper; an unknown name is a UsageError) overridden by the
-// --config file, whose own `profile:` key wins. `config_file` gets the path.
-EngineConfig base_config(const std::vector<std::string>& args, std::string* config_file = nullptr);
-// --cadence K: a whole number in [1, 100]; throws UsageError.
-int parse_cadence(const std::string& v);
+ private:
+  CLI::App app_;
+  std::string command_, profile_ = "paper";
+};
 
-// --variant: "grid" or "polygon"; throws UsageError otherwise.
-void check_variant(const std::string& v);
-// --mode: "ours", "notrack", "baseline", "omniscient"; throws UsageError otherwise.
+// Validators for CLI11 options, on the text before conversion, so that the
+// message names what was wrong ("--steps takes a whole number in [0, 1e6],
+// got '2.5'").
+// A whole number in [lo, hi] (no fraction, exponent or infinity).
+CLI::Validator whole_number(long long lo, long long hi);
+// A finite number in [lo, hi]; `allow_inf` also takes inf / infinity.
+CLI::Validator number_in(double lo, double hi, bool allow_inf = false);
+// A finite number > 0.
+CLI::Validator positive_number();
+// An on|off option writing `b`.
+CLI::Option* add_on_off(CLI::App& app, const std::string& name, bool& b, const std::string& what);
+
+// --mode: "ours", "notrack", "baseline", "omniscient", "frenetix-occlusion"; throws UsageError otherwise.
 DriveMode parse_mode(const std::string& s);
+// The --mode names, in the order help texts list them.
+std::vector<std::string> mode_names();
 // --add-agent "TYPE,x,y,velocity,step[,orientation]" (TYPE: car, truck,
 // bicycle, pedestrian, motorcycle, bus); throws UsageError.
 AddedAgent parse_added_agent(const std::string& s);
+// --variant: "grid" or "polygon"; throws UsageError otherwise.
+void check_variant(const std::string& v);
 
 }  // namespace umbra::cli

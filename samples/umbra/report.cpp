@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+
+#include "output_file.hpp"
 
 namespace umbra::cli {
 
@@ -13,19 +14,28 @@ double percentile(std::vector<double> v, double q) {
   return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
 }
 
-std::string json_escape(const std::string& s) {
-  std::string o;
+Json json_number(double v) {
+  if (std::isnan(v)) return nullptr;
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+std::string json_text(const Json& j) { return j.dump(2, ' ', false, Json::error_handler_t::replace); }
+
+void write_json_file(const std::filesystem::path& path, const Json& j) {
+  OutputFile file(path);
+  file.stream() << json_text(j) << "\n";
+  file.commit();
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (static_cast<unsigned char>(c) < 0x20) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\u%04x", c);
-      o += b;
-      continue;
-    }
-    o += c;
+    if (c == '"') q += '"';
+    q += c;
   }
-  return o;
+  return q + "\"";
 }
 
 }  // namespace umbra::cli
