@@ -4,9 +4,14 @@
 add_library(umbra_render STATIC umbra/render.cpp umbra/output_file.cpp)
 target_include_directories(umbra_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/umbra)
 target_link_libraries(umbra_render PUBLIC umbra_core PRIVATE umbra_options PkgConfig::CAIRO)
-add_executable(umbra umbra/main.cpp umbra/options.cpp umbra/report.cpp umbra/models.cpp umbra/frames.cpp
+# The exports (CommonRoad, GeoJSON, solutions) and the JSON/CSV helpers,
+# shared by the program and the tests.
+add_library(umbra_exports STATIC umbra/exports.cpp umbra/report.cpp)
+target_link_libraries(umbra_exports PUBLIC umbra_core umbra_io umbra_polygon umbra_render nlohmann_json::nlohmann_json
+                      PRIVATE umbra_options)
+add_executable(umbra umbra/main.cpp umbra/options.cpp umbra/models.cpp umbra/frames.cpp
                umbra/cmd_validate.cpp umbra/cmd_run.cpp umbra/cmd_compare.cpp umbra/cmd_drive.cpp)
-target_link_libraries(umbra PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_options CLI11::CLI11
+target_link_libraries(umbra PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_exports umbra_options CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(umbra PRIVATE UMBRA_VERSION="${PROJECT_VERSION}"
   UMBRA_DEFAULT_SCENARIO="${CMAKE_CURRENT_SOURCE_DIR}/scenarios/umbra_t_junction.xml"

@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(umbra_tests
   test_main.cpp
   test_reader.cpp
+  test_exports.cpp
   test_bad_input.cpp
   test_frames.cpp
   test_render.cpp
@@ -22,7 +23,8 @@ add_executable(umbra_tests
   test_kernel_reach.cpp
 )
 target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
-target_link_libraries(umbra_tests PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_options GTest::gtest
+target_link_libraries(umbra_tests PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_exports umbra_options
+                      GTest::gtest
                       pugixml::pugixml PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
 target_compile_definitions(umbra_tests PRIVATE
   UMBRA_SHARED_DIR="${UMBRA_SHARED_DIR}"

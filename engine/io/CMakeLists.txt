@@ -1,6 +1,7 @@
 # engine/io: readers and writers of files: CommonRoad XML, YAML configuration, OctoMap, ego CSV.
 target_sources(umbra_io PRIVATE
   src/commonroad_reader.cpp
+  src/commonroad_writer.cpp
   src/config_yaml.cpp
   src/ego_csv.cpp
   src/octomap.cpp

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "exports.hpp"
 #include "frames.hpp"
 #include "options.hpp"
 #include "output_file.hpp"
@@ -344,6 +345,12 @@ int cmd_drive(const Args& args) {
   if (!c.out.empty()) {
     write_outputs(c.out, c.scenario, c.d, r);
     std::printf("wrote %s/steps.csv and summary.json%s\n", c.out.c_str(), c.frames ? " and frames/" : "");
+  }
+  if (!c.solution.empty()) {
+    double planning_us = 0;
+    for (const DriveStep& s : r.steps) planning_us += s.step_us;
+    write_solution(c.solution, read_commonroad_file(c.scenario), r, planning_us * 1e-6);
+    std::printf("wrote %s (a CommonRoad solution, %zu states)\n", c.solution.c_str(), r.steps.size());
   }
   return 0;
 }

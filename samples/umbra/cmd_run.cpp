@@ -12,6 +12,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "exports.hpp"
 #include "frames.hpp"
 #include "models.hpp"
 #include "options.hpp"
@@ -117,6 +118,9 @@ Options parse(const Args& args) {
   if ((o.frames || o.report || !o.video.empty()) && o.out.empty())
     throw UsageError("--frames, --report and --video need --out DIR");
   if (o.report || !o.video.empty()) o.frames = true;  // both are made of the frames
+  if (o.variant != "grid" && !(o.export_areas.empty() && o.export_commonroad.empty()))
+    throw UsageError("--export-areas and --export-commonroad need the grid variant");
+  if (!o.safety && !o.export_commonroad.empty()) throw UsageError("--export-commonroad needs --safety on");
   return o;
 }
 
@@ -153,6 +157,8 @@ struct RunTotals {
   double sum_occ = 0, sum_occ_all = 0, max_risk = 0;
   int phantoms_max = 0;
   std::vector<std::pair<int, int>> sensor_inside;  // (step, obstacle index) where the sensor was inside it
+  std::unique_ptr<AgentExport> agents;             // --export-commonroad
+  std::unique_ptr<AreaExport> areas;               // --export-areas
 };
 
 // The steps where the ego's sensor was inside an obstacle (a replayed ego
@@ -268,6 +274,8 @@ void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, Outpu
   }
   const double risk = safety ? own_risk[0].max_risk : 0.0;
   if (r.sensor_inside >= 0) tot.sensor_inside.emplace_back(t, r.sensor_inside);
+  if (tot.agents && safety) tot.agents->add_step(t, *safety);
+  if (tot.areas) tot.areas->add_step(t, t * replay.scenario().dt_s, dynamic_cast<const GridOcclusion&>(replay.model()));
   tot.times.push_back(r.step_us);
   tot.t_s.push_back(t * replay.scenario().dt_s);
   tot.occ_series.push_back(r.occluded_area_m2);
@@ -276,6 +284,18 @@ void run_step(const Options& o, const EgoPath& ego, int k, Replay& replay, Outpu
   tot.sum_occ_all += r.occluded_area_all_m2;
   if (csv) write_steps_row(csv->stream(), replay.scenario(), t, e, r, safety, risk, safety_us);
   if (o.frames) write_run_frame(o, replay.scenario(), replay.model().network(), replay, ego, k, risk);
+}
+
+void write_exports(const Options& o, const RunTotals& tot) {
+  if (tot.agents) {
+    tot.agents->write(o.scenario, o.export_commonroad);
+    std::printf("wrote %s: %zu phantoms, %zu tracked obstacles\n", o.export_commonroad.c_str(), tot.agents->phantoms(),
+                tot.agents->tracked());
+  }
+  if (tot.areas) {
+    tot.areas->write(o.export_areas);
+    std::printf("wrote %s\n", o.export_areas.c_str());
+  }
 }
 
 }  // namespace
@@ -298,6 +318,8 @@ int cmd_run(const Args& args) {
   std::vector<TrajectoryRisk> own_risk(1);
   const std::unique_ptr<OutputFile> csv = open_steps_csv(o);
   RunTotals tot;
+  if (!o.export_commonroad.empty()) tot.agents = std::make_unique<AgentExport>();
+  if (!o.export_areas.empty()) tot.areas = std::make_unique<AreaExport>();
   const bool tty = isatty(STDERR_FILENO);
   for (int k = 0; k < steps; ++k) {
     run_step(o, ego, k, replay, csv.get(), tot, own_path, own_risk);
@@ -314,6 +336,7 @@ int cmd_run(const Args& args) {
       "(%.1f m2 on the road); step p50 %.0f us, p99 %.0f us, max %.0f us\n",
       o.scenario.c_str(), o.variant.c_str(), steps, net.size(), model->cell_count(), o.cfg.resolution_m, tot.sum_occ,
       tot.sum_occ_all, p50, p99, pmax);
+  write_exports(o, tot);
   if (csv) {
     csv->commit();
     write_summary(o, steps, *model, safety != nullptr, tot, p50, p99, pmax);

@@ -59,6 +59,8 @@ int cmd_validate(const Args& args) {
       std::printf("  traffic signs %zu, traffic lights %zu, intersections %zu\n", sc.traffic_signs.size(),
                   sc.traffic_lights.size(), sc.intersections.size());
       std::printf("  obstacles %zu: %s\n", sc.obstacles.size(), join_counts(obstacle_types).c_str());
+      if (!sc.phantoms.empty())
+        std::printf("  phantom obstacles %zu (occupancy sets; not replayed)\n", sc.phantoms.size());
       std::printf("  planning problems %zu\n", sc.planning_problems.size());
       for (const PlanningProblem& pp : sc.planning_problems) {
         std::string route;

@@ -98,3 +98,34 @@ def test_compare_csv_quotes_a_path_with_a_comma(tmp_path):
         rows = list(csv.reader(f))
     assert len(rows) == 3 and all(len(r) == len(rows[0]) for r in rows)
     assert os.fsencode(rows[1][0]) == scen and os.fsencode(rows[2][0]) == long_scen
+
+
+def test_exports_read_back(tmp_path):
+    """--export-areas: one visible and one occluded MultiPolygon per step whose
+    areas match steps.csv; --export-commonroad: umbra validate reads the copy
+    with its phantom obstacles; drive --solution: a CommonRoad solution."""
+    import xml.etree.ElementTree as ET
+    out = tmp_path / "r"
+    geo, cr, sol = tmp_path / "a.geojson", tmp_path / "with.xml", tmp_path / "sol.xml"
+    run(["run", TJ, "--steps", "12", "--out", str(out), "--export-areas", str(geo), "--export-commonroad", str(cr)])
+    j = strict_json(geo)
+    assert j["type"] == "FeatureCollection" and len(j["features"]) == 24
+    with open(out / "steps.csv", newline="") as f:
+        rows = {int(r["step"]): r for r in csv.DictReader(f)}
+    for feat in j["features"]:
+        p, g = feat["properties"], feat["geometry"]
+        assert g["type"] == "MultiPolygon" and g["coordinates"]
+        for poly in g["coordinates"]:
+            for ring in poly:
+                assert ring[0] == ring[-1] and len(ring) >= 4
+        want = float(rows[p["step"]]["visible_area_m2" if p["kind"] == "visible" else "occluded_area_all_m2"])
+        assert p["area_m2"] == pytest.approx(want, rel=0.01)
+    p = subprocess.run([binary(), "validate", str(cr)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    n = int(p.stdout.split("phantom obstacles ")[1].split()[0])
+    assert n == len(ET.parse(cr).getroot().findall("phantomObstacle")) and n > 0
+    run(["drive", TJ, "--steps", "15", "--solution", str(sol)])
+    root = ET.parse(sol).getroot()
+    assert root.tag == "CommonRoadSolution" and root.get("benchmark_id").startswith("KS2:SM1:")
+    states = root.find("ksTrajectory").findall("ksState")
+    assert [int(s.find("time").text) for s in states] == list(range(15))

@@ -2,7 +2,11 @@
 
 namespace umbra {
 
-std::vector<std::vector<Vec2>> visible_cell_polygons(const GridOcclusion& eng) {
+namespace {
+
+// Runs of cells where `in` holds, merged into strips along each lanelet.
+template <class In>
+std::vector<std::vector<Vec2>> cell_polygons(const GridOcclusion& eng, In in) {
   std::vector<std::vector<Vec2>> out;
   struct Strip {
     int c0, c1, r0, r1;
@@ -20,12 +24,12 @@ std::vector<std::vector<Vec2>> visible_cell_polygons(const GridOcclusion& eng) {
     for (int r = 0; r < g.rows; ++r) {
       next.clear();
       for (int c = 0; c < g.cols;) {
-        if (!eng.visible(g, r, c)) {
+        if (!in(g, r, c)) {
           ++c;
           continue;
         }
         int c1 = c;
-        while (c1 + 1 < g.cols && eng.visible(g, r, c1 + 1)) ++c1;
+        while (c1 + 1 < g.cols && in(g, r, c1 + 1)) ++c1;
         Strip s{c, c1, r, r};
         for (Strip& o : open)
           if (o.c0 == c && o.c1 == c1 && o.r1 == r - 1) {
@@ -42,6 +46,16 @@ std::vector<std::vector<Vec2>> visible_cell_polygons(const GridOcclusion& eng) {
     for (const Strip& o : open) flush(o);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<std::vector<Vec2>> visible_cell_polygons(const GridOcclusion& eng) {
+  return cell_polygons(eng, [&](const LaneGrid& g, int r, int c) { return eng.visible(g, r, c); });
+}
+
+std::vector<std::vector<Vec2>> occluded_cell_polygons(const GridOcclusion& eng) {
+  return cell_polygons(eng, [&](const LaneGrid& g, int r, int c) { return eng.occluded(g, r, c); });
 }
 
 }  // namespace umbra

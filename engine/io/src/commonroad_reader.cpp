@@ -89,7 +89,8 @@ class Reader {
       else if (tag == "environmentObstacle") sc.obstacles.push_back(obstacle(n, ObstacleRole::Environment));
       else if (tag == "obstacle") sc.obstacles.push_back(obstacle(n, std::nullopt));
       else if (tag == "planningProblem") sc.planning_problems.push_back(planning_problem(n));
-      else if (tag == "location" || tag == "scenarioTags" || tag == "phantomObstacle") continue;
+      else if (tag == "phantomObstacle") sc.phantoms.push_back(phantom(n));
+      else if (tag == "location" || tag == "scenarioTags") continue;
       else warn(n, "unknown element <" + tag + "> ignored");
     }
     check_references(sc);
@@ -500,14 +501,28 @@ class Reader {
     if (!is) fail(n, "obstacle " + std::to_string(o.id) + " has no <initialState> (initialstate missing)");
     o.initial_state = state(is, false);
     read_trajectory(n, o);
-    if (pugi::xml_node os = n.child("occupancySet")) {
-      for (pugi::xml_node oc : os.children("occupancy")) {
-        Occupancy occ;
-        occ.time_step = time_interval(need(oc, "time"));
-        occ.shape = shape(need(oc, "shape"), true);
-        o.occupancy_set.push_back(std::move(occ));
-      }
+    if (pugi::xml_node os = n.child("occupancySet")) read_occupancies(os, o);
+    return o;
+  }
+
+  void read_occupancies(pugi::xml_node os, Obstacle& o) {
+    for (pugi::xml_node oc : os.children("occupancy")) {
+      Occupancy occ;
+      occ.time_step = time_interval(need(oc, "time"));
+      occ.shape = shape(need(oc, "shape"), true);
+      o.occupancy_set.push_back(std::move(occ));
     }
+  }
+
+  // <phantomObstacle id=...><occupancySet>...: commonroad-io's PhantomObstacle
+  // (no type, no shape, no states).
+  Obstacle phantom(pugi::xml_node n) {
+    Obstacle o;
+    o.id = id_attr(n);
+    o.line = line(n);
+    o.role = ObstacleRole::Dynamic;
+    if (pugi::xml_node os = n.child("occupancySet")) read_occupancies(os, o);
+    else warn(n, "phantom obstacle " + std::to_string(o.id) + " has no <occupancySet>");
     return o;
   }
 
@@ -528,6 +543,8 @@ class Reader {
       if (!ll.emplace(l.id, &l).second) throw InputError(name_, l.line, "duplicate lanelet id " + std::to_string(l.id));
     std::unordered_set<Id> obs;
     for (const Obstacle& o : sc.obstacles)
+      if (!obs.insert(o.id).second) throw InputError(name_, o.line, "duplicate obstacle id " + std::to_string(o.id));
+    for (const Obstacle& o : sc.phantoms)
       if (!obs.insert(o.id).second) throw InputError(name_, o.line, "duplicate obstacle id " + std::to_string(o.id));
     std::unordered_set<Id> signs, lights;
     for (const TrafficSign& s : sc.traffic_signs)

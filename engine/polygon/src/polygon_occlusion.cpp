@@ -273,16 +273,21 @@ struct PolygonOcclusion::Geos {
   std::vector<std::vector<Vec2>> rings(const Geom& g, const Vec2& shift) {
     std::vector<std::vector<Vec2>> out;
     if (!g) return out;
-    for (const Geom& p : components(g)) {
-      auto add = [&](const GEOSGeometry* r) {
-        std::vector<Vec2> c = coords(r);
-        for (Vec2& q : c) q += shift;
-        if (c.size() >= 4) out.push_back(std::move(c));
-      };
-      add(GEOSGetExteriorRing_r(ctx, p.get()));
-      const int holes = GEOSGetNumInteriorRings_r(ctx, p.get());
-      for (int h = 0; h < holes; ++h) add(GEOSGetInteriorRingN_r(ctx, p.get(), h));
-    }
+    for (const Geom& p : components(g))
+      for (std::vector<Vec2>& r : polygon_rings(p, shift)) out.push_back(std::move(r));
+    return out;
+  }
+  // The shell, then the holes, of one polygon, shifted by `shift`.
+  std::vector<std::vector<Vec2>> polygon_rings(const Geom& p, const Vec2& shift) {
+    std::vector<std::vector<Vec2>> out;
+    auto add = [&](const GEOSGeometry* r) {
+      std::vector<Vec2> c = coords(r);
+      for (Vec2& q : c) q += shift;
+      if (c.size() >= 4) out.push_back(std::move(c));
+    };
+    add(GEOSGetExteriorRing_r(ctx, p.get()));
+    const int holes = GEOSGetNumInteriorRings_r(ctx, p.get());
+    for (int h = 0; h < holes; ++h) add(GEOSGetInteriorRingN_r(ctx, p.get(), h));
     return out;
   }
   // Where a tracked piece starts along its chain: the lanelet position k and
@@ -437,6 +442,26 @@ void PolygonOcclusion::reset() {
 
 std::vector<std::vector<Vec2>> PolygonOcclusion::visible_rings() const { return g_->rings(g_->visible, origin_); }
 std::vector<std::vector<Vec2>> PolygonOcclusion::occluded_rings() const { return g_->rings(g_->occluded, origin_); }
+
+std::vector<PolygonRings> union_of_polygons(const std::vector<std::vector<Vec2>>& rings) {
+  std::vector<PolygonRings> out;
+  if (rings.empty() || rings.front().empty()) return out;
+  PolygonOcclusion::Geos G("");
+  const Vec2 origin = rings.front().front();  // local coordinates keep the digits
+  std::vector<Geom> parts;
+  for (const std::vector<Vec2>& r : rings) {
+    std::vector<Vec2> ring = r;
+    for (Vec2& p : ring) p -= origin;
+    Geom p = G.polygon(ring);
+    if (!G.is_empty(p)) parts.push_back(std::move(p));
+  }
+  const Geom u = G.union_all(std::move(parts));
+  for (const Geom& p : G.components(u)) {
+    PolygonRings poly = G.polygon_rings(p, origin);
+    if (!poly.empty()) out.push_back(std::move(poly));
+  }
+  return out;
+}
 
 VisibleOverlap PolygonOcclusion::visible_overlap(const std::vector<std::vector<Vec2>>& world_polygons) const {
   Geos& G = *g_;

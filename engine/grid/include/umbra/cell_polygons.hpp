@@ -14,5 +14,7 @@ namespace umbra {
 // same columns in consecutive rows merge into one polygon along the
 // lanelet. O(cells); allocates.
 std::vector<std::vector<Vec2>> visible_cell_polygons(const GridOcclusion& eng);
+// The same for the occluded cells of the last step.
+std::vector<std::vector<Vec2>> occluded_cell_polygons(const GridOcclusion& eng);
 
 }  // namespace umbra

@@ -50,6 +50,16 @@ struct LaneChain {
 std::vector<LaneChain> lane_chains(const RoadNetwork& net, double max_length_m, std::size_t max_chains,
                                    const std::string& file = "");
 
+// A polygon as GeoJSON holds it: the shell, then its holes; each ring
+// closed (first point repeated last).
+using PolygonRings = std::vector<std::vector<Vec2>>;
+
+// The union of simple polygons (rings, open or closed) as disjoint
+// polygons with holes, exact in GEOS (snap-rounded to 1e-6 m first where
+// floating point fails). Invalid rings are repaired. O(n log n) in the
+// vertices; allocates.
+std::vector<PolygonRings> union_of_polygons(const std::vector<std::vector<Vec2>>& rings);
+
 // Area of a set, and of its intersection with the engine's visible road.
 struct VisibleOverlap {
   double set_m2 = 0;
@@ -81,6 +91,7 @@ class PolygonOcclusion final : public OcclusionModel {
 
  private:
   struct Geos;
+  friend std::vector<PolygonRings> union_of_polygons(const std::vector<std::vector<Vec2>>& rings);
   // One step's sensor geometry (defined with Geos): the sensor disc and shape,
   // the union of the shadows and what the sensor sees (shape minus shadows).
   struct View;

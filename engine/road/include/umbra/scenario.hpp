@@ -207,6 +207,10 @@ struct Scenario {
   std::vector<TrafficLight> traffic_lights;
   std::vector<Intersection> intersections;
   std::vector<Obstacle> obstacles;
+  // <phantomObstacle>s (an occlusion module's output, as umbra run
+  // --export-commonroad writes it): id, line and occupancy set only. They
+  // are no road users: nothing replays, draws or checks them.
+  std::vector<Obstacle> phantoms;
   std::vector<PlanningProblem> planning_problems;
   std::vector<std::string> warnings;  // "FILE:LINE: what" for lenient reads
 
