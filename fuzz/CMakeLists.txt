@@ -15,3 +15,8 @@ umbra_fuzz_target(fuzz_commonroad fuzz_commonroad.cpp)
 umbra_fuzz_target(fuzz_ego_csv fuzz_ego_csv.cpp)
 umbra_fuzz_target(fuzz_config fuzz_config.cpp)
 umbra_fuzz_target(fuzz_engine_step fuzz_engine_step.cpp)
+# What umbra writes (CommonRoad export, JSON), read back.
+umbra_fuzz_target(fuzz_export fuzz_export.cpp ${PROJECT_SOURCE_DIR}/samples/umbra/report.cpp
+                  ${PROJECT_SOURCE_DIR}/samples/umbra/output_file.cpp)
+target_include_directories(fuzz_export PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
+target_link_libraries(fuzz_export PRIVATE nlohmann_json::nlohmann_json)

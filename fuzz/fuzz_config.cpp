@@ -29,6 +29,10 @@ const char* kNetwork = R"(<?xml version="1.0"?>
 // See LLVMFuzzerTestOneInput: the engine each input builds stays small.
 constexpr std::size_t kMaxFuzzCells = 1'000;
 constexpr double kMaxFuzzRangeM = 1000.0;
+// Cells no finer than this (48 on the two lanes): construction dominates an
+// input's time (under ASan and coverage, ~5 us per cell at 0.25 m), and its
+// code paths do not depend on the cell count.
+constexpr double kMinFuzzResolutionM = 1.0;
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -47,6 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // long already spans every angular-bin count the two lanes can need (the
   // bin budget itself is a fault test in tests/cli_faults.sh).
   cfg.max_cells = std::min<std::size_t>(cfg.max_cells, kMaxFuzzCells);
+  if (cfg.resolution_m < kMinFuzzResolutionM) cfg.resolution_m = kMinFuzzResolutionM;
   cfg.sensor_range_m = std::min(cfg.sensor_range_m, kMaxFuzzRangeM);
   cfg.threads = 1;
   try {

@@ -76,7 +76,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   w.eng->reset();
   const Vec2 c = 0.5 * (w.net.bounds().lo + w.net.bounds().hi);
   const int owners = static_cast<int>(w.sc.obstacles.size());
-  const int steps = in.ConsumeIntegralInRange(1, 4);
+  // Two steps reach every path of one (tracking needs a step before it);
+  // more only divide the executions per second.
+  const int steps = in.ConsumeIntegralInRange(1, 2);
   for (int k = 0; k < steps; ++k) {
     EgoState ego{Vec2(value<double>(in, c.x(), 120), value<double>(in, c.y(), 120)), value<double>(in, 0, 4),
                  value<double>(in, 5, 5)};

@@ -29,6 +29,7 @@ run() {
 }
 extra="-dict=$src/fuzz/commonroad.dict"
 run commonroad "$src/samples/scenarios" "$src/tests/data/bad" "$src/tests/data/lenient" "$shared/scenarios"
+run export "$src/samples/scenarios" "$src/tests/data/lenient"
 extra=""
 run ego_csv "$src/fuzz/seeds/ego_csv"
 run config "$src/fuzz/seeds/config"

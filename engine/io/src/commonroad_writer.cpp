@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <pugixml.hpp>
 
 #include "umbra/error.hpp"
@@ -90,17 +91,40 @@ void add_tracked(pugi::xml_node root, Id id, const ExportedAgent& a) {
 
 }  // namespace
 
+namespace {
+
+void add_agents(pugi::xml_document& doc, const std::string& name, const std::vector<ExportedAgent>& phantoms,
+                const std::vector<ExportedAgent>& tracked, std::ostream& out) {
+  pugi::xml_node root = doc.child("commonRoad");
+  if (!root) throw InputError(name, 0, "no <commonRoad> root element");
+  const Id last = max_id(doc);
+  const std::size_t count = phantoms.size() + tracked.size();
+  if (last > std::numeric_limits<Id>::max() - static_cast<Id>(count))
+    throw InputError(name, 0, "no ids left after the largest id in the file for " + std::to_string(count) + " agents");
+  Id next = last + 1;
+  for (const ExportedAgent& a : phantoms) add_phantom(root, next++, a);
+  for (const ExportedAgent& a : tracked) add_tracked(root, next++, a);
+  doc.save(out, "  ", pugi::format_default, pugi::encoding_utf8);
+}
+
+}  // namespace
+
 void write_commonroad_export(std::ostream& out, const std::string& source_file,
                              const std::vector<ExportedAgent>& phantoms, const std::vector<ExportedAgent>& tracked) {
   pugi::xml_document doc;
   const pugi::xml_parse_result res = doc.load_file(source_file.c_str(), pugi::parse_default | pugi::parse_comments);
   if (!res) throw InputError(source_file, 0, std::string("cannot read the scenario again: ") + res.description());
-  pugi::xml_node root = doc.child("commonRoad");
-  if (!root) throw InputError(source_file, 0, "no <commonRoad> root element");
-  Id next = max_id(doc) + 1;
-  for (const ExportedAgent& a : phantoms) add_phantom(root, next++, a);
-  for (const ExportedAgent& a : tracked) add_tracked(root, next++, a);
-  doc.save(out, "  ", pugi::format_default, pugi::encoding_utf8);
+  add_agents(doc, source_file, phantoms, tracked, out);
+}
+
+void write_commonroad_export_string(std::ostream& out, std::string_view source_xml, const std::string& name,
+                                    const std::vector<ExportedAgent>& phantoms,
+                                    const std::vector<ExportedAgent>& tracked) {
+  pugi::xml_document doc;
+  const pugi::xml_parse_result res =
+      doc.load_buffer(source_xml.data(), source_xml.size(), pugi::parse_default | pugi::parse_comments);
+  if (!res) throw InputError(name, 0, std::string("cannot read the scenario again: ") + res.description());
+  add_agents(doc, name, phantoms, tracked, out);
 }
 
 void write_commonroad_solution(std::ostream& out, const SolutionTrajectory& t) {

@@ -5,6 +5,7 @@
 
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "umbra/scenario.hpp"
@@ -31,6 +32,10 @@ struct ExportedAgent {
 // Complexity: O(file size + total poses).
 void write_commonroad_export(std::ostream& out, const std::string& source_file,
                              const std::vector<ExportedAgent>& phantoms, const std::vector<ExportedAgent>& tracked);
+// The same from the scenario's text (`name` in messages).
+void write_commonroad_export_string(std::ostream& out, std::string_view source_xml, const std::string& name,
+                                    const std::vector<ExportedAgent>& phantoms,
+                                    const std::vector<ExportedAgent>& tracked);
 
 // A driven trajectory for a CommonRoad solution file (commonroad-io's
 // CommonRoadSolution with one ksTrajectory: the kinematic single-track
