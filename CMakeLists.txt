@@ -25,6 +25,12 @@ if(UMBRA_REQUIRE_SHARED_DATA AND NOT EXISTS "${UMBRA_SHARED_DIR}/scenarios")
   message(FATAL_ERROR "UMBRA_REQUIRE_SHARED_DATA is ON but ${UMBRA_SHARED_DIR}/scenarios does not exist")
 endif()
 
+# The report tests need Debian's chromium and ffmpeg (tests/cli_report.sh);
+# without them they skip, unless this is ON (CI, where it follows
+# UMBRA_REQUIRE_SHARED_DATA), where they fail.
+option(UMBRA_REQUIRE_REPORT_TOOLS "Fail, not skip, the report tests when chromium or ffmpeg is missing"
+       ${UMBRA_REQUIRE_SHARED_DATA})
+
 include(cmake/UmbraDependencies.cmake)
 include(cmake/UmbraWarnings.cmake)
 

@@ -21,8 +21,10 @@ add_executable(umbra_tests
   test_kernel_bitgrid.cpp
   test_kernel_visibility.cpp
   test_kernel_reach.cpp
+  test_html_report.cpp
 )
 target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
+target_link_libraries(umbra_tests PRIVATE umbra_report)  # test_html_report.cpp
 target_link_libraries(umbra_tests PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_exports umbra_options
                       GTest::gtest
                       pugixml::pugixml PkgConfig::CAIRO GEOS::geos_c umbra_octomap)
@@ -46,6 +48,15 @@ set_tests_properties(cli_smoke PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_faults.sh $<TARGET_FILE:umbra>
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_faults PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
+# umbra report: bad input (exit codes, messages); the page in headless
+# Chromium (console, slider, keys, clicks, screenshots, escaping); the video
+# with ffmpeg. The last two skip (77) without their tool unless
+# UMBRA_REQUIRE_REPORT_TOOLS is ON (CI).
+foreach(mode input page video)
+  add_test(NAME cli_report_${mode} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_report.sh $<TARGET_FILE:umbra>
+           ${PROJECT_SOURCE_DIR} ${mode} $<BOOL:${UMBRA_REQUIRE_REPORT_TOOLS}>)
+  set_tests_properties(cli_report_${mode} PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
+endforeach()
 # Soak (docs/reliability.md): the full run is 100,000 steps by hand; ctest
 # runs 5,000 steps of the same scenario. Skips (77) without the shared folder
 # (fails with UMBRA_REQUIRE_SHARED_DATA).

@@ -20,6 +20,7 @@ const char* kUsage =
     "  drive [SCENARIO]     closed loop: a Frenet planner with the occlusion module\n"
     "  reproduce [SCENARIO] the paper's T-junction experiments (modes, R_max sweep), with plots\n"
     "  config               print every parameter with its default and unit (YAML); --parity\n"
+    "  report DIR           an HTML page of a run's or drive's output (slider, curves, summary); --video\n"
     "\n"
     "options:\n"
     "  -h, --help           this help; `umbra <command> --help` for a command\n"
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
     if (cmd == "compare") return umbra::cli::cmd_compare(rest);
     if (cmd == "drive") return umbra::cli::cmd_drive(rest);
     if (cmd == "reproduce") return umbra::cli::cmd_reproduce(rest);
+    if (cmd == "report") return umbra::cli::cmd_report(rest);
   } catch (const umbra::InternalError& e) {
     umbra::cli::print_error(std::string("internal: ") + e.what());
     return umbra::kExitInternal;
