@@ -11,60 +11,93 @@
 namespace umbra {
 namespace py_binding {
 
-void bind_config(py::module_& m) {
-  py::class_<SafetyConfig>(m, "SafetyConfig", "Safety parameters (see `umbra config` for all, with units)")
-      .def_readwrite("max_pedestrians", &SafetyConfig::max_pedestrians)
-      .def_readwrite("max_vehicles", &SafetyConfig::max_vehicles)
-      .def_readwrite("max_tracked", &SafetyConfig::max_tracked)
-      .def_readwrite("max_predictions_per_agent", &SafetyConfig::max_predictions_per_agent)
-      .def_readwrite("max_trajectories", &SafetyConfig::max_trajectories)
-      .def_readwrite("horizon_s", &SafetyConfig::horizon_s)
-      .def_readwrite("r_max", &SafetyConfig::r_max)
-      .def_readwrite("harm_max", &SafetyConfig::harm_max)
-      .def_readwrite("spawn_cars", &SafetyConfig::spawn_cars)
-      .def_readwrite("spawn_bicycles", &SafetyConfig::spawn_bicycles)
-      .def_readwrite("spawn_trucks", &SafetyConfig::spawn_trucks)
-      .def_readwrite("min_occluded_area_m2", &SafetyConfig::min_occluded_area_m2)
-      .def_readwrite("harm_parties", &SafetyConfig::harm_parties)
-      .def_readwrite("vehicle_fit", &SafetyConfig::vehicle_fit)
-      .def_readwrite("vehicle_order", &SafetyConfig::vehicle_order)
-      .def_readwrite("phantoms_on_route", &SafetyConfig::phantoms_on_route)
-      .def_readwrite("pedestrians_on_walkable", &SafetyConfig::pedestrians_on_walkable)
-      .def_readwrite("pedestrians_behind_buildings", &SafetyConfig::pedestrians_behind_buildings)
-      .def_readwrite("pedestrians_behind_turns", &SafetyConfig::pedestrians_behind_turns)
-      .def_readwrite("fallback", &SafetyConfig::fallback);
-  py::class_<EngineConfig>(m, "EngineConfig", "Engine parameters; from_yaml/to_yaml hold every one")
-      .def(py::init<>())
+namespace {
+
+void bind_safety_config(py::module_& m) {
+  py::class_<SafetyConfig>(m, "SafetyConfig",
+                           "Safety parameters, EngineConfig.safety (the main ones; `umbra config` prints all, with "
+                           "units; from_yaml/to_yaml of EngineConfig hold all)")
+      .def_readwrite("max_pedestrians", &SafetyConfig::max_pedestrians, "At most this many pedestrian phantoms")
+      .def_readwrite("max_vehicles", &SafetyConfig::max_vehicles,
+                     "At most this many vehicle phantoms (cars, bicycles, trucks together)")
+      .def_readwrite("max_tracked", &SafetyConfig::max_tracked, "At most this many obstacles tracked out of sight")
+      .def_readwrite("max_predictions_per_agent", &SafetyConfig::max_predictions_per_agent,
+                     "At most this many predictions per agent (path x end-speed factor)")
+      .def_readwrite("max_trajectories", &SafetyConfig::max_trajectories, "Budget of one Engine.assess call")
+      .def_readwrite("horizon_s", &SafetyConfig::horizon_s, "Prediction horizon (s), at the engine's dt")
+      .def_readwrite("r_max", &SafetyConfig::r_max, "A trajectory is rejected when its max risk exceeds this")
+      .def_readwrite("harm_max", &SafetyConfig::harm_max,
+                     "... or when the harm at a prediction's most probable step exceeds this")
+      .def_readwrite("spawn_cars", &SafetyConfig::spawn_cars, "Spawn car phantoms")
+      .def_readwrite("spawn_bicycles", &SafetyConfig::spawn_bicycles, "Spawn bicycle phantoms")
+      .def_readwrite("spawn_trucks", &SafetyConfig::spawn_trucks, "Spawn truck phantoms")
+      .def_readwrite("min_occluded_area_m2", &SafetyConfig::min_occluded_area_m2,
+                     "Occluded regions smaller than this (m2) hold no phantom")
+      .def_readwrite("harm_parties", &SafetyConfig::harm_parties,
+                     "Whose harm counts: 'phantom' (the other party's, paper) or 'both' (strict)")
+      .def_readwrite("vehicle_fit", &SafetyConfig::vehicle_fit,
+                     "How a vehicle phantom fits a region: 'partial' (paper) or 'whole' (strict)")
+      .def_readwrite("vehicle_order", &SafetyConfig::vehicle_order,
+                     "Which spawn points are kept: 'nearest' the ego (paper) or the region's 'front' (strict)")
+      .def_readwrite("phantoms_on_route", &SafetyConfig::phantoms_on_route,
+                     "The ego's own route lanes hold vehicle phantoms too")
+      .def_readwrite("pedestrians_on_walkable", &SafetyConfig::pedestrians_on_walkable,
+                     "Pedestrian phantoms in the occluded cells of walkable lanelets (strict)")
+      .def_readwrite("pedestrians_behind_buildings", &SafetyConfig::pedestrians_behind_buildings,
+                     "Pedestrian phantoms behind buildings (strict)")
+      .def_readwrite("pedestrians_behind_turns", &SafetyConfig::pedestrians_behind_turns,
+                     "Pedestrian phantoms behind turns of the path")
+      .def_readwrite("fallback", &SafetyConfig::fallback,
+                     "When no trajectory passes: 'feasible' (paper) or 'collision_free' (strict)");
+}
+
+void bind_engine_config(py::module_& m) {
+  py::class_<EngineConfig>(m, "EngineConfig",
+                           "Engine parameters (the main ones as attributes); from_yaml/to_yaml hold every one")
+      .def(py::init<>(), "The defaults: the paper profile")
       .def_static(
           "from_yaml",
           [](const std::string& p, const std::string& profile) { return config_from_yaml_file(p, profile); },
-          py::arg("path"), py::arg("profile") = "paper")
+          py::arg("path"), py::arg("profile") = "paper",
+          "Read a YAML file over the profile's defaults; raises InputError 'FILE:LINE: what'")
       .def_static(
           "from_yaml_string",
           [](const std::string& y, const std::string& profile) {
             return config_from_yaml_string(y, "<string>", profile);
           },
-          py::arg("yaml"), py::arg("profile") = "paper")
+          py::arg("yaml"), py::arg("profile") = "paper", "The same from a YAML string")
       .def_static(
           "from_profile", [](const std::string& name) { return profile_config_or_input_error(name, "<profile>"); },
           py::arg("name"), "The defaults of a profile: paper (the reference's semantics) or strict")
-      .def("to_yaml", [](const EngineConfig& c) { return config_to_yaml(c); })
-      .def_readwrite("resolution_m", &EngineConfig::resolution_m)
-      .def_readwrite("sensor_range_m", &EngineConfig::sensor_range_m)
-      .def_readwrite("sensor_fov_deg", &EngineConfig::sensor_fov_deg)
-      .def_readwrite("bicycles_occlude", &EngineConfig::bicycles_occlude)
-      .def_readwrite("tracking", &EngineConfig::tracking)
-      .def_readwrite("update_every", &EngineConfig::update_every)
-      .def_readwrite("max_cells", &EngineConfig::max_cells)
-      .def_readwrite("max_columns", &EngineConfig::max_columns)
-      .def_readwrite("threads", &EngineConfig::threads)
-      .def_readwrite("profile", &EngineConfig::profile)
-      .def_readwrite("cadence_steps", &EngineConfig::cadence_steps)
-      .def_readwrite("tracking_model", &EngineConfig::tracking_model)
-      .def_readwrite("inflow", &EngineConfig::inflow)
-      .def_readwrite("reinit", &EngineConfig::reinit)
-      .def_readwrite("min_area_m2", &EngineConfig::min_area_m2)
-      .def_readwrite("safety", &EngineConfig::safety);
+      .def(
+          "to_yaml", [](const EngineConfig& c) { return config_to_yaml(c); },
+          "Every parameter as YAML with units (what `umbra config` prints)")
+      .def_readwrite("resolution_m", &EngineConfig::resolution_m, "Lane grid cell size (m)")
+      .def_readwrite("sensor_range_m", &EngineConfig::sensor_range_m, "Sensor disc radius (m)")
+      .def_readwrite("sensor_fov_deg", &EngineConfig::sensor_fov_deg, "Field of view (deg), centred on the heading")
+      .def_readwrite("bicycles_occlude", &EngineConfig::bicycles_occlude, "Bicycles cast shadows")
+      .def_readwrite("tracking", &EngineConfig::tracking, "Occlusion tracking (False: occluded = not visible now)")
+      .def_readwrite("update_every", &EngineConfig::update_every, "Tracking updates every K steps")
+      .def_readwrite("max_cells", &EngineConfig::max_cells, "Cell budget: larger road networks are rejected")
+      .def_readwrite("max_columns", &EngineConfig::max_columns, "Budget of the widest lane, in cells")
+      .def_readwrite("threads", &EngineConfig::threads, "Worker threads (0: all cores)")
+      .def_readwrite("profile", &EngineConfig::profile, "The profile the values started from: 'paper' or 'strict'")
+      .def_readwrite("cadence_steps", &EngineConfig::cadence_steps, "The whole module runs every K steps")
+      .def_readwrite("tracking_model", &EngineConfig::tracking_model,
+                     "How hidden space grows: 'disc' (the paper's) or 'along_s'")
+      .def_readwrite("inflow", &EngineConfig::inflow, "Road users may enter at map edges")
+      .def_readwrite("reinit", &EngineConfig::reinit,
+                     "Re-initialisation of emptied tracked sets: 'lanelet', 'global' or 'none'")
+      .def_readwrite("min_area_m2", &EngineConfig::min_area_m2,
+                     "Tracked occluded pieces of at most this area (m2) are dropped (0: none)")
+      .def_readwrite("safety", &EngineConfig::safety, "The safety parameters (SafetyConfig), changed in place");
+}
+
+}  // namespace
+
+void bind_config(py::module_& m) {
+  bind_safety_config(m);
+  bind_engine_config(m);
 }
 
 }  // namespace py_binding

@@ -23,6 +23,7 @@ struct PyEngine {
   std::unique_ptr<Engine> eng;
   std::vector<std::uint32_t> cells;
   int next_step = 0;
+  std::optional<int> last_step;  // the time index of the last step() (None before the first)
 
   py::dict cell_arrays(Engine::Cells which) {
     eng->cells(which, cells);
@@ -68,6 +69,7 @@ py::dict engine_step(PyEngine& e, const py::sequence& ego, const py::object& obs
   const std::vector<Observation> obs = observations_of(obstacles);
   const int t = step ? *step : e.next_step;
   e.next_step = t + 1;
+  e.last_step = t;
   return result_dict(e.eng->step(t, ego_of(ego), obs), &e.eng->safety());
 }
 
@@ -78,7 +80,7 @@ py::list engine_observations(const PyEngine& e) {
 }
 
 // An agent as a dict, its predictions a P x T x 5 array [x, y, heading,
-// velocity, position variance].
+// velocity, position variance] and their position covariances P x T x 2 x 2.
 py::dict agent_dict(const Agent& a, const Predictions& p) {
   py::dict d;
   d["id"] = a.id;
@@ -93,8 +95,10 @@ py::dict agent_dict(const Agent& a, const Predictions& p) {
   d["lane"] = a.lane;
   d["time_to_path_s"] = a.time_to_path_s;
   d["unseen_s"] = a.unseen_s;
-  Array pr({static_cast<py::ssize_t>(a.predictions), static_cast<py::ssize_t>(p.steps), py::ssize_t{5}});
+  const auto np = static_cast<py::ssize_t>(a.predictions), nt = static_cast<py::ssize_t>(p.steps);
+  Array pr({np, nt, py::ssize_t{5}}), cov({np, nt, py::ssize_t{2}, py::ssize_t{2}});
   auto w = pr.mutable_unchecked<3>();
+  auto c = cov.mutable_unchecked<4>();
   for (int j = 0; j < a.predictions; ++j)
     for (int t = 0; t < p.steps; ++t) {
       const std::size_t k = static_cast<std::size_t>(a.first_prediction + j) * static_cast<std::size_t>(p.steps) +
@@ -104,8 +108,12 @@ py::dict agent_dict(const Agent& a, const Predictions& p) {
       w(j, t, 2) = std::atan2(p.sin_h[k], p.cos_h[k]);
       w(j, t, 3) = p.v[k];
       w(j, t, 4) = p.var_xx[k];
+      c(j, t, 0, 0) = p.var_xx[k];
+      c(j, t, 0, 1) = c(j, t, 1, 0) = p.var_xy[k];
+      c(j, t, 1, 1) = p.var_yy[k];
     }
   d["predictions"] = pr;
+  d["covariances"] = cov;
   return d;
 }
 
@@ -152,9 +160,15 @@ py::dict engine_assess(const PyEngine& e, const Array& traj) {
 }  // namespace
 
 void bind_engine(py::module_& m) {
-  py::class_<PyEngine>(m, "Engine", "The grid engine and the safety assessment, stepped with obstacle boxes")
+  py::class_<PyEngine>(m, "Engine",
+                       "The grid engine and the safety assessment on one road network, stepped with obstacle boxes "
+                       "you supply (the C++ umbra::Engine): visibility, tracked occlusion, phantoms and their "
+                       "predictions, risk of candidate trajectories")
       .def(py::init(&make_engine), py::arg("network"), py::arg("config") = nullptr, py::arg("dt") = 0.1,
-           py::arg("max_obstacles") = 64)
+           py::arg("max_obstacles") = 64,
+           "network: a RoadNetwork (kept alive by the engine); config: an EngineConfig (default: the paper "
+           "profile); dt: the time step (s); max_obstacles: obstacles per step at most (their slots lie below it). "
+           "Raises InputError for a configuration out of range or beyond the cell budgets")
       .def(
           "set_reference", [](PyEngine& e, const Route& r) { e.eng->set_reference(r); }, py::arg("route"),
           "Reference path for phantoms: a Route")
@@ -167,24 +181,44 @@ void bind_engine(py::module_& m) {
           "Reference path as an N x 2 array, and its lane indices")
       .def("step", &engine_step, py::arg("ego"), py::arg("obstacles") = py::none(), py::arg("step") = py::none(),
            "One step: ego [x, y, orientation, velocity]; obstacles an N x 5 array [x, y, heading, length, width] "
-           "(N x 6 with velocity) or a list of dicts; step: time index (default: the previous one + 1, from 0)")
+           "(N x 6 with velocity) or a list of dicts (x, y, heading, length, width; optional velocity, slot, id, "
+           "type, static, building); step: time index (default: the previous one + 1, from 0). Returns a dict: "
+           "step, visible_area_m2, occluded_area_m2, occluded_area_all_m2, memoryless_occluded_area_m2, "
+           "visible_obstacles, sensor_inside, step_us, phantoms, tracked")
       .def(
           "visible_cells", [](PyEngine& e) { return e.cell_arrays(Engine::Cells::Visible); },
           "Cells seen in the last step: dict of arrays x, y (world, m), area, weight (m2), lane")
       .def(
           "occluded_cells", [](PyEngine& e) { return e.cell_arrays(Engine::Cells::Occluded); },
           "Tracked occluded cells after the last step (whole road), same arrays")
-      .def("observations", &engine_observations, "The last step's obstacles, with 'visible'")
+      .def("observations", &engine_observations,
+           "The last step's obstacles as dicts (slot, id, type, static, building, visible, x, y, heading, velocity, "
+           "length, width)")
       .def("phantoms", &engine_phantoms,
-           "Agents of the last step (phantoms and obstacles out of sight): dicts with 'predictions', a "
-           "P x T x 5 array [x, y, heading, velocity, position variance]")
-      .def_property_readonly("horizon_steps", [](const PyEngine& e) { return e.eng->safety().horizon_steps(); })
-      .def_property_readonly("cell_count", [](const PyEngine& e) { return e.eng->grid().cell_count(); })
-      .def_property_readonly("road_area_m2", [](const PyEngine& e) { return e.eng->grid().road_area_m2(); })
+           "Agents of the last step (phantoms and obstacles out of sight): dicts with id, type, phantom, x, y, "
+           "heading, velocity, length, width, lane, time_to_path_s, unseen_s, 'predictions' (P x T x 5 "
+           "[x, y, heading, velocity, position variance], step k at k * dt after the step) and 'covariances' "
+           "(P x T x 2 x 2 position covariances)")
+      .def_property_readonly(
+          "horizon_steps", [](const PyEngine& e) { return e.eng->safety().horizon_steps(); },
+          "Steps T of every prediction (the horizon at dt, step 0 = now)")
+      .def_property_readonly(
+          "cell_count", [](const PyEngine& e) { return e.eng->grid().cell_count(); }, "Cells of the lane grids")
+      .def_property_readonly(
+          "road_area_m2", [](const PyEngine& e) { return e.eng->grid().road_area_m2(); },
+          "Road area (m2), overlapping lanelets counted once")
+      .def_property_readonly(
+          "dt", [](const PyEngine& e) { return e.eng->dt_s(); }, "The time step (s)")
+      .def_property_readonly(
+          "max_obstacles", [](const PyEngine& e) { return e.eng->max_obstacles(); }, "Obstacles per step at most")
+      .def_property_readonly(
+          "last_step", [](const PyEngine& e) { return e.last_step; },
+          "The time index of the last step (None before the first)")
       .def("assess", &engine_assess, py::arg("trajectories"),
            "Risk of N x T x 4 trajectories [x, y, orientation, velocity] (step 0 = now, at dt) against the last "
-           "step's predictions: dict of arrays per trajectory, and 'selected' (the first that passes, taking the "
-           "batch as cost-sorted) with 'fallback'");
+           "step's predictions: dict of arrays per trajectory (max_risk, max_probability, max_harm, worst_agent, "
+           "worst_step, passes), and 'selected' (the first that passes, taking the batch as cost-sorted) with "
+           "'fallback'");
 }
 
 }  // namespace py_binding

@@ -42,24 +42,39 @@ py::list obstacles_at(const Scenario& s, int step) {
 }  // namespace
 
 void bind_scenario(py::module_& m) {
-  py::class_<Scenario, std::shared_ptr<Scenario>>(m, "Scenario", "A CommonRoad scenario (read_commonroad)")
-      .def_readonly("file", &Scenario::file)
-      .def_readonly("version", &Scenario::version)
-      .def_readonly("benchmark_id", &Scenario::benchmark_id)
-      .def_readonly("dt", &Scenario::dt_s)
-      .def_readonly("warnings", &Scenario::warnings)
-      .def_property_readonly("lanelet_count", [](const Scenario& s) { return s.lanelets.size(); })
-      .def_property_readonly("obstacle_count", [](const Scenario& s) { return s.obstacles.size(); })
-      .def_property_readonly("planning_problem_count", [](const Scenario& s) { return s.planning_problems.size(); })
-      .def("last_step", &Scenario::last_step)
-      .def("initial_state", &initial_state, "The first planning problem's initial state (x, y, orientation, velocity)")
+  py::class_<Scenario, std::shared_ptr<Scenario>>(
+      m, "Scenario",
+      "A CommonRoad scenario as read by read_commonroad(): lanelets, obstacles and planning problems. "
+      "RoadNetwork(scenario) builds its road network; obstacles_at(step) gives its obstacles for Engine.step.")
+      .def_readonly("file", &Scenario::file, "The path it was read from (str)")
+      .def_readonly("version", &Scenario::version, "The CommonRoad format version: '2020a', '2018b', ...")
+      .def_readonly("benchmark_id", &Scenario::benchmark_id, "The scenario's benchmark id (str)")
+      .def_readonly("dt", &Scenario::dt_s, "Time step size in seconds")
+      .def_readonly("warnings", &Scenario::warnings,
+                    "What a lenient read accepted with a warning: list of 'FILE:LINE: what'")
+      .def_property_readonly(
+          "lanelet_count", [](const Scenario& s) { return s.lanelets.size(); }, "Number of lanelets")
+      .def_property_readonly(
+          "obstacle_count", [](const Scenario& s) { return s.obstacles.size(); },
+          "Number of obstacles (static and dynamic); a good max_obstacles for Engine")
+      .def_property_readonly(
+          "planning_problem_count", [](const Scenario& s) { return s.planning_problems.size(); },
+          "Number of planning problems")
+      .def("last_step", &Scenario::last_step,
+           "The last time step at which anything happens (obstacle trajectories, occupancy sets, goal time "
+           "intervals); 0 if nothing moves")
+      .def("initial_state", &initial_state,
+           "The first planning problem's initial state as a tuple (x, y, orientation, velocity); raises InputError "
+           "without a planning problem")
       .def("obstacles_at", &obstacles_at, py::arg("step"),
-           "Obstacles with a pose at the step as dicts for Engine.step (slot = obstacle index; the first shape "
-           "primitive as a box)");
+           "Obstacles with a pose at time step `step` as dicts for Engine.step (slot = obstacle index; the first "
+           "shape primitive as a box, shape offsets applied; keys of Engine.observations())");
 
   m.def(
       "read_commonroad", [](const std::string& path) { return std::make_shared<Scenario>(read_commonroad_file(path)); },
-      py::arg("path"), "Read a CommonRoad XML file (2020a or 2018b); raises InputError 'FILE:LINE: what'");
+      py::arg("path"),
+      "Read a CommonRoad XML file (2020a or 2018b) into a Scenario; raises InputError 'FILE:LINE: what' for a file "
+      "it cannot use");
 }
 
 }  // namespace py_binding

@@ -1,4 +1,5 @@
-// Python module `umbra` (pybind11, NumPy): CommonRoad files, road networks,
+// Python extension `umbra._umbra` (pybind11, NumPy), re-exported by the
+// package `umbra` (python/umbra/__init__.py): CommonRoad files, road networks,
 // the embedding Engine (umbra/engine.hpp), the scenario Replay
 // (umbra/replay.hpp), cells as arrays, phantoms and their predictions, risk
 // of trajectory arrays. docs/api.md documents it. One file a bound class
@@ -14,10 +15,15 @@
 
 namespace py = pybind11;
 
-PYBIND11_MODULE(umbra, m) {
+PYBIND11_MODULE(_umbra, m) {
   using namespace umbra::py_binding;
-  m.doc() = "umbra: occlusion-aware visibility, occlusion tracking, phantoms and risk (docs/api.md)";
-  py::register_exception<umbra::InputError>(m, "InputError", PyExc_ValueError);
+  m.doc() =
+      "umbra's compiled core (pybind11): occlusion-aware visibility, occlusion tracking, phantoms and risk. "
+      "Import the package `umbra`, which re-exports every name (docs/python.md).";
+  m.attr("__version__") = UMBRA_VERSION;
+  py::register_exception<umbra::InputError>(m, "InputError", PyExc_ValueError).attr("__doc__") =
+      "Unusable input (a file, a configuration, a road network, an ego state), a ValueError; its message is the "
+      "C++ one, 'FILE:LINE: what', the text the umbra program prints after 'error: '";
   bind_scenario(m);
   bind_network(m);
   bind_route(m);

@@ -76,12 +76,13 @@ if(NOT UMBRA_SANITIZE AND NOT UMBRA_FUZZ)
   add_test(NAME install_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_package.sh ${PROJECT_BINARY_DIR}
            ${PROJECT_SOURCE_DIR} ${CMAKE_GENERATOR} ${CMAKE_CXX_COMPILER})
 endif()
-# The Python module's tests (tests/python), with Debian's python3 (NumPy, pytest).
+# The Python package's tests (tests/python), with Debian's python3 (NumPy,
+# pytest), on the package the build arranges in build/python/umbra.
 if(UMBRA_BUILD_PYTHON)
   add_test(NAME python_tests COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider
            ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_tests PROPERTIES ENVIRONMENT
-    "PYTHONPATH=$<TARGET_FILE_DIR:umbra_python>;UMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR};UMBRA_BINARY=$<TARGET_FILE:umbra>;UMBRA_SHARED_DIR=${UMBRA_SHARED_DIR};MPLBACKEND=Agg")
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python;UMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR};UMBRA_BINARY=$<TARGET_FILE:umbra>;UMBRA_SHARED_DIR=${UMBRA_SHARED_DIR};MPLBACKEND=Agg")
 endif()
 # Code checks (docs/design.md, "Code"): every function within its length
 # limit (pmccabe), every source formatted (.clang-format).

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Run umbra on a T-junction from Python and plot what it tracks.
 
-    PYTHONPATH=build/python /usr/bin/python3 samples/python/t_junction.py [SCENARIO] [--steps N] [--out DIR]
+    ENV/bin/python samples/python/t_junction.py [SCENARIO] [--steps N] [--out DIR]   # umbra installed (docs/python.md)
+    PYTHONPATH=build/python /usr/bin/python3 samples/python/t_junction.py ...          # the CMake tree
 
 SCENARIO defaults to samples/scenarios/umbra_t_junction.xml (the reference's
 is ../shared/scenarios/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml).
