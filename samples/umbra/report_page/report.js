@@ -42,6 +42,7 @@
   var times = col('time_s');
   var xs = times || steps;
   var xLabel = times ? 'time (s)' : 'step';
+  var X0 = n ? xs[0] : 0, X1 = n && xs[n - 1] > X0 ? xs[n - 1] : X0 + 1;  // the x range of every curve
 
   // A round step for about `count` intervals over [lo, hi], and its multiples in [lo, hi].
   function ticks(lo, hi, count) {
@@ -108,8 +109,7 @@
   }
 
   function drawAxes(g, c) {
-    var x0 = xs[0], x1 = n > 1 ? xs[n - 1] : xs[0] + 1;
-    var xt = ticks(x0, x1, 6);
+    var xt = ticks(X0, X1, 6);
     xt.values.forEach(function (v) {
       var x = c.sx(v);
       svg('line', {x1: x, x2: x, y1: M.t, y2: H - M.b, class: 'gridline'}, g);
@@ -138,8 +138,7 @@
     if (!series.length) return null;
     var threshold = spec.threshold ? D.summary[spec.threshold] : undefined;
     var c = {spec: spec, series: series, dom: domain(series, threshold)};
-    var x0 = xs[0], x1 = n > 1 ? xs[n - 1] : xs[0] + 1;
-    c.sx = function (x) { return M.l + (x - x0) / (x1 - x0) * (W - M.l - M.r); };
+    c.sx = function (x) { return M.l + (x - X0) / (X1 - X0) * (W - M.l - M.r); };
     c.sy = function (y) { return H - M.b - (y - c.dom.lo) / (c.dom.hi - c.dom.lo) * (H - M.t - M.b); };
     var box = el('div', 'chart card', undefined, parent);
     var head = el('div', 'chart-head', undefined, box);
@@ -170,7 +169,7 @@
     function pick(e) {
       var r = c.svg.getBoundingClientRect();
       var x = (e.clientX - r.left) * W / r.width;
-      select(nearestIndex(x0 + (x - M.l) / (W - M.l - M.r) * (x1 - x0)));
+      select(nearestIndex(X0 + (x - M.l) / (W - M.l - M.r) * (X1 - X0)));
     }
     hit.addEventListener('pointerdown', function (e) { stop(); pick(e); });
     hit.addEventListener('pointermove', function (e) { if (e.buttons & 1) pick(e); });
