@@ -7,7 +7,8 @@ target_link_libraries(umbra_render PUBLIC umbra_core PRIVATE umbra_options PkgCo
 # The exports (CommonRoad, GeoJSON, solutions) and the JSON/CSV helpers,
 # shared by the program and the tests.
 add_library(umbra_exports STATIC umbra/exports.cpp umbra/report.cpp)
-target_link_libraries(umbra_exports PUBLIC umbra_core umbra_io umbra_polygon umbra_render nlohmann_json::nlohmann_json
+target_link_libraries(umbra_exports PUBLIC umbra_core umbra_io umbra_polygon umbra_render umbra_report
+                      nlohmann_json::nlohmann_json
                       PRIVATE umbra_options)
 add_executable(umbra umbra/main.cpp umbra/options.cpp umbra/models.cpp umbra/frames.cpp
                umbra/cmd_validate.cpp umbra/cmd_run.cpp umbra/cmd_compare.cpp umbra/cmd_drive.cpp)

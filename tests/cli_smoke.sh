@@ -138,4 +138,13 @@ check 0 "$umbra" run "$src/samples/scenarios/umbra_t_junction.xml" --steps 1
 # Options apply over the profile whatever their order on the line.
 check 0 "$umbra" run --resolution 0.5 --profile strict --steps 1 --out "$tmp/order"
 grep -q '"resolution_m": 0.5' "$tmp/order/summary.json" || { echo "FAIL: option before --profile lost"; fail=1; }
+# --report and --video on run and drive (the page itself: tests/cli_report.sh).
+check 0 "$umbra" run --steps 4 --out "$tmp/rep" --report
+[ -s "$tmp/rep/report.html" ] && [ -s "$tmp/rep/frames/step_0003.png" ] || { echo "FAIL: run --report"; fail=1; }
+check 0 "$umbra" drive --steps 4 --out "$tmp/drep" --report
+[ -s "$tmp/drep/report.html" ] || { echo "FAIL: drive --report"; fail=1; }
+check 1 "$umbra" run --report
+# Without ffmpeg on PATH, --video is refused before the run: nothing written.
+env PATH=/nonexistent "$umbra" run --steps 2 --out "$tmp/novideo" --video "$tmp/novideo/v.mp4" >"$tmp/nv.txt" 2>&1
+[ $? = 2 ] && grep -q "needs ffmpeg" "$tmp/nv.txt" && [ ! -e "$tmp/novideo/steps.csv" ] || { echo "FAIL: --video without ffmpeg"; cat "$tmp/nv.txt"; fail=1; }
 exit $fail

@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "exports.hpp"
 #include "frames.hpp"
+#include "html_report.hpp"
 #include "options.hpp"
 #include "output_file.hpp"
 #include "report.hpp"
@@ -18,6 +19,7 @@
 #include "umbra/commonroad.hpp"
 #include "umbra/config_yaml.hpp"
 #include "umbra/error.hpp"
+#include "video.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -334,6 +336,7 @@ void reproduce_at(const std::string& scenario, int steps, EngineConfig base, con
 int cmd_drive(const Args& args) {
   Cli c;
   if (const auto stop = parse_or_exit([&] { c = parse(args); }, kDriveHelp)) return *stop;
+  if (!c.video.empty() && !ffmpeg_available()) throw InputError(c.video, 0, kNeedsFfmpeg);  // before the run
   DriveResult r;
   try {
     r = run_one(c.scenario, c.d, c.out, c.frames);
@@ -345,6 +348,7 @@ int cmd_drive(const Args& args) {
   if (!c.out.empty()) {
     write_outputs(c.out, c.scenario, c.d, r);
     std::printf("wrote %s/steps.csv and summary.json%s\n", c.out.c_str(), c.frames ? " and frames/" : "");
+    write_report_and_video(c.out, c.report, c.video);
   }
   if (!c.solution.empty()) {
     double planning_us = 0;

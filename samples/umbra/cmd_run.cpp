@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "exports.hpp"
 #include "frames.hpp"
+#include "html_report.hpp"
 #include "models.hpp"
 #include "options.hpp"
 #include "output_file.hpp"
@@ -27,6 +28,7 @@
 #include "umbra/replay.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/safety.hpp"
+#include "video.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -303,6 +305,7 @@ void write_exports(const Options& o, const RunTotals& tot) {
 int cmd_run(const Args& args) {
   Options o;
   if (const auto stop = parse_or_exit([&] { o = parse(args); }, kRunHelp)) return *stop;
+  if (!o.video.empty() && !ffmpeg_available()) throw InputError(o.video, 0, kNeedsFfmpeg);  // before the run, not after
   const Scenario sc = read_commonroad_file(o.scenario);
   const RoadNetwork net(sc);
   print_warnings(sc, net);
@@ -342,6 +345,7 @@ int cmd_run(const Args& args) {
     write_summary(o, steps, *model, safety != nullptr, tot, p50, p99, pmax);
     std::printf("wrote %s/steps.csv and summary.json%s\n", o.out.c_str(),
                 o.frames ? ", frames/ and occluded_area.png" : "");
+    write_report_and_video(o.out, o.report, o.video);
   }
   return 0;
 }

@@ -1,12 +1,15 @@
 #include "exports.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
+#include "html_report.hpp"
 #include "output_file.hpp"
 #include "report.hpp"
 #include "umbra/cell_polygons.hpp"
 #include "umbra/polygon_occlusion.hpp"
+#include "video.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -104,6 +107,18 @@ void AreaExport::write(const std::string& file) const {
   OutputFile out(file);
   out.stream() << j.dump(-1, ' ', false, Json::error_handler_t::replace) << "\n";
   out.commit();
+}
+
+void write_report_and_video(const std::string& out_dir, bool report, const std::string& video) {
+  if (report) {
+    write_html_report(out_dir);
+    std::printf("wrote %s/report.html\n", out_dir.c_str());
+  }
+  if (!video.empty()) {
+    encode_video(std::filesystem::path(out_dir) / "frames", video,
+                 real_time_fps(read_steps_csv(std::filesystem::path(out_dir) / "steps.csv")));
+    std::printf("wrote %s\n", video.c_str());
+  }
 }
 
 void write_solution(const std::string& file, const Scenario& sc, const DriveResult& r, double planning_s) {

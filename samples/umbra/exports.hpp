@@ -45,6 +45,10 @@ class AreaExport {
   std::unique_ptr<Impl> impl_;
 };
 
+// After a run or drive wrote `out_dir`: its report.html (`report`) and the
+// video of its frames (`video` not empty), each announced on stdout.
+void write_report_and_video(const std::string& out_dir, bool report, const std::string& video);
+
 // The drive's trajectory as a CommonRoad solution of the scenario's first
 // planning problem, written to `file`.
 void write_solution(const std::string& file, const Scenario& sc, const DriveResult& r, double planning_s);
