@@ -15,6 +15,12 @@ set(UMBRA_SANITIZE OFF CACHE STRING "Sanitizers: OFF, ON/address (ASan+UBSan) or
 option(UMBRA_FUZZ "Build the libFuzzer targets in fuzz/ (needs CMAKE_CXX_COMPILER=clang++)" OFF)
 option(UMBRA_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
 option(UMBRA_BUILD_TESTS "Build the tests" ON)
+# OFF builds the libraries and the Python module only (setup.py: the wheel
+# needs neither the umbra program nor the embedding samples).
+option(UMBRA_BUILD_SAMPLES "Build samples/: the umbra program and the embedding examples" ON)
+if(UMBRA_BUILD_TESTS AND NOT UMBRA_BUILD_SAMPLES)
+  message(FATAL_ERROR "UMBRA_BUILD_TESTS=ON needs UMBRA_BUILD_SAMPLES=ON (the tests run the umbra program)")
+endif()
 option(UMBRA_BUILD_BENCH "Build the benchmarks" ON)
 set(UMBRA_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
     "The shared folder with real scenarios (tests skip what it lacks)")
@@ -59,7 +65,9 @@ if(UMBRA_BUILD_PYTHON)
 endif()
 # cmake --install: headers, libraries, the CMake package (find_package(umbra)).
 include(cmake/UmbraInstall.cmake)
-add_subdirectory(samples)
+if(UMBRA_BUILD_SAMPLES)
+  add_subdirectory(samples)
+endif()
 if(UMBRA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -83,6 +83,11 @@ if(UMBRA_BUILD_PYTHON)
            ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python_tests PROPERTIES ENVIRONMENT
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;UMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR};UMBRA_BINARY=$<TARGET_FILE:umbra>;UMBRA_SHARED_DIR=${UMBRA_SHARED_DIR};MPLBACKEND=Agg")
+  # pip install . into a venv and python3 -m build, from a copy of the source
+  # tree (minutes: two builds of the libraries); skips (77) without python3-venv.
+  add_test(NAME python_package_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python_package_install.sh
+           ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/python-package-test ${Python_EXECUTABLE})
+  set_tests_properties(python_package_install PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
 endif()
 # Code checks (docs/design.md, "Code"): every function within its length
 # limit (pmccabe), every source formatted (.clang-format).

@@ -12,8 +12,8 @@ In:
   ``predecessor``, ``adj_left``/``adj_right`` with
   ``adj_left_same_direction``/``adj_right_same_direction``, ``lanelet_type``
   (a set of ``LaneletType``; their ``.value`` names).
-- :func:`obstacles_from_commonroad` -- a ``Scenario``'s
-  ``dynamic_obstacles`` and ``static_obstacles`` at one time step as the
+- :func:`obstacles_from_commonroad` -- a ``Scenario``'s ``dynamic_obstacles``,
+  ``static_obstacles`` and ``environment_obstacle`` at one time step as the
   obstacle dicts :meth:`umbra.Engine.step` takes: ``obstacle_id``,
   ``obstacle_type`` (``.value``), ``obstacle_shape`` (``Rectangle`` length,
   width, center, orientation; ``Circle`` radius, center; ``Polygon``
@@ -277,11 +277,13 @@ def _time_step(state: Any) -> Optional[int]:
     return int(t)
 
 
-def _obstacles_of(scenario: Any) -> List[Tuple[Any, bool]]:
-    """(obstacle, dynamic) for every dynamic and static obstacle, by obstacle id."""
-    both = [(o, True) for o in (getattr(scenario, "dynamic_obstacles", None) or [])]
-    both += [(o, False) for o in (getattr(scenario, "static_obstacles", None) or [])]
-    return sorted(both, key=lambda od: int(od[0].obstacle_id))
+def _obstacles_of(scenario: Any) -> List[Tuple[Any, str]]:
+    """(obstacle, role) for every dynamic, static and environment obstacle, by obstacle id."""
+    out = []
+    for attr, role in (("dynamic_obstacles", "dynamic"), ("static_obstacles", "static"),
+                       ("environment_obstacle", "environment")):
+        out += [(o, role) for o in (getattr(scenario, attr, None) or [])]
+    return sorted(out, key=lambda od: int(od[0].obstacle_id))
 
 
 def obstacle_slots(scenario: Any) -> Dict[int, int]:
@@ -292,12 +294,20 @@ def obstacle_slots(scenario: Any) -> Dict[int, int]:
     return {int(o.obstacle_id): k for k, (o, _) in enumerate(_obstacles_of(scenario))}
 
 
-def _state_at(obstacle: Any, time_step: int, dynamic: bool) -> Any:
-    """The obstacle's state at a time step (static: always its initial state), or None."""
-    init = obstacle.initial_state
-    if not dynamic:
-        return init
+# An environment obstacle (a building) has no state: its shape is in world
+# coordinates, as if at the origin, at every time step (the reader's rule).
+_ORIGIN = type("_Origin", (), {"position": (0.0, 0.0), "orientation": 0.0, "velocity": 0.0})()
+
+
+def _state_at(obstacle: Any, time_step: int, role: str) -> Any:
+    """The obstacle's state at a time step, or None: static ones from their initial
+    time step on, dynamic ones at their initial state's and trajectory's time steps."""
+    init = getattr(obstacle, "initial_state", None)
+    if role == "environment" and init is None:
+        return _ORIGIN
     t0 = _time_step(init)
+    if role != "dynamic":
+        return init if t0 is None or time_step >= t0 else None
     if t0 is None or t0 == time_step:
         return init
     trajectory = getattr(getattr(obstacle, "prediction", None), "trajectory", None)
@@ -361,13 +371,15 @@ def obstacles_from_commonroad(scenario: Any, time_step: int,
     car), static (a static obstacle), building, x, y, heading, length, width
     (the box of the shape at the state), velocity. Dynamic obstacles are
     present from their initial state's time step through their trajectory's
-    last state; static ones always. Obstacles without a state at the step
-    or with an empty shape are left out.
+    last state; static ones from their initial state's time step on;
+    environment obstacles (``environment_obstacle``: buildings, shapes in
+    world coordinates) always. Obstacles without a state at the step or with
+    an empty shape are left out.
     """
     slots = obstacle_slots(scenario) if slots is None else slots
     out = []
-    for obstacle, dynamic in _obstacles_of(scenario):
-        state = _state_at(obstacle, time_step, dynamic)
+    for obstacle, role in _obstacles_of(scenario):
+        state = _state_at(obstacle, time_step, role)
         if state is None or getattr(state, "position", None) is None:
             continue
         x, y, heading, speed = _pose(state)
@@ -378,7 +390,7 @@ def obstacles_from_commonroad(scenario: Any, time_step: int,
         oid = int(obstacle.obstacle_id)
         out.append({
             "slot": slots[oid], "id": oid, "type": kind if kind in _AGENT_TYPES else "car",
-            "static": not dynamic, "building": kind == "building",
+            "static": role != "dynamic", "building": kind == "building",
             "x": box[0], "y": box[1], "heading": box[2], "length": box[3], "width": box[4], "velocity": speed,
         })
     return out

@@ -128,11 +128,16 @@ class DynamicObstacle(StaticObstacle):
         self.prediction = prediction
 
 
+class EnvironmentObstacle:  # a building: no state, its shape in world coordinates
+    def __init__(self, obstacle_id, obstacle_type, obstacle_shape):
+        self.obstacle_id, self.obstacle_type, self.obstacle_shape = obstacle_id, obstacle_type, obstacle_shape
+
+
 class Scenario:
     def __init__(self, dt):
         self.dt = dt
         self.lanelet_network = LaneletNetwork()
-        self.static_obstacles, self.dynamic_obstacles = [], []
+        self.static_obstacles, self.dynamic_obstacles, self.environment_obstacle = [], [], []
 
 
 # --- the bundled T-junction as stand-ins ---------------------------------------
@@ -436,10 +441,21 @@ def test_shapes_states_and_presence():
     sc.dynamic_obstacles.append(DynamicObstacle(
         40, ObstacleType.PEDESTRIAN, Circle(0.3),
         State(position=np.array([-5.0, -6.0]), velocity=0.0, velocity_y=1.4, time_step=0)))
+    # A static obstacle from step 4 on; a building as an environment obstacle.
+    sc.static_obstacles.append(StaticObstacle(
+        35, ObstacleType.TRUCK, Rectangle(9.0, 2.5), State(position=np.array([-20.0, 5.25]), orientation=0.0,
+                                                           time_step=4)))
+    sc.environment_obstacle.append(EnvironmentObstacle(
+        50, ObstacleType.BUILDING, Polygon([[10, 10], [20, 10], [20, 16], [10, 16]])))
     slots = cio.obstacle_slots(sc)
-    assert slots == {10: 0, 20: 1, 30: 2, 40: 3}
+    assert slots == {10: 0, 20: 1, 30: 2, 35: 3, 40: 4, 50: 5}
     at = {t: {o["id"]: o for o in cio.obstacles_from_commonroad(sc, t)} for t in (0, 2, 5, 7, 8)}
-    assert set(at[0]) == {10, 30, 40} and set(at[2]) == {10, 20, 30} and set(at[8]) == {10, 30}
+    assert set(at[0]) == {10, 30, 40, 50} and set(at[2]) == {10, 20, 30, 50}
+    assert set(at[5]) == {10, 20, 30, 35, 50} and set(at[8]) == {10, 30, 35, 50}
+    env = at[0][50]
+    assert env["building"] and env["static"] and env["velocity"] == 0
+    assert (env["x"], env["y"], env["heading"], env["length"], env["width"]) == (15, 13, 0, 10, 6)
+    assert at[5][35]["type"] == "truck"
     truck = at[0][30]
     c, s = math.cos(heading), math.sin(heading)
     assert (truck["x"], truck["y"]) == pytest.approx((-10 + c * 1.0 - s * 0.5, 5 + s * 1.0 + c * 0.5))
@@ -459,7 +475,52 @@ def test_shapes_states_and_presence():
     eng = umbra.Engine(net, max_obstacles=len(slots))
     r = eng.step([-35, -1.75, 0, 5], cio.obstacles_from_commonroad(sc, 5, slots), step=5)
     assert r["visible_area_m2"] > 0
-    assert {o["id"] for o in eng.observations()} == {10, 20, 30}
+    assert {o["id"] for o in eng.observations()} == {10, 20, 30, 35, 50}
+
+
+ENV_XML = """<?xml version="1.0" encoding="UTF-8"?>
+<commonRoad timeStepSize="0.1" commonRoadVersion="2020a" author="umbra" affiliation="umbra tests"
+            source="tests/python/test_commonroad_io.py" benchmarkID="ZAM_Env-1_1_T-1" date="2025-01-01">
+  <location><geoNameId>-999</geoNameId><gpsLatitude>999</gpsLatitude><gpsLongitude>999</gpsLongitude></location>
+  <scenarioTags><urban/></scenarioTags>
+  <lanelet id="1">
+    <leftBound><point><x>0</x><y>0</y></point><point><x>60</x><y>0</y></point></leftBound>
+    <rightBound><point><x>0</x><y>-3.5</y></point><point><x>60</x><y>-3.5</y></point></rightBound>
+    <laneletType>urban</laneletType>
+  </lanelet>
+  <staticObstacle id="35">
+    <type>truck</type>
+    <shape><rectangle><length>9</length><width>2.5</width></rectangle></shape>
+    <initialState>
+      <position><point><x>20</x><y>-1.75</y></point></position>
+      <orientation><exact>0.1</exact></orientation><time><exact>4</exact></time>
+    </initialState>
+  </staticObstacle>
+  <environmentObstacle id="50">
+    <type>building</type>
+    <shape><polygon><point><x>10</x><y>10</y></point><point><x>20</x><y>10</y></point>
+      <point><x>20</x><y>16</y></point><point><x>10</x><y>16</y></point></polygon></shape>
+  </environmentObstacle>
+</commonRoad>
+"""
+
+
+def test_environment_and_late_static_obstacles_equal_the_readers(tmp_path):
+    path = tmp_path / "env.xml"
+    path.write_text(ENV_XML)
+    sc = umbra.read_commonroad(str(path))
+    cr = Scenario(0.1)
+    cr.static_obstacles.append(StaticObstacle(35, ObstacleType.TRUCK, Rectangle(9.0, 2.5), State(
+        position=np.array([20.0, -1.75]), orientation=0.1, time_step=4)))
+    cr.environment_obstacle.append(EnvironmentObstacle(
+        50, ObstacleType.BUILDING, Polygon([[10, 10], [20, 10], [20, 16], [10, 16]])))
+    for t in range(7):
+        mine, theirs = cio.obstacles_from_commonroad(cr, t), sc.obstacles_at(t)
+        assert [o["id"] for o in mine] == [o["id"] for o in theirs], t
+        for a, b in zip(mine, theirs):
+            for k in ("slot", "x", "y", "heading", "length", "width", "velocity", "type", "static", "building"):
+                assert a[k] == pytest.approx(b[k], abs=1e-12), (t, a["id"], k)
+    assert [o["id"] for o in cio.obstacles_from_commonroad(cr, 3)] == [50]
 
 
 def test_as_commonroad_builds_commonroads_classes(driven, monkeypatch):
