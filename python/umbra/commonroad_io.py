@@ -418,8 +418,10 @@ def _classes(as_commonroad: bool) -> Dict[str, Any]:
     if not as_commonroad:
         return dict(Rectangle=Rectangle, ShapeGroup=ShapeGroup, Occupancy=Occupancy,
                     SetBasedPrediction=SetBasedPrediction)
-    from commonroad.geometry.shape import Rectangle as CrRectangle, ShapeGroup as CrShapeGroup
-    from commonroad.prediction.prediction import Occupancy as CrOccupancy, SetBasedPrediction as CrPrediction
+    # commonroad-io is optional (and has no type information): not checked.
+    from commonroad.geometry.shape import Rectangle as CrRectangle, ShapeGroup as CrShapeGroup  # type: ignore
+    from commonroad.prediction.prediction import (  # type: ignore
+        Occupancy as CrOccupancy, SetBasedPrediction as CrPrediction)
     return dict(Rectangle=CrRectangle, ShapeGroup=CrShapeGroup, Occupancy=CrOccupancy,
                 SetBasedPrediction=CrPrediction)
 
@@ -466,7 +468,7 @@ def phantom_obstacles(engine: _umbra.Engine, time_step: Optional[int] = None, in
         oid = agent["id"] if first_id is None else first_id + n
         prediction = cls["SetBasedPrediction"](t0, _occupancies(agent, t0, sigmas, cls))
         if as_commonroad:
-            from commonroad.scenario.obstacle import PhantomObstacle as CrPhantomObstacle
+            from commonroad.scenario.obstacle import PhantomObstacle as CrPhantomObstacle  # type: ignore
             obstacle = CrPhantomObstacle(oid, prediction)
         else:
             kind = ObstacleType(agent["type"])

@@ -5,6 +5,8 @@ name exactly what the extension has.
 import ast
 import inspect
 import os
+import subprocess
+import sys
 
 import pytest
 
@@ -132,33 +134,62 @@ def test_stub_names_match_the_extension():
             assert stubs[name] is None, name
 
 
-def test_stub_signatures_name_the_bound_arguments():
-    # Each stub method's parameters are the keyword names pybind11 binds
-    # (py::arg), so keyword calls type-check as they run.
+def split_top_level(text):
+    """Split at commas outside brackets (types like List[int] hold commas)."""
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        depth += ch in "[(" and 1 or ch in "])" and -1 or 0
+        if ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    return [p.strip() for p in parts + [cur] if p.strip()]
+
+
+def bound_signatures(obj, name):
+    """Each overload's parameters (name, has a default) from pybind11's docstring, self left out."""
+    sigs = []
+    for line in (obj.__doc__ or "").splitlines():
+        line = line.strip()
+        if line[:1].isdigit() and ". " in line:
+            line = line.split(". ", 1)[1]
+        if not line.startswith(name + "(") or line.startswith(name + "(*args"):
+            continue
+        inner = line[len(name) + 1:line.rindex(") ->")]
+        params = [(p.split(":")[0].strip(), "=" in p) for p in split_top_level(inner)]
+        sigs.append(tuple(p for p in params if p[0] != "self"))
+    return sigs
+
+
+def stub_signature(fn):
+    args = [a for a in fn.args.args if a.arg != "self"]
+    defaults = [False] * (len(args) - len(fn.args.defaults)) + [True] * len(fn.args.defaults)
+    return tuple((a.arg, d) for a, d in zip(args, defaults))
+
+
+def test_stub_signatures_equal_the_bound_ones():
+    # The stubs' parameter names, their order and which have defaults are the
+    # ones pybind11 binds (py::arg), overload by overload, so keyword calls
+    # type-check as they run. (stubtest cannot see these: pybind11 functions
+    # have no inspectable signature.)
     tree = stub_tree()
-    classes = {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
+    scopes = [(ext, tree.body)] + [(getattr(ext, n.name), n.body) for n in tree.body if isinstance(n, ast.ClassDef)]
     checked = 0
-    for cname, node in classes.items():
-        cls = getattr(ext, cname)
-        for item in node.body:
-            if not isinstance(item, ast.FunctionDef) or item.name.startswith("__"):
+    for owner, body in scopes:
+        stubs = {}
+        for item in body:
+            decorators = {getattr(d, "id", getattr(d, "attr", None)) for d in item.decorator_list} \
+                if isinstance(item, ast.FunctionDef) else set()
+            if isinstance(item, ast.FunctionDef) and "property" not in decorators:
+                stubs.setdefault(item.name, []).append(stub_signature(item))
+        for name, sigs in stubs.items():
+            runtime = getattr(owner, name)
+            if name == "__init__" and bound_init(owner) is None:
                 continue
-            decorators = {getattr(d, "id", getattr(d, "attr", None)) for d in item.decorator_list}
-            if "property" in decorators or "overload" in decorators:
-                continue
-            args = [a.arg for a in item.args.args if a.arg != "self"]
-            doc = getattr(cls, item.name).__doc__ or ""
-            signature = doc.splitlines()[0] if doc else ""
-            for a in args:
-                assert f"{a}:" in signature, (cname, item.name, a, signature)
+            assert sorted(sigs) == sorted(bound_signatures(runtime, name)), (owner, name)
             checked += 1
-    for item in tree.body:  # module functions (plan_route's overloads are checked by name only)
-        if isinstance(item, ast.FunctionDef) and not item.decorator_list:
-            signature = (getattr(ext, item.name).__doc__ or "").splitlines()[0]
-            for a in item.args.args:
-                assert f"{a.arg}:" in signature, (item.name, a.arg, signature)
-            checked += 1
-    assert checked >= 16
+    assert checked >= 25
 
 
 def test_py_typed_marker_is_shipped():
@@ -170,3 +201,49 @@ def test_py_typed_marker_is_shipped():
 def test_class_docstrings_are_not_pybind_defaults(name):
     doc = getattr(umbra, name).__doc__
     assert doc and "pybind11" not in doc and len(doc) > 20
+
+
+# A client typed against the stubs: mypy --strict must accept it.
+TYPED_USE = '''
+import numpy as np
+import umbra
+from umbra import commonroad_io as cio
+
+sc = umbra.read_commonroad("x.xml")
+net = umbra.RoadNetwork(sc)
+route = umbra.plan_route(net, sc)
+route2 = umbra.plan_route(net, (0.0, 0.0, 0.1), goal=(1.0, 2.0), goal_lanelets=[3])
+eng = umbra.Engine(net, umbra.EngineConfig.from_profile("strict"), dt=sc.dt, max_obstacles=4)
+eng.set_reference(route)
+eng.set_reference(np.zeros((3, 2)), [0])
+r = eng.step([0.0, 0.0, 0.0, 1.0], sc.obstacles_at(0), step=0)
+horizon: int = eng.horizon_steps
+risk = eng.assess(np.zeros((2, horizon, 4)))
+first: int = cio.phantom_obstacles(eng)[0].occupancy_set[0].time_step + 1
+preds = cio.prediction_dicts(eng)
+cfg = umbra.EngineConfig()
+cfg.safety.r_max = 0.2
+lanes: list[int] = route2.lanes
+last: int | None = eng.last_step
+'''
+
+
+def run_mypy(args, tmp_path):
+    pytest.importorskip("mypy", reason="mypy (Debian: mypy) checks the stubs")
+    env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(umbra.__file__)))
+    p = subprocess.run([sys.executable, "-m"] + args, capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return p.stdout
+
+
+def test_stubtest_agrees_with_the_extension(tmp_path):
+    # Names, kinds, parameters and defaults of the stubs against the extension
+    # at run time; only pybind11's machinery is allowed to differ.
+    allow = os.path.join(os.path.dirname(__file__), "stubtest_allowlist.txt")
+    run_mypy(["mypy.stubtest", "umbra._umbra", "--allowlist", allow], tmp_path)
+
+
+def test_mypy_strict_accepts_typed_use(tmp_path):
+    (tmp_path / "use.py").write_text(TYPED_USE)
+    run_mypy(["mypy", "--strict", "--cache-dir", str(tmp_path / "cache"), "use.py"], tmp_path)
+    run_mypy(["mypy", "--cache-dir", str(tmp_path / "cache"), "-p", "umbra"], tmp_path)
