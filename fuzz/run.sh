@@ -11,8 +11,10 @@ src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=$(cd "$1" && pwd); secs=$2; shared=${3:-$src/../shared}
 art="$build/fuzz-artifacts"; mkdir -p "$art"
 status=0
+# UMBRA_FUZZ_ONLY="a b": only those targets (fuzz/campaign.sh splits them).
 run() {
   local name=$1; shift
+  if [ -n "${UMBRA_FUZZ_ONLY:-}" ] && [[ " $UMBRA_FUZZ_ONLY " != *" $name "* ]]; then return; fi
   local corpus="$build/fuzz-corpus/$name"; mkdir -p "$corpus"
   local seeds=()
   for d in "$@"; do [ -e "$d" ] && seeds+=("$d"); done
