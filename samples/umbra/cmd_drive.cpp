@@ -75,13 +75,10 @@ const char* kReproduceHelp =
     "on the bundled scenario bicycle,-1.75,14,5.5,35,-1.5708: hidden by its truck, riding\n"
     "south on the side road into the ego's left turn).\n";
 
-struct Cli {
+struct Cli : OutputOptions {
   std::string scenario = UMBRA_DEFAULT_SCENARIO;
   DriveOptions d;
-  std::string out;
-  bool frames = false;
-  bool report = false;
-  std::string video, solution;
+  std::string solution;
 };
 
 Cli parse(const Args& args) {
@@ -100,16 +97,11 @@ Cli parse(const Args& args) {
   app.add_option("--resolution", c.d.cfg.resolution_m)->check(positive_number());
   app.add_option("--threads", c.d.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
   app.add_option("--cadence", c.d.cfg.cadence_steps)->check(whole_number(1, kMaxCadenceSteps));
-  app.add_option("--out", c.out);
-  app.add_flag("--frames", c.frames);
-  app.add_flag("--report", c.report);
-  app.add_option("--video", c.video);
+  c.add_to(app);
   app.add_option("--solution", c.solution);
   set.parse(args);
   for (const std::string& a : agents) c.d.agents.push_back(parse_added_agent(a));
-  if ((c.frames || c.report || !c.video.empty()) && c.out.empty())
-    throw UsageError("--frames, --report and --video need --out DIR");
-  if (c.report || !c.video.empty()) c.frames = true;  // both are made of the frames
+  c.check();
   return c;
 }
 

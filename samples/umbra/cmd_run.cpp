@@ -76,17 +76,14 @@ const char* kRunHelp =
 // More warnings than this are summarised in one line.
 constexpr std::size_t kMaxWarningsShown = 5;
 
-struct Options {
+struct Options : OutputOptions {
   std::string scenario = UMBRA_DEFAULT_SCENARIO;
   std::string ego = "route";
   std::string variant = "grid";
   int steps = -1;
-  std::string out;
-  bool frames = false;
   std::string occluder_map;
   bool safety = true;
-  bool report = false;
-  std::string video, export_commonroad, export_areas;
+  std::string export_commonroad, export_areas;
   std::string config_file;
   EngineConfig cfg;
 };
@@ -110,16 +107,11 @@ Options parse(const Args& args) {
   app.add_option("--rmax", o.cfg.safety.r_max)->check(number_in(0, 1e300, true));
   app.add_option("--threads", o.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
   app.add_option("--cadence", o.cfg.cadence_steps)->check(whole_number(1, kMaxCadenceSteps));
-  app.add_option("--out", o.out);
-  app.add_flag("--frames", o.frames);
-  app.add_flag("--report", o.report);
-  app.add_option("--video", o.video);
+  o.add_to(app);
   app.add_option("--export-commonroad", o.export_commonroad);
   app.add_option("--export-areas", o.export_areas);
   set.parse(args);
-  if ((o.frames || o.report || !o.video.empty()) && o.out.empty())
-    throw UsageError("--frames, --report and --video need --out DIR");
-  if (o.report || !o.video.empty()) o.frames = true;  // both are made of the frames
+  o.check();
   if (o.variant != "grid" && !(o.export_areas.empty() && o.export_commonroad.empty()))
     throw UsageError("--export-areas and --export-commonroad need the grid variant");
   if (!o.safety && !o.export_commonroad.empty()) throw UsageError("--export-commonroad needs --safety on");

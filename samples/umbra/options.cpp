@@ -43,6 +43,19 @@ void OptionSet::parse(const Args& args) {
   }
 }
 
+void OutputOptions::add_to(CLI::App& app) {
+  app.add_option("--out", out);
+  app.add_flag("--frames", frames);
+  app.add_flag("--report", report);
+  app.add_option("--video", video);
+}
+
+void OutputOptions::check() {
+  if ((frames || report || !video.empty()) && out.empty())
+    throw UsageError("--frames, --report and --video need --out DIR");
+  if (report || !video.empty()) frames = true;
+}
+
 namespace {
 
 // The text as a double (the whole of it), or nullopt.

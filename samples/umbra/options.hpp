@@ -61,6 +61,17 @@ class OptionSet {
   std::string command_, profile_ = "paper";
 };
 
+// The outputs of run and drive: --out DIR, --frames, --report, --video FILE.
+struct OutputOptions {
+  std::string out;
+  bool frames = false, report = false;
+  std::string video;
+  void add_to(CLI::App& app);
+  // After parsing: --frames, --report and --video need --out (UsageError);
+  // the report and the video are made of the frames, so they imply --frames.
+  void check();
+};
+
 // Validators for CLI11 options, on the text before conversion, so that the
 // message names what was wrong ("--steps takes a whole number in [0, 1e6],
 // got '2.5'").

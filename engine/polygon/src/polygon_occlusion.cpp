@@ -224,6 +224,17 @@ struct PolygonOcclusion::Geos {
     return robust([&] { return GEOSUnion_r(ctx, a.get(), b.get()); },
                   [&](double grid) { return GEOSUnionPrec_r(ctx, a.get(), b.get(), grid); }, "union");
   }
+  // Union of world rings, in the frame whose origin is `origin`.
+  Geom union_of_rings(const std::vector<std::vector<Vec2>>& rings, const Vec2& origin) {
+    std::vector<Geom> parts;
+    for (const std::vector<Vec2>& r : rings) {
+      std::vector<Vec2> ring = r;
+      for (Vec2& p : ring) p -= origin;
+      Geom p = polygon(ring);
+      if (!is_empty(p)) parts.push_back(std::move(p));
+    }
+    return union_all(std::move(parts));
+  }
   // Union of many (takes them); polygonal result, empty when none.
   Geom union_all(std::vector<Geom> parts) {
     if (parts.empty()) return empty();
@@ -448,14 +459,7 @@ std::vector<PolygonRings> union_of_polygons(const std::vector<std::vector<Vec2>>
   if (rings.empty() || rings.front().empty()) return out;
   PolygonOcclusion::Geos G("");
   const Vec2 origin = rings.front().front();  // local coordinates keep the digits
-  std::vector<Geom> parts;
-  for (const std::vector<Vec2>& r : rings) {
-    std::vector<Vec2> ring = r;
-    for (Vec2& p : ring) p -= origin;
-    Geom p = G.polygon(ring);
-    if (!G.is_empty(p)) parts.push_back(std::move(p));
-  }
-  const Geom u = G.union_all(std::move(parts));
+  const Geom u = G.union_of_rings(rings, origin);
   for (const Geom& p : G.components(u)) {
     PolygonRings poly = G.polygon_rings(p, origin);
     if (!poly.empty()) out.push_back(std::move(poly));
@@ -465,14 +469,7 @@ std::vector<PolygonRings> union_of_polygons(const std::vector<std::vector<Vec2>>
 
 VisibleOverlap PolygonOcclusion::visible_overlap(const std::vector<std::vector<Vec2>>& world_polygons) const {
   Geos& G = *g_;
-  std::vector<Geom> parts;
-  for (const std::vector<Vec2>& r : world_polygons) {
-    std::vector<Vec2> ring = r;
-    for (Vec2& p : ring) p -= origin_;
-    Geom p = G.polygon(ring);
-    if (!G.is_empty(p)) parts.push_back(std::move(p));
-  }
-  Geom u = G.union_all(std::move(parts));
+  Geom u = G.union_of_rings(world_polygons, origin_);
   VisibleOverlap o;
   o.set_m2 = G.area(u);
   o.intersection_m2 = G.area(G.intersection(u, G.visible));
