@@ -5,6 +5,8 @@
 #include <iostream>
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "commands.hpp"
 #include "umbra/error.hpp"
 
@@ -29,36 +31,69 @@ const char* kUsage =
     "Exit codes: 0 success, 1 usage error, 2 unusable input (the message names file and line),\n"
     "3 internal error (a failure umbra cannot explain by its input: please report it).\n";
 
+// The subcommands, each with the function that parses its own options
+// (CLI11, samples/umbra/options.hpp) and runs it.
+struct Command {
+  const char* name;
+  int (*run)(const umbra::cli::Args&);
+};
+constexpr Command kCommands[] = {
+    {"validate", umbra::cli::cmd_validate},   {"run", umbra::cli::cmd_run},
+    {"compare", umbra::cli::cmd_compare},     {"drive", umbra::cli::cmd_drive},
+    {"reproduce", umbra::cli::cmd_reproduce}, {"config", umbra::cli::cmd_config},
+    {"report", umbra::cli::cmd_report},
+};
+
 }  // namespace
 
 void umbra::cli::print_error(const std::string& what) { std::cerr << "error: " << what << "\n"; }
+
+namespace {
+
+// Which subcommand, and the arguments after its name; or an exit code
+// (help, version, usage errors).
+int dispatch(int argc, char** argv) {
+  CLI::App app("umbra");
+  app.set_help_flag();  // umbra's own text (kUsage)
+  bool help = false, version = false;
+  app.add_flag("-h,--help", help);
+  app.add_flag("--version", version);
+  app.require_subcommand(0, 1);
+  const Command* chosen = nullptr;
+  for (const Command& c : kCommands) {
+    CLI::App* sub = app.add_subcommand(c.name);
+    sub->prefix_command();  // everything after the name is the command's (its own CLI11 parser)
+    sub->set_help_flag();
+    sub->callback([&chosen, &c] { chosen = &c; });
+  }
+  app.add_subcommand("help")->callback([&help] { help = true; });
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const bool word = argc > 1 && argv[1][0] != '-';
+    umbra::cli::print_error(word ? "unknown command '" + std::string(argv[1]) + "'; see umbra --help"
+                                 : std::string(e.what()) + "; see umbra --help");
+    return umbra::kExitUsage;
+  }
+  if (version) {
+    std::printf("umbra %s\n", UMBRA_VERSION);
+    return 0;
+  }
+  if (help || !chosen) {
+    std::fputs(kUsage, help ? stdout : stderr);
+    return help ? 0 : umbra::kExitUsage;
+  }
+  return chosen->run(app.get_subcommand(chosen->name)->remaining());
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // A file size limit (ulimit -f) makes a write fail (EFBIG), reported as an
   // error, instead of killing the program.
   std::signal(SIGXFSZ, SIG_IGN);
-  if (argc < 2) {
-    std::fputs(kUsage, stderr);
-    return 1;
-  }
-  const std::string cmd = argv[1];
-  umbra::cli::Args rest(argv + 2, argv + argc);
-  if (cmd == "-h" || cmd == "--help" || cmd == "help") {
-    std::fputs(kUsage, stdout);
-    return 0;
-  }
-  if (cmd == "--version") {
-    std::printf("umbra %s\n", UMBRA_VERSION);
-    return 0;
-  }
   try {
-    if (cmd == "validate") return umbra::cli::cmd_validate(rest);
-    if (cmd == "run") return umbra::cli::cmd_run(rest);
-    if (cmd == "config") return umbra::cli::cmd_config(rest);
-    if (cmd == "compare") return umbra::cli::cmd_compare(rest);
-    if (cmd == "drive") return umbra::cli::cmd_drive(rest);
-    if (cmd == "reproduce") return umbra::cli::cmd_reproduce(rest);
-    if (cmd == "report") return umbra::cli::cmd_report(rest);
+    return dispatch(argc, argv);
   } catch (const umbra::InternalError& e) {
     umbra::cli::print_error(std::string("internal: ") + e.what());
     return umbra::kExitInternal;
@@ -66,6 +101,4 @@ int main(int argc, char** argv) {
     umbra::cli::print_error(e.what());
     return umbra::kExitBadInput;
   }
-  umbra::cli::print_error("unknown command '" + cmd + "'; see umbra --help");
-  return umbra::kExitUsage;
 }
