@@ -129,3 +129,24 @@ def test_exports_read_back(tmp_path):
     assert root.tag == "CommonRoadSolution" and root.get("benchmark_id").startswith("KS2:SM1:")
     states = root.find("ksTrajectory").findall("ksState")
     assert [int(s.find("time").text) for s in states] == list(range(15))
+
+
+def test_geojson_areas_are_valid_shapely_geometries(tmp_path):
+    """Every exported MultiPolygon is valid for shapely (no self-crossing
+    rings, holes inside their shells), shapely's area is the one umbra wrote,
+    and the visible and occluded areas of a step overlap only where lanelets
+    overlap (a junction: a point seen in one lanelet's cell can lie in a cell
+    of another lanelet that is partly unseen), well under 1 %."""
+    geometry = pytest.importorskip("shapely.geometry")
+    geo = tmp_path / "a.geojson"
+    run(["run", TJ, "--steps", "8", "--export-areas", str(geo)])
+    by_step = {}
+    for feat in strict_json(geo)["features"]:
+        g = geometry.shape(feat["geometry"])
+        assert g.is_valid, feat["properties"]
+        assert g.area == pytest.approx(feat["properties"]["area_m2"], rel=1e-9)
+        by_step.setdefault(feat["properties"]["step"], {})[feat["properties"]["kind"]] = g
+    assert len(by_step) == 8
+    for kinds in by_step.values():
+        both = kinds["visible"].intersection(kinds["occluded"]).area
+        assert both < 0.01 * min(kinds["visible"].area, kinds["occluded"].area)
