@@ -42,23 +42,8 @@ TEST(CommonRoadExport, PhantomsAndTrackedObstaclesReadBack) {
   std::vector<ExportedAgent> phantoms, tracked;
   for (int k = 0; k < 20; ++k) {
     r.step(k);
-    for (const Agent& a : r.safety.agents()) {
-      ExportedAgent e;
-      e.type = a.phantom ? ObstacleType::Pedestrian : ObstacleType::Car;
-      e.length_m = a.length_m;
-      e.width_m = a.width_m;
-      e.first_step = k;
-      const Predictions& p = r.safety.predictions();
-      for (int j = a.first_prediction; j < a.first_prediction + a.predictions; ++j) {
-        std::vector<Obstacle::Pose> poses;
-        for (int t = 0; t < p.steps; ++t) {
-          const std::size_t i = static_cast<std::size_t>(j * p.steps + t);
-          poses.push_back({Vec2(p.x[i], p.y[i]), std::atan2(p.sin_h[i], p.cos_h[i]), p.v[i]});
-        }
-        e.poses.push_back(poses);
-      }
-      (a.phantom ? phantoms : tracked).push_back(e);
-    }
+    for (const Agent& a : r.safety.agents())
+      (a.phantom ? phantoms : tracked).push_back(cli::exported_agent(k, a, r.safety.predictions()));
   }
   ASSERT_GT(phantoms.size(), 10u);
   // A tracked obstacle of our own, with a trajectory.

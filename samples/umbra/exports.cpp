@@ -26,8 +26,22 @@ ObstacleType obstacle_type_of(AgentType t) {
   return ObstacleType::Unknown;
 }
 
-// One agent's predictions as poses per step.
-ExportedAgent exported(int step, const Agent& a, const Predictions& p) {
+Json ring_json(const std::vector<Vec2>& ring) {
+  Json r = Json::array();
+  for (const Vec2& q : ring) r.push_back({q.x(), q.y()});
+  return r;
+}
+
+// Shoelace area of a closed ring (absolute).
+double ring_area(const std::vector<Vec2>& r) {
+  double a = 0;
+  for (std::size_t i = 0; i + 1 < r.size(); ++i) a += r[i].x() * r[i + 1].y() - r[i + 1].x() * r[i].y();
+  return std::abs(a) / 2;
+}
+
+}  // namespace
+
+ExportedAgent exported_agent(int step, const Agent& a, const Predictions& p) {
   ExportedAgent e;
   e.type = obstacle_type_of(a.type);
   e.length_m = a.length_m;
@@ -44,24 +58,9 @@ ExportedAgent exported(int step, const Agent& a, const Predictions& p) {
   return e;
 }
 
-Json ring_json(const std::vector<Vec2>& ring) {
-  Json r = Json::array();
-  for (const Vec2& q : ring) r.push_back({q.x(), q.y()});
-  return r;
-}
-
-// Shoelace area of a closed ring (absolute).
-double ring_area(const std::vector<Vec2>& r) {
-  double a = 0;
-  for (std::size_t i = 0; i + 1 < r.size(); ++i) a += r[i].x() * r[i + 1].y() - r[i + 1].x() * r[i].y();
-  return std::abs(a) / 2;
-}
-
-}  // namespace
-
 void AgentExport::add_step(int step, const SafetyModule& safety) {
   for (const Agent& a : safety.agents())
-    (a.phantom ? phantoms_ : tracked_).push_back(exported(step, a, safety.predictions()));
+    (a.phantom ? phantoms_ : tracked_).push_back(exported_agent(step, a, safety.predictions()));
 }
 
 void AgentExport::write(const std::string& source, const std::string& file) const {

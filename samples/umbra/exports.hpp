@@ -15,6 +15,10 @@
 
 namespace umbra::cli {
 
+// One agent of the safety module at `step` with its predictions as poses
+// (prediction k of the agent, step t of the horizon: poses[k][t]).
+ExportedAgent exported_agent(int step, const Agent& a, const Predictions& p);
+
 // Collects, step by step, the safety module's phantoms and tracked agents
 // with their predictions (step 0 of a prediction is the step itself).
 class AgentExport {
