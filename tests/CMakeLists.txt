@@ -14,6 +14,7 @@ add_executable(umbra_tests
   test_risk.cpp
   test_safety.cpp
   test_drive.cpp
+  test_drive_outcomes.cpp
   test_faults.cpp
   test_embed.cpp
   test_obstacle_box.cpp
@@ -44,6 +45,10 @@ gtest_discover_tests(umbra_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${
 add_test(NAME cli_smoke COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_smoke.sh $<TARGET_FILE:umbra>
          ${PROJECT_SOURCE_DIR} ${UMBRA_SHARED_DIR} $<BOOL:${UMBRA_REQUIRE_SHARED_DATA}>)
 set_tests_properties(cli_smoke PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
+# umbra evaluate on a few shared scenarios: --jobs 1 and 2 alike, a bad file refused.
+add_test(NAME cli_evaluate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_evaluate.sh $<TARGET_FILE:umbra>
+         ${UMBRA_SHARED_DIR})
+set_tests_properties(cli_evaluate PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
 # Fault tests of the program: exit codes and messages for unusable input.
 add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_faults.sh $<TARGET_FILE:umbra>
          ${PROJECT_SOURCE_DIR})

@@ -95,7 +95,7 @@ TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
     for (int t = 1; t < b.steps; ++t) {
       const FrenetState& x = planner.frenet(i, t);
       EXPECT_LE(x.s_dd, cfg.max_accel_mps2 + 1e-6);
-      EXPECT_GE(x.s_dd, -cfg.max_decel_mps2 - 1e-6);
+      EXPECT_GE(x.s_dd, -cfg.max_accel_mps2 - 1e-6);
       EXPECT_GE(x.s_d, -0.1);
     }
   // The cheapest free candidate heads for the desired speed.

@@ -43,7 +43,8 @@ const char* kDriveHelp =
     "                         (repeatable), e.g. bicycle,16.2,9.5,5.5,15\n"
     "  --steps N              at most N steps\n"
     "  --replan-every K       replanning interval in steps (default 1)\n"
-    "  --desired-speed V      highest target speed (m/s, default 10)\n"
+    "  --desired-speed V      desired speed (m/s; default: the goal's velocity interval,\n"
+    "                         else the lanelet's speed limit, else 50 km/h)\n"
     "  --resolution M         cell size (m, default 0.25)\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --config FILE.yaml     every engine and safety parameter (see umbra config)\n"
@@ -112,14 +113,14 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
   std::ofstream& csv = csv_file.stream();
   csv << "step,time_s,s_m,ego_x,ego_y,ego_orientation,ego_velocity,ego_acceleration,max_risk,phantoms,tracked,"
          "collision,"
-         "candidates,feasible,fallback,step_us,module_ran\n";
+         "candidates,feasible,fallback,step_us,module_ran,collision_kind\n";
   std::vector<double> us;
   for (const DriveStep& s : r.steps) {
     char line[400];
-    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f,%d\n", s.step,
-                  s.time_s, s.s_m, s.x, s.y, s.orientation_rad, s.velocity_mps, s.acceleration_mps2, s.max_risk,
+    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f,%d,%s\n",
+                  s.step, s.time_s, s.s_m, s.x, s.y, s.orientation_rad, s.velocity_mps, s.acceleration_mps2, s.max_risk,
                   s.phantoms, s.tracked, s.collision ? 1 : 0, s.candidates, s.feasible, s.fallback ? 1 : 0, s.step_us,
-                  s.module_ran ? 1 : 0);
+                  s.module_ran ? 1 : 0, s.collision ? to_string(r.outcome) : "none");
     csv << line;
     if (s.module_ran) us.push_back(s.step_us);  // planning cycles only (cadence_steps)
   }
@@ -135,6 +136,11 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
   j["collision_step"] = r.collision_step;
   j["min_velocity"] = json_number(r.min_velocity_mps);
   j["goal_reached"] = r.goal_reached;
+  j["outcome"] = to_string(r.outcome);
+  j["collision_obstacle"] = r.collision_obstacle;
+  j["time_to_goal_s"] = json_number(r.time_to_goal_s);
+  j["ego_obstacle"] = r.ego_obstacle;
+  j["warnings"] = r.warnings;
   j["step_us_p50"] = json_number(percentile(us, 0.5));
   j["step_us_p99"] = json_number(percentile(us, 0.99));
   j["agents_visible_step"] = r.agent_visible_step;
@@ -148,11 +154,13 @@ void print_summary(const std::string& scenario, const DriveOptions& d, const Dri
   std::vector<double> us;
   for (const DriveStep& s : r.steps)
     if (s.module_ran) us.push_back(s.step_us);
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  const std::string hit = "COLLISION (" + std::string(to_string(r.outcome)) + ") with obstacle " +
+                          std::to_string(r.collision_obstacle) + " at step " + std::to_string(r.collision_step);
   std::printf("%s: mode %s, R_max %g, %zu steps, %s, min velocity %.2f m/s, goal %s, step p50 %.0f us, p99 %.0f us",
               scenario.c_str(), to_string(d.mode), d.cfg.safety.r_max, r.steps.size(),
-              r.collision ? ("COLLISION at step " + std::to_string(r.collision_step)).c_str() : "no collision",
-              r.min_velocity_mps, r.goal_reached ? "reached" : "not reached", percentile(us, 0.5),
-              percentile(us, 0.99));
+              r.collision ? hit.c_str() : "no collision", r.min_velocity_mps,
+              r.goal_reached ? "reached" : "not reached", percentile(us, 0.5), percentile(us, 0.99));
   for (std::size_t i = 0; i < r.agent_visible_step.size(); ++i)
     std::printf("; agent %zu visible at step %d (s = %.1f m)", i + 1, r.agent_visible_step[i], r.agent_visible_s_m[i]);
   std::printf("\n");

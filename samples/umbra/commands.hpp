@@ -16,6 +16,7 @@ int cmd_drive(const Args& args);
 int cmd_reproduce(const Args& args);
 int cmd_compare(const Args& args);
 int cmd_report(const Args& args);
+int cmd_evaluate(const Args& args);
 
 // Prints "error: <what>" to stderr.
 void print_error(const std::string& what);

@@ -21,6 +21,7 @@ const char* kUsage =
     "  compare SCENARIO...  grid against polygon variant: areas, IoU, step times\n"
     "  drive [SCENARIO]     closed loop: a Frenet planner with the occlusion module\n"
     "  reproduce [SCENARIO] the paper's T-junction experiments (modes, R_max sweep), with plots\n"
+    "  evaluate DIR|FILE... the closed loop over a scenario set: outcomes per mode, in parallel\n"
     "  config               print every parameter with its default and unit (YAML); --parity\n"
     "  report DIR           an HTML page of a run's or drive's output (slider, curves, summary); --video\n"
     "\n"
@@ -41,7 +42,7 @@ constexpr Command kCommands[] = {
     {"validate", umbra::cli::cmd_validate},   {"run", umbra::cli::cmd_run},
     {"compare", umbra::cli::cmd_compare},     {"drive", umbra::cli::cmd_drive},
     {"reproduce", umbra::cli::cmd_reproduce}, {"config", umbra::cli::cmd_config},
-    {"report", umbra::cli::cmd_report},
+    {"report", umbra::cli::cmd_report},       {"evaluate", umbra::cli::cmd_evaluate},
 };
 
 }  // namespace

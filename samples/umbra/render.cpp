@@ -844,4 +844,46 @@ void write_line_plot_png(const std::string& path, const std::string& title, cons
   canvas.write();
 }
 
+void write_bar_chart_png(const std::string& path, const std::string& title, const std::string& x_label,
+                         const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y,
+                         double bar_width, const std::vector<std::string>& labels, int width_px, int height_px) {
+  if (width_px < kMinPlotWidthPx || height_px < kMinPlotHeightPx)
+    fail(path, "plot size must be at least " + std::to_string(kMinPlotWidthPx) + "x" +
+                   std::to_string(kMinPlotHeightPx) + " px");
+  Range rx, ry;
+  ry.add(0);
+  const std::size_t n = std::min(x.size(), y.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    rx.add(x[i] - 0.5 * bar_width);
+    rx.add(x[i] + 0.5 * bar_width);
+    ry.add(y[i]);
+  }
+  PlotArea area{kPlotLeftPx,
+                kPlotTopPx,
+                width_px - kPlotRightPx,
+                height_px - kPlotBottomPx,
+                nice_ticks(drawable(rx), kXTargetTicks),
+                nice_ticks(drawable(ry), kYTargetTicks)};
+  Canvas canvas(path, width_px, height_px);
+  cairo_t* cr = canvas.cr();
+  set_colour(cr, kWhite);
+  cairo_paint(cr);
+  draw_axes(cr, area, x_label, y_label);
+  set_font(cr, kTickFontPx);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) continue;
+    const double left = area.px(x[i] - 0.5 * bar_width), right = area.px(x[i] + 0.5 * bar_width);
+    set_colour(cr, series_colour(0));
+    cairo_rectangle(cr, left, area.py(y[i]), right - left, area.py(0) - area.py(y[i]));
+    cairo_fill(cr);
+    set_colour(cr, kBlack);
+    if (i < labels.size())
+      show_text(cr, labels[i], 0.5 * (left + right), area.py(y[i]) - kTickLabelGapPx, HAlign::Centre, VAlign::Bottom);
+  }
+  set_font(cr, kPlotTitleFontPx, true);
+  set_colour(cr, kBlack);
+  show_text(cr, title, width_px / 2.0, kPlotTopPx / 2, HAlign::Centre, VAlign::Middle);
+  canvas.write();
+}
+
 }  // namespace umbra::render

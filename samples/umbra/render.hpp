@@ -80,4 +80,12 @@ void write_line_plot_png(const std::string& path, const std::string& title, cons
                          const std::string& y_label, const std::vector<double>& x, const std::vector<Series>& series,
                          int width_px = 900, int height_px = 500);
 
+// A bar chart: bar i centred at x[i], height y[i], bar_width wide (in x
+// units), with labels[i] (when given) above it; axes and ticks as the line
+// plot's, y from 0. Throws std::runtime_error with the path on failure.
+void write_bar_chart_png(const std::string& path, const std::string& title, const std::string& x_label,
+                         const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y,
+                         double bar_width, const std::vector<std::string>& labels = {}, int width_px = 900,
+                         int height_px = 500);
+
 }  // namespace umbra::render

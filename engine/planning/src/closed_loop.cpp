@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 
@@ -22,6 +23,8 @@ constexpr int kDefaultSteps = 200;
 constexpr int kAddedAgentMaxSteps = 2000;
 // Goal without a position: reached this close to the end of the reference path.
 constexpr double kPathEndGoalM = 5.0;
+// A goal given as a single point is reached this close to it.
+constexpr double kGoalPointRadiusM = 2.0;
 
 struct Dims {
   double length_m, width_m;
@@ -37,19 +40,21 @@ Dims dims_of(ObstacleType t) {
   }
 }
 
-bool in_goal(const PlanningProblem& pp, const RoadNetwork& net, const Vec2& p) {
-  for (const State& g : pp.goal_states) {
-    for (const ShapePrimitive& s : g.position_shapes) {
-      if (s.kind == ShapePrimitive::Kind::Circle ? (p - s.center).norm() <= s.radius_m
-                                                 : point_in_polygon(primitive_outline(s), p))
-        return true;
-    }
-    for (Id id : g.position_lanelets)
-      if (const auto i = net.index_of(id); i && net.lane(*i).contains(p)) return true;
-    if (g.position && (p - *g.position).norm() < 2.0) return true;
+bool in_position(const State& g, const RoadNetwork& net, const Vec2& p) {
+  for (const ShapePrimitive& s : g.position_shapes) {
+    if (s.kind == ShapePrimitive::Kind::Circle ? (p - s.center).norm() <= s.radius_m
+                                               : point_in_polygon(primitive_outline(s), p))
+      return true;
   }
-  return false;
+  for (Id id : g.position_lanelets)
+    if (const auto i = net.index_of(id); i && net.lane(*i).contains(p)) return true;
+  return g.position && (p - *g.position).norm() < kGoalPointRadiusM;
 }
+
+bool has_position(const State& g) { return g.position || !g.position_shapes.empty() || !g.position_lanelets.empty(); }
+
+// A moving ego is below this speed "standing" when hit.
+constexpr double kStandingMps = 0.5;
 
 // Where an added agent starts: the lanelet that holds the point, agrees with
 // a given orientation and has its centre line nearest; (s, d) on it.
@@ -134,6 +139,59 @@ const char* to_string(DriveMode m) {
   return "ours";
 }
 
+const char* to_string(DriveOutcome o) {
+  switch (o) {
+    case DriveOutcome::Goal: return "goal";
+    case DriveOutcome::EgoFault: return "ego_fault";
+    case DriveOutcome::Struck: return "struck";
+    case DriveOutcome::Timeout: return "timeout";
+  }
+  return "timeout";
+}
+
+bool goal_state_reached(const State& g, const RoadNetwork& net, const Vec2& p, double orientation_rad,
+                        double velocity_mps, int step) {
+  if (has_position(g) && !in_position(g, net, p)) return false;
+  if (g.time_step && !g.time_step->contains(step)) return false;
+  if (g.velocity_mps && !g.velocity_mps->contains(velocity_mps)) return false;
+  if (g.orientation_rad) {
+    // An interval of angles: the orientation, wrapped to the interval's start.
+    const double lo = g.orientation_rad->lo;
+    const double rel = lo + std::fmod(std::fmod(orientation_rad - lo, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
+    if (!(rel <= g.orientation_rad->hi + 1e-9)) return false;
+  }
+  return true;
+}
+
+std::optional<std::size_t> find_ego_obstacle(const Scenario& sc, const PlanningProblem& pp) {
+  const State& s = pp.initial_state;
+  if (!s.position) return std::nullopt;
+  const int t0 = s.time_step ? static_cast<int>(s.time_step->lo) : 0;
+  std::optional<std::size_t> best;
+  double best_d = kEgoObstacleDistanceM;
+  for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
+    const auto pose = sc.obstacles[i].pose_at(t0);
+    if (!pose) continue;
+    const double d = (pose->position - *s.position).norm();
+    if (d > best_d) continue;
+    if (s.orientation_rad &&
+        std::fabs(wrap_angle(pose->orientation_rad - s.orientation_rad->mid())) > kEgoObstacleHeadingRad)
+      continue;
+    best_d = d;
+    best = i;
+  }
+  return best;
+}
+
+double desired_speed(const PlannerConfig& pc, const PlanningProblem& pp, const RoadNetwork& net, int start_lane) {
+  if (pc.desired_speed_mps > 0) return pc.desired_speed_mps;
+  for (const State& g : pp.goal_states)
+    if (g.velocity_mps && g.velocity_mps->hi > 0) return g.velocity_mps->mid();
+  if (start_lane >= 0 && net.lane(start_lane).speed_limit_mps && *net.lane(start_lane).speed_limit_mps > 0)
+    return *net.lane(start_lane).speed_limit_mps;
+  return pc.urban_speed_mps;
+}
+
 Scenario with_added_agents(Scenario sc, const RoadNetwork& net, const std::vector<AddedAgent>& agents) {
   Id next_id = 1;
   for (const Obstacle& o : sc.obstacles) next_id = std::max(next_id, o.id + 1);
@@ -162,7 +220,9 @@ class ClosedLoop {
   void forecast(int t);
   void note_added_agents(int t);
   void add_vanished_forecast(int t, std::size_t i);
-  bool collides(int t, const Vec2& pos);
+  int collides(int t, const Vec2& pos);
+  DriveOutcome classify_collision(int t, std::size_t i, const DriveStep& ds) const;
+  bool goal_reached(const DriveStep& ds) const;
   const TrajectoryBatch* plan(DriveStep& ds, int& pick);
   void select_candidate(DriveStep& ds, int& pick);
   bool use_feasible_fallback(DriveStep& ds);
@@ -203,9 +263,15 @@ EngineConfig mode_config(const DriveOptions& o) {
   return cfg;
 }
 
-PlannerConfig planner_config(const DriveOptions& o) {
+// The planner's configuration for this drive: the risk horizon, the desired
+// speed from the problem and the road, and under `strict` every obstacle
+// checked as a hard collision.
+PlannerConfig planner_config(const DriveOptions& o, const PlanningProblem& pp, const RoadNetwork& net,
+                             const Route& route) {
   PlannerConfig pc = o.planner;
   pc.horizon_s = o.cfg.safety.horizon_s;
+  pc.desired_speed_mps = desired_speed(pc, pp, net, route.lanes.empty() ? -1 : route.lanes.front());
+  if (o.cfg.profile == "strict") pc.hard_check_below_mps = std::numeric_limits<double>::infinity();
   return pc;
 }
 
@@ -230,7 +296,7 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
       first_added_(sc.obstacles.size() - o.agents.size()),
       route_(plan_route(net, pp_, sc.file)),
       cfg_(mode_config(o)),
-      pc_(planner_config(o)),
+      pc_(planner_config(o, pp_, net, route_)),
       eng_(net, cfg_, sc.dt_s, sc.file),
       safety_(safety_for(o, eng_, cfg_, sc, route_)),
       planner_(net, route_.reference, route_.lanes, pc_, sc.dt_s),
@@ -242,6 +308,7 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
   last_obs_.assign(sc.obstacles.size(), {});
   res_.agent_visible_s_m.assign(o.agents.size(), 0.0);
   res_.min_velocity_mps = 1e300;
+  if (!route_.warning.empty()) res_.warnings.push_back(route_.warning);
 }
 
 // The planning problem's initial state in the path's frame.
@@ -306,6 +373,7 @@ void ClosedLoop::forecast(int t) {
     f.obstacle = static_cast<int>(i);
     f.length_m = obs[i].length_m;
     f.width_m = obs[i].width_m;
+    f.speed_mps = ob.role == ObstacleRole::Dynamic ? std::fabs(pose->velocity_mps) : 0.0;
     const Vec2 offset = obs[i].position - pose->position;  // centre of a polygon's box
     for (int j = 0; j < planner_.steps(); ++j) {
       if (o_.mode == DriveMode::Omniscient) {
@@ -337,6 +405,7 @@ void ClosedLoop::add_vanished_forecast(int t, std::size_t i) {
   f.obstacle = static_cast<int>(i);
   f.length_m = last.length_m;
   f.width_m = last.width_m;
+  f.speed_mps = std::fabs(last.velocity_mps);
   const Vec2 dir(std::cos(last.orientation_rad), std::sin(last.orientation_rad));
   for (int j = unseen; j < planner_.steps(); ++j) {
     f.centre.push_back(last.position + last.velocity_mps * j * sc_.dt_s * dir);
@@ -354,19 +423,44 @@ void ClosedLoop::note_added_agents(int t) {
     }
 }
 
-// Collision of the ego box with a real obstacle now (their true poses at t,
-// also between the module's steps).
-bool ClosedLoop::collides(int t, const Vec2& pos) {
+// The first real obstacle (index) the ego box overlaps now (their true
+// poses at t, also between the module's steps); -1 for none.
+int ClosedLoop::collides(int t, const Vec2& pos) {
   scenario_observations(sc_, t, {}, truth_);
   const std::vector<Observation>& obs = truth_;
-  bool hit = false;
   for (std::size_t i = 0; i < sc_.obstacles.size(); ++i) {
     if (!sc_.obstacles[i].pose_at(t) || obs[i].length_m <= 0) continue;
     if (boxes_overlap(pos, heading_, pc_.ego_length_m, pc_.ego_width_m, obs[i].position, obs[i].orientation_rad,
                       obs[i].length_m, obs[i].width_m))
-      hit = true;
+      return static_cast<int>(i);
   }
-  return hit;
+  return -1;
+}
+
+// Whose fault: struck when the ego stands, or when the other's centre is
+// behind the ego's and it closes in faster than the ego drives away (hit
+// from behind); otherwise the ego ran its front or side into it.
+DriveOutcome ClosedLoop::classify_collision(int t, std::size_t i, const DriveStep& ds) const {
+  if (ds.velocity_mps < kStandingMps) return DriveOutcome::Struck;
+  const Observation& o = truth_[i];
+  const Vec2 dir(std::cos(heading_), std::sin(heading_));
+  const double along = dir.dot(o.position - Vec2(ds.x, ds.y));
+  const auto pose = sc_.obstacles[i].pose_at(t);
+  const double v_other = pose && sc_.obstacles[i].role == ObstacleRole::Dynamic ? pose->velocity_mps : 0.0;
+  const double closing = v_other * dir.dot(Vec2(std::cos(o.orientation_rad), std::sin(o.orientation_rad)));
+  if (along < 0 && closing > ds.velocity_mps) return DriveOutcome::Struck;
+  return DriveOutcome::EgoFault;
+}
+
+// CommonRoad's rule: some goal state holds entirely now. A goal state with
+// neither position nor time asks for the end of the reference path.
+bool ClosedLoop::goal_reached(const DriveStep& ds) const {
+  const Vec2 p(ds.x, ds.y);
+  for (const State& g : pp_.goal_states) {
+    if (!goal_state_reached(g, net_, p, heading_, ds.velocity_mps, ds.step)) continue;
+    if (has_position(g) || g.time_step || fs_.s >= route_.reference.length() - kPathEndGoalM) return true;
+  }
+  return pp_.goal_states.empty() && fs_.s >= route_.reference.length() - kPathEndGoalM;
 }
 
 // The feasible candidates through the risk check (baseline: the cheapest).
@@ -406,7 +500,7 @@ void ClosedLoop::brake_along_path() {
   for (int j = 1; j < planner_.steps(); ++j) {
     FrenetState& n = plan_frenet_[static_cast<std::size_t>(j)];
     const FrenetState& p = plan_frenet_[static_cast<std::size_t>(j - 1)];
-    n.s_dd = p.s_d > 0 ? -pc_.max_decel_mps2 : 0.0;
+    n.s_dd = p.s_d > 0 ? -pc_.max_accel_mps2 : 0.0;
     n.s_d = std::max(0.0, p.s_d + n.s_dd * sc_.dt_s);
     n.s = p.s + 0.5 * (p.s_d + n.s_d) * sc_.dt_s;
     n.d_d = n.d_dd = 0;
@@ -474,7 +568,7 @@ void ClosedLoop::follow(const Vec2& pos, bool replan, const TrajectoryBatch* fro
     // every centimetre sideways, and its box sweeps into what stands beside it.)
     if (moved > 1e-6) {
       const double turn = wrap_angle(std::atan2(np.y() - pos.y(), np.x() - pos.x()) - heading_);
-      const double most = pc_.max_curvature_1pm * moved;
+      const double most = pc_.max_curvature_1pm() * moved;
       heading_ = wrap_angle(heading_ + std::clamp(turn, -most, most));
     }
   }
@@ -491,7 +585,8 @@ DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step
     replay_.step(t, EgoState{pos, heading_, ds.velocity_mps});  // perception and the safety update
     forecast(t);
     note_added_agents(t);
-    ds.collision = collides(t, pos);
+    const int hit = collides(t, pos);
+    ds.collision = hit >= 0;
     // The module ran this step (cadence_steps): a plan that is due is made now.
     const bool replan = plan_frenet_.empty() || (replay_.ran() && plan_age_ >= o_.replan_every);
     int pick = -1;
@@ -518,10 +613,14 @@ DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step
     if (ds.collision) {
       res_.collision = true;
       res_.collision_step = t;
+      res_.collision_obstacle = sc_.obstacles[static_cast<std::size_t>(hit)].id;
+      res_.outcome = classify_collision(t, static_cast<std::size_t>(hit), ds);
       break;
     }
-    if (in_goal(pp_, net_, pos) || (!route_.reaches_goal && fs_.s >= route_.reference.length() - kPathEndGoalM)) {
+    if (goal_reached(ds)) {
       res_.goal_reached = true;
+      res_.outcome = DriveOutcome::Goal;
+      res_.time_to_goal_s = k * sc_.dt_s;
       break;
     }
     follow(pos, replan, from);
@@ -535,9 +634,22 @@ DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step
 DriveResult drive(const Scenario& base, const DriveOptions& o, const std::function<void(const DriveView&)>& on_step) {
   if (base.planning_problems.empty()) throw InputError(base.file, 0, "no planning problem: nothing to drive");
   const RoadNetwork net(base);
-  const Scenario sc = with_added_agents(base, net, o.agents);
+  Scenario sc = with_added_agents(base, net, o.agents);
+  // A recorded ego among the obstacles would collide at step 0 and hide the road.
+  const auto ego = find_ego_obstacle(base, base.planning_problems.front());
+  Id ego_id = 0;
+  if (ego) {
+    ego_id = sc.obstacles[*ego].id;
+    sc.obstacles.erase(sc.obstacles.begin() + static_cast<std::ptrdiff_t>(*ego));
+  }
   ClosedLoop loop(sc, net, o);
-  return loop.run(on_step);
+  DriveResult r = loop.run(on_step);
+  if (ego) {
+    r.ego_obstacle = ego_id;
+    r.warnings.insert(r.warnings.begin(), base.file + ": obstacle " + std::to_string(ego_id) +
+                                              " stands where the ego starts (the recorded ego): left out");
+  }
+  return r;
 }
 
 }  // namespace umbra

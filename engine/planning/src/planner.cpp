@@ -56,175 +56,259 @@ struct Quintic {  // d(t) from (d0, d0', d0'') to (d1, 0, 0) at T, then constant
 
 }  // namespace
 
+double PlannerConfig::max_curvature_1pm() const { return std::tan(max_steering_angle_rad) / wheelbase_m; }
+
+namespace {
+
+// The drivable lanes of the route and up to two lanes beside it on either
+// side (offsets reach 3 m): where the road check looks first.
+std::vector<int> lanes_near_route(const RoadNetwork& net, const std::vector<int>& route) {
+  std::vector<int> out;
+  for (int l : route) {
+    out.push_back(l);
+    for (int side = 0; side < 2; ++side) {
+      int cur = l;
+      for (int k = 0; k < 2; ++k) {
+        cur = side == 0 ? net.lane(cur).left : net.lane(cur).right;
+        if (cur < 0) break;
+        out.push_back(cur);
+      }
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  std::erase_if(out, [&](int l) { return net.lane(l).walkable; });
+  return out;
+}
+
+}  // namespace
+
 FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gamma, std::vector<int> route_lanes,
                              const PlannerConfig& cfg, double dt_s)
     : net_(net), gamma_(gamma), route_lanes_(std::move(route_lanes)), cfg_(cfg), dt_s_(dt_s) {
   if (!(dt_s > 0)) throw std::invalid_argument("planner: dt must be positive");
-  if (cfg.end_times_s.empty() || cfg.lateral_offsets_m.empty() || !(cfg.speed_step_mps > 0) ||
-      !(cfg.desired_speed_mps >= 0) || !(cfg.horizon_s > 0))
-    throw std::invalid_argument("planner: empty sampling set (end times, offsets, speed step, horizon)");
+  if (cfg.end_times_s.empty() || cfg.lateral_offsets_m.empty() || cfg.speed_count < 1 || !(cfg.horizon_s > 0))
+    throw std::invalid_argument("planner: empty sampling set (end times, offsets, speed count, horizon)");
   for (double t : cfg.end_times_s)
     if (!(t > 0)) throw std::invalid_argument("planner: end times must be positive");
+  if (!(cfg.max_accel_mps2 > 0) || !(cfg.wheelbase_m > 0) || !(cfg.max_steering_angle_rad > 0))
+    throw std::invalid_argument("planner: acceleration, wheelbase and steering limits must be positive");
+  if (cfg_.desired_speed_mps <= 0) cfg_.desired_speed_mps = cfg_.urban_speed_mps;
   steps_ = static_cast<int>(std::lround(cfg.horizon_s / dt_s)) + 1;
+  candidates_ = static_cast<int>(cfg.end_times_s.size() * cfg.lateral_offsets_m.size()) * cfg.speed_count;
+  road_lanes_ = lanes_near_route(net_, route_lanes_);
+  const std::size_t n = static_cast<std::size_t>(candidates_), nt = n * static_cast<std::size_t>(steps_);
+  cf_.resize(nt);
+  for (auto* v : {&cx_, &cy_, &ch_, &cv_}) v->resize(nt);
+  for (auto* v : {&ccost_, &cv_end_, &ct_end_, &cjerk_}) v->resize(n);
+  cdrivable_.resize(n);
+  cok_.resize(n);
+  speeds_.resize(static_cast<std::size_t>(cfg.speed_count));
+  order_.resize(n);
+  feasible_.resize(candidates_, steps_);
+  rejected_.resize(candidates_, steps_);
+  cost_.reserve(n);
+  frenet_.reserve(nt);
+  fallback_frenet_.reserve(static_cast<std::size_t>(steps_));
 }
 
-const FrenetState& FrenetPlanner::frenet(int i, int t) const {
-  return frenet_[static_cast<std::size_t>(i) * static_cast<std::size_t>(steps_) + static_cast<std::size_t>(t)];
-}
+const FrenetState& FrenetPlanner::frenet(int i, int t) const { return frenet_[at(i, t)]; }
 
-// One candidate: its Frenet states and world trajectory per step, whether it
-// is drivable (kinematics and road), ok (drivable and collision-free), its
-// cost and its targets.
-struct FrenetPlanner::Sample {
-  double cost;
-  bool ok;
-  bool drivable;  // kinematics and road (collisions aside)
-  double v_end, t_end;
-  std::vector<FrenetState> f;
-  std::vector<double> x, y, h, v;
-};
-
-// Steps: (1) the target speeds; (2) one candidate per end time x end offset x
-// target speed, in that (sampling) order: trajectory, kinematic and road
-// checks, cost, collision check; (3) sorted by cost into feasible() and
-// rejected(), with the fallback.
+// Steps: (1) the end speeds; (2) per end time x end offset x end speed, in
+// that (sampling) order: the Frenet trajectory with its longitudinal limits,
+// the world trajectory with curvature and yaw rate, the road, the cost, the
+// hard collision check (each only when the ones before passed); (3) sorted
+// by cost into feasible() and rejected(), with the fallback.
 void FrenetPlanner::plan(const FrenetState& st, std::span<const ObstacleForecast> obstacles) {
-  const std::vector<double> speeds = target_speeds();
-  std::vector<Sample> all;
+  set_target_speeds(std::hypot(st.s_d, st.d_d));
+  int c = 0;
   for (double t_end : cfg_.end_times_s)
     for (double d_end : cfg_.lateral_offsets_m)
-      for (double v_end : speeds) {
-        Sample c = sample(st, t_end, d_end, v_end);
-        const bool free = collision_free(c, obstacles);
-        c.ok = c.drivable && free;
-        all.push_back(std::move(c));
+      for (double v_end : speeds_) {
+        sample(c, st, t_end, d_end, v_end);
+        to_world(c);
+        const std::size_t cc = static_cast<std::size_t>(c);
+        cdrivable_[cc] = cdrivable_[cc] && kinematics_ok(c) && on_road(c);
+        score(c, obstacles);
+        cok_[cc] = cdrivable_[cc] && collision_free(c, obstacles);
+        ++c;
       }
-  store_sorted(all);
+  store_sorted();
 }
 
-// Step 1: 0, step, 2 step, ... up to the desired speed, which is always the
-// last.
-std::vector<double> FrenetPlanner::target_speeds() const {
-  std::vector<double> speeds;
-  for (double v = 0; v <= cfg_.desired_speed_mps + 1e-9; v += cfg_.speed_step_mps) speeds.push_back(v);
-  if (speeds.back() < cfg_.desired_speed_mps - 1e-9) speeds.push_back(cfg_.desired_speed_mps);
-  return speeds;
+// Step 1: speed_count end speeds evenly from 0 to what max_accel_mps2 adds
+// to the current speed in speed_reach_s (the reference's v + a_max / 2).
+void FrenetPlanner::set_target_speeds(double v_now) {
+  const double top = v_now + cfg_.max_accel_mps2 * cfg_.speed_reach_s;
+  const int n = cfg_.speed_count;
+  for (int i = 0; i < n; ++i) speeds_[static_cast<std::size_t>(i)] = n == 1 ? top : top * i / (n - 1);
 }
 
-// Step 2: the candidate reaching speed v_end and offset d_end at t_end:
-// quartic s(t), quintic d(t), sampled every dt; kinematic limits (accel,
-// decel, no reversing, curvature) and the road (some non-walkable lanelet
-// holds every point) checked on the way; cost from jerk, speed and offset.
-FrenetPlanner::Sample FrenetPlanner::sample(const FrenetState& st, double t_end, double d_end, double v_end) const {
-  const int T = steps_;
-  Sample c;
-  c.v_end = v_end;
-  c.t_end = t_end;
-  c.f.resize(static_cast<std::size_t>(T));
-  c.x.resize(static_cast<std::size_t>(T));
-  c.y.resize(static_cast<std::size_t>(T));
-  c.h.resize(static_cast<std::size_t>(T));
-  c.v.resize(static_cast<std::size_t>(T));
+// Step 2: candidate c reaching speed v_end and offset d_end at t_end:
+// quartic s(t), quintic d(t), sampled every dt, with the longitudinal
+// limits (|acceleration| <= max_accel_mps2, no reversing) and the jerks.
+void FrenetPlanner::sample(int c, const FrenetState& st, double t_end, double d_end, double v_end) {
+  const std::size_t cc = static_cast<std::size_t>(c);
+  cv_end_[cc] = v_end;
+  ct_end_[cc] = t_end;
   const Quartic lon(st.s, st.s_d, st.s_dd, v_end, t_end);
   const Quintic lat(st.d, st.d_d, st.d_dd, d_end, t_end);
-  bool kin = true, road = true;
+  bool lon_ok = true;
   double jerk = 0, offset = 0;
-  for (int k = 0; k < T; ++k) {
+  for (int k = 0; k < steps_; ++k) {
     const double t = k * dt_s_;
-    FrenetState& f = c.f[static_cast<std::size_t>(k)];
+    FrenetState& f = cf_[at(c, k)];
     double jl, jd;
     lon.at(t, f.s, f.s_d, f.s_dd, jl);
     lat.at(t, f.d, f.d_d, f.d_dd, jd);
-    jerk += (jl * jl + jd * jd) * dt_s_;
-    offset += f.d * f.d / T;
-    if (f.s_dd > cfg_.max_accel_mps2 + 1e-9 || f.s_dd < -cfg_.max_decel_mps2 - 1e-9 || f.s_d < -kSlowMps) kin = false;
-    const Vec2 p = gamma_.point(f.s, f.d);
-    const double hp = gamma_.heading(f.s);
-    const std::size_t kk = static_cast<std::size_t>(k);
-    c.x[kk] = p.x();
-    c.y[kk] = p.y();
-    c.h[kk] = f.s_d > kSlowMps ? hp + std::atan2(f.d_d, f.s_d) : (k > 0 ? c.h[kk - 1] : hp);
-    c.v[kk] = std::max(0.0, std::hypot(f.s_d, f.d_d));
-    if (k > 0) {
-      const double step = std::hypot(c.x[kk] - c.x[kk - 1], c.y[kk] - c.y[kk - 1]);
-      if (step > kMinCurvatureStepM && std::fabs(wrap_angle(c.h[kk] - c.h[kk - 1])) / step > cfg_.max_curvature_1pm)
-        kin = false;
-    }
-    bool on_road = false;
-    for (int l : net_.lanes_at(p)) on_road = on_road || !net_.lane(l).walkable;
-    road = road && on_road;
+    jerk += (cfg_.w_lat_jerk * jd * jd + cfg_.w_lon_jerk * jl * jl) * dt_s_;
+    offset += f.d * f.d / steps_;
+    if (std::fabs(f.s_dd) > cfg_.max_accel_mps2 + 1e-9 || f.s_d < -kSlowMps) lon_ok = false;
   }
-  c.drivable = kin && road;
-  const double short_of = std::max(0.0, cfg_.desired_speed_mps - v_end);
-  c.cost = cfg_.w_jerk * jerk + cfg_.w_speed * short_of * short_of + cfg_.w_offset * offset;
-  return c;
+  cjerk_[cc] = jerk + cfg_.w_distance * offset;
+  cdrivable_[cc] = lon_ok;
 }
 
-// Step 2, collisions: the ego box, grown by obstacle_margin_m, against each
-// obstacle's predicted box at the same step (as far as its forecast goes).
-bool FrenetPlanner::collision_free(const Sample& c, std::span<const ObstacleForecast> obstacles) const {
-  const int T = steps_;
-  bool free = true;
-  for (const ObstacleForecast& o : obstacles)
-    for (int k = 0; k < T && free && k < static_cast<int>(o.centre.size()); ++k) {
-      const std::size_t kk = static_cast<std::size_t>(k);
-      if (boxes_overlap(Vec2(c.x[kk], c.y[kk]), c.h[kk], cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m,
-                        cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m, o.centre[kk], o.heading_rad[kk], o.length_m,
-                        o.width_m))
-        free = false;
+// Step 2, the world trajectory: points on Γ at (s, d), heading from the
+// path's and the Frenet velocity's (the path's while creeping), speed.
+void FrenetPlanner::to_world(int c) {
+  for (int k = 0; k < steps_; ++k) {
+    const std::size_t i = at(c, k);
+    const FrenetState& f = cf_[i];
+    const Vec2 p = gamma_.point(f.s, f.d);
+    const double hp = gamma_.heading(f.s);
+    cx_[i] = p.x();
+    cy_[i] = p.y();
+    ch_[i] = f.s_d > kSlowMps ? hp + std::atan2(f.d_d, f.s_d) : (k > 0 ? ch_[i - 1] : hp);
+    cv_[i] = std::max(0.0, std::hypot(f.s_d, f.d_d));
+  }
+}
+
+// Step 2, the steering limits: curvature (heading change per metre, between
+// samples far enough apart to measure it) at most max_curvature_1pm(), and
+// the yaw rate at most max_accel_mps2 / speed (lateral acceleration).
+bool FrenetPlanner::kinematics_ok(int c) const {
+  const double kappa_max = cfg_.max_curvature_1pm();
+  for (int k = 1; k < steps_; ++k) {
+    const std::size_t i = at(c, k);
+    const double step = std::hypot(cx_[i] - cx_[i - 1], cy_[i] - cy_[i - 1]);
+    if (step <= kMinCurvatureStepM) continue;
+    const double turn = std::fabs(wrap_angle(ch_[i] - ch_[i - 1]));
+    if (turn / step > kappa_max) return false;
+    const double v = 0.5 * (cv_[i] + cv_[i - 1]);
+    if (cfg_.check_yaw_rate && v > kSlowMps && (turn / dt_s_) * v > cfg_.max_accel_mps2) return false;
+  }
+  return true;
+}
+
+// Step 2, the road: a drivable lanelet holds every point (the lanes near
+// the route first, then the whole network).
+bool FrenetPlanner::on_road(int c) const {
+  for (int k = 0; k < steps_; ++k) {
+    const Vec2 p(cx_[at(c, k)], cy_[at(c, k)]);
+    bool found = false;
+    for (int l : road_lanes_) {
+      const Lane& ln = net_.lane(l);
+      if (ln.box.contains(p) && ln.contains(p)) {
+        found = true;
+        break;
+      }
     }
-  return free;
+    if (found) continue;
+    for (int l : net_.lanes_at(p)) found = found || !net_.lane(l).walkable;
+    if (!found) return false;
+  }
+  return true;
+}
+
+// Step 2, the cost: jerks and distance (from sample()), the end speed's
+// squared difference to the desired speed, and the summed collision
+// probability with every predicted obstacle.
+void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
+  const std::size_t cc = static_cast<std::size_t>(c);
+  const double dv = cv_end_[cc] - cfg_.desired_speed_mps;
+  double prob = 0;
+  if (cfg_.w_collision_probability > 0 && cdrivable_[cc])
+    for (const ObstacleForecast& o : obstacles)
+      for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
+        const std::size_t i = at(c, k), kk = static_cast<std::size_t>(k);
+        const Vec2 rel = Vec2(cx_[i], cy_[i]) - o.centre[kk];
+        const double ch = std::cos(o.heading_rad[kk]), sh = std::sin(o.heading_rad[kk]);
+        const double lx = std::fabs(ch * rel.x() + sh * rel.y()) - 0.5 * (o.length_m + cfg_.ego_length_m);
+        const double ly = std::fabs(-sh * rel.x() + ch * rel.y()) - 0.5 * (o.width_m + cfg_.ego_width_m);
+        const double gap = std::hypot(std::max(0.0, lx), std::max(0.0, ly)) / cfg_.prediction_sigma_m;
+        prob += std::exp(-0.5 * gap * gap);
+      }
+  ccost_[cc] = cjerk_[cc] + cfg_.w_velocity * dv * dv + cfg_.w_collision_probability * prob;
+}
+
+// Step 2, hard collisions: the ego box, grown by obstacle_margin_m, against
+// the predicted box of each obstacle slower than hard_check_below_mps at the
+// same step (as far as its forecast goes).
+bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obstacles) const {
+  const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
+  const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
+  for (const ObstacleForecast& o : obstacles) {
+    if (!(o.speed_mps < cfg_.hard_check_below_mps)) continue;
+    for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
+      const std::size_t i = at(c, k), kk = static_cast<std::size_t>(k);
+      if (boxes_overlap(Vec2(cx_[i], cy_[i]), ch_[i], len, wid, o.centre[kk], o.heading_rad[kk], o.length_m, o.width_m))
+        return false;
+    }
+  }
+  return true;
 }
 
 // Step 3: candidates in cost order (stable: ties keep the sampling order),
 // split into feasible (with their Frenet states and costs) and rejected; the
 // fallback is the drivable one of lowest end speed, then earliest end time.
-void FrenetPlanner::store_sorted(const std::vector<Sample>& all) {
+void FrenetPlanner::store_sorted() {
   const int T = steps_;
-  std::vector<std::size_t> order(all.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[a].cost < all[b].cost; });
-  int nf = 0, nr = 0;
-  for (const Sample& c : all) (c.ok ? nf : nr)++;
+  std::iota(order_.begin(), order_.end(), 0);
+  std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) {
+    return ccost_[static_cast<std::size_t>(a)] < ccost_[static_cast<std::size_t>(b)];
+  });
+  int nf = 0;
+  for (unsigned char ok : cok_) nf += ok ? 1 : 0;
   feasible_.resize(nf, T);
-  rejected_.resize(nr, T);
+  rejected_.resize(candidates_ - nf, T);
   cost_.assign(static_cast<std::size_t>(nf), 0);
   frenet_.assign(static_cast<std::size_t>(nf) * T, {});
-  int fi = 0, ri = 0;
-  const Sample* brake = nullptr;
-  for (std::size_t o : order) {
-    const Sample& c = all[o];
-    TrajectoryBatch& b = c.ok ? feasible_ : rejected_;
-    const int i = c.ok ? fi++ : ri++;
+  int fi = 0, ri = 0, brake = -1;
+  for (int o : order_) {
+    const std::size_t oc = static_cast<std::size_t>(o);
+    const bool ok = cok_[oc] != 0;
+    TrajectoryBatch& b = ok ? feasible_ : rejected_;
+    const int i = ok ? fi++ : ri++;
     for (int k = 0; k < T; ++k) {
-      const std::size_t dst = static_cast<std::size_t>(i) * T + k, src = static_cast<std::size_t>(k);
-      b.x[dst] = c.x[src];
-      b.y[dst] = c.y[src];
-      b.orientation_rad[dst] = c.h[src];
-      b.velocity_mps[dst] = c.v[src];
-      if (c.ok) frenet_[dst] = c.f[src];
+      const std::size_t dst = static_cast<std::size_t>(i) * T + k, src = at(o, k);
+      b.x[dst] = cx_[src];
+      b.y[dst] = cy_[src];
+      b.orientation_rad[dst] = ch_[src];
+      b.velocity_mps[dst] = cv_[src];
+      if (ok) frenet_[dst] = cf_[src];
     }
-    if (c.ok) cost_[static_cast<std::size_t>(i)] = c.cost;
-    if (c.drivable && (!brake || c.v_end < brake->v_end || (c.v_end == brake->v_end && c.t_end < brake->t_end)))
-      brake = &c;
+    if (ok) cost_[static_cast<std::size_t>(i)] = ccost_[oc];
+    if (!cdrivable_[oc]) continue;
+    const std::size_t bc = static_cast<std::size_t>(brake);
+    if (brake < 0 || cv_end_[oc] < cv_end_[bc] || (cv_end_[oc] == cv_end_[bc] && ct_end_[oc] < ct_end_[bc])) brake = o;
   }
   store_fallback(brake);
 }
 
 // Step 3, fallback: a batch of one (none when nothing is drivable).
-void FrenetPlanner::store_fallback(const Sample* brake) {
+void FrenetPlanner::store_fallback(int brake) {
   const int T = steps_;
-  fallback_.resize(brake ? 1 : 0, T);
+  fallback_.resize(brake >= 0 ? 1 : 0, T);
   fallback_frenet_.clear();
-  if (brake) {
-    for (int k = 0; k < T; ++k) {
-      const std::size_t kk = static_cast<std::size_t>(k);
-      fallback_.x[kk] = brake->x[kk];
-      fallback_.y[kk] = brake->y[kk];
-      fallback_.orientation_rad[kk] = brake->h[kk];
-      fallback_.velocity_mps[kk] = brake->v[kk];
-    }
-    fallback_frenet_ = brake->f;
+  if (brake < 0) return;
+  for (int k = 0; k < T; ++k) {
+    const std::size_t kk = static_cast<std::size_t>(k), src = at(brake, k);
+    fallback_.x[kk] = cx_[src];
+    fallback_.y[kk] = cy_[src];
+    fallback_.orientation_rad[kk] = ch_[src];
+    fallback_.velocity_mps[kk] = cv_[src];
+    fallback_frenet_.push_back(cf_[src]);
   }
 }
 

@@ -25,9 +25,10 @@ constexpr double kOpenRouteLengthM = 300.0;
 
 bool drivable(const Lane& l) { return !l.walkable; }
 
-// The lane the initial state stands on: the lane holding the point whose
-// direction matches the initial orientation best.
-std::optional<int> start_lane(const RoadNetwork& net, const State& s) {
+// The lanes the initial state may start on, best first: the drivable lanes
+// holding the point (else every lane holding it, else the nearest within
+// 5 m), by heading agreement with the initial orientation (then index).
+std::vector<int> start_lanes(const RoadNetwork& net, const State& s) {
   const Vec2 p = *s.position;
   std::vector<int> cand = net.lanes_at(p);
   std::vector<int> road;
@@ -36,28 +37,28 @@ std::optional<int> start_lane(const RoadNetwork& net, const State& s) {
   if (!road.empty()) cand = road;
   if (cand.empty()) {
     auto n = net.nearest_lane(p, 5.0);
-    if (!n) return std::nullopt;
+    if (!n) return {};
     cand = {*n};
   }
-  if (!s.orientation_rad) return cand.front();
-  int best = cand.front();
-  double best_err = std::numeric_limits<double>::infinity();
+  if (!s.orientation_rad) return cand;
+  std::vector<std::pair<double, int>> by_err;
   for (int c : cand) {
     auto fp = net.lane(c).frame.project(p);
-    if (!fp) continue;
-    const double err = std::abs(wrap_angle(net.lane(c).frame.heading(fp->s) - s.orientation_rad->mid()));
-    if (err < best_err) {
-      best_err = err;
-      best = c;
-    }
+    const double err =
+        fp ? std::abs(wrap_angle(net.lane(c).frame.heading(fp->s) - s.orientation_rad->mid())) : 4.0;  // > pi: last
+    by_err.push_back({err, c});
   }
-  return best;
+  std::stable_sort(by_err.begin(), by_err.end());
+  cand.clear();
+  for (const auto& e : by_err) cand.push_back(e.second);
+  return cand;
 }
 
 std::vector<Vec2> goal_points(const State& g) {
   std::vector<Vec2> pts;
   if (g.position) pts.push_back(*g.position);
   for (const ShapePrimitive& p : g.position_shapes) {
+    // The centre and the corners: a goal region may only touch a lanelet.
     if (p.kind == ShapePrimitive::Kind::Polygon) {
       Vec2 m = Vec2::Zero();
       for (const Vec2& q : p.points) m += q;
@@ -65,6 +66,8 @@ std::vector<Vec2> goal_points(const State& g) {
     } else {
       pts.push_back(p.center);
     }
+    if (p.kind != ShapePrimitive::Kind::Circle)
+      for (const Vec2& q : primitive_outline(p)) pts.push_back(q);
   }
   return pts;
 }
@@ -151,37 +154,19 @@ CurvilinearFrame reference_path(const RoadNetwork& net, const std::vector<int>& 
   return CurvilinearFrame(dense);
 }
 
-Route plan_route(const RoadNetwork& net, const PlanningProblem& pp, const std::string& file) {
-  if (!pp.initial_state.position)
-    throw InputError(file, pp.line, "planning problem " + std::to_string(pp.id) + " has no initial position");
-  auto start = start_lane(net, pp.initial_state);
-  if (!start)
-    throw InputError(file, pp.initial_state.line,
-                     "initial state of planning problem " + std::to_string(pp.id) + " lies on no lanelet");
-  std::vector<bool> goal(net.size(), false);
-  bool any_goal = false;
-  for (const State& g : pp.goal_states) {
-    for (Id id : g.position_lanelets)
-      if (auto i = net.index_of(id)) goal[static_cast<std::size_t>(*i)] = any_goal = true;
-    for (const Vec2& p : goal_points(g))
-      for (int i : net.lanes_at(p))
-        if (drivable(net.lane(i))) goal[static_cast<std::size_t>(i)] = any_goal = true;
-  }
-  Route r;
-  if (!any_goal) {
-    r.lanes = straightest_chain(net, *start, kOpenRouteLengthM);
-    r.reference = reference_path(net, r.lanes);
-    return r;
-  }
-  // Dijkstra over successors (cost: lane length) and same-direction
-  // neighbours (cost: a lane change); ties broken by index for determinism.
+namespace {
+
+// Dijkstra over successors (cost: lane length) and same-direction
+// neighbours (cost: a lane change) from `start` to the first goal lane;
+// ties broken by index for determinism. Empty when none is reachable.
+std::vector<int> shortest_route(const RoadNetwork& net, int start, const std::vector<bool>& goal) {
   const std::size_t n = net.size();
   std::vector<double> dist(n, std::numeric_limits<double>::infinity());
   std::vector<int> prev(n, -1);
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> q;
-  dist[static_cast<std::size_t>(*start)] = 0;
-  q.push({0.0, *start});
+  dist[static_cast<std::size_t>(start)] = 0;
+  q.push({0.0, start});
   int reached = -1;
   while (!q.empty()) {
     // Plain variables, not a structured binding: clang 14 (the fuzz build)
@@ -207,12 +192,48 @@ Route plan_route(const RoadNetwork& net, const PlanningProblem& pp, const std::s
     if (l.left_same_direction) relax(l.left, kLaneChangeCostM);
     if (l.right_same_direction) relax(l.right, kLaneChangeCostM);
   }
-  if (reached < 0)
-    throw InputError(file, pp.line,
-                     "no route from the initial state of planning problem " + std::to_string(pp.id) + " to its goal");
-  for (int v = reached; v >= 0; v = prev[static_cast<std::size_t>(v)]) r.lanes.push_back(v);
-  std::reverse(r.lanes.begin(), r.lanes.end());
-  r.reaches_goal = true;
+  std::vector<int> lanes;
+  for (int v = reached; v >= 0; v = prev[static_cast<std::size_t>(v)]) lanes.push_back(v);
+  std::reverse(lanes.begin(), lanes.end());
+  return lanes;
+}
+
+// The goal lanes: those the goal states name and the drivable ones holding
+// a point of their shapes or positions.
+std::vector<bool> goal_lanes(const RoadNetwork& net, const PlanningProblem& pp, bool& any_goal) {
+  std::vector<bool> goal(net.size(), false);
+  any_goal = false;
+  for (const State& g : pp.goal_states) {
+    for (Id id : g.position_lanelets)
+      if (auto i = net.index_of(id)) goal[static_cast<std::size_t>(*i)] = any_goal = true;
+    for (const Vec2& p : goal_points(g))
+      for (int i : net.lanes_at(p))
+        if (drivable(net.lane(i))) goal[static_cast<std::size_t>(i)] = any_goal = true;
+  }
+  return goal;
+}
+
+}  // namespace
+
+Route plan_route(const RoadNetwork& net, const PlanningProblem& pp, const std::string& file) {
+  if (!pp.initial_state.position)
+    throw InputError(file, pp.line, "planning problem " + std::to_string(pp.id) + " has no initial position");
+  const std::vector<int> starts = start_lanes(net, pp.initial_state);
+  if (starts.empty())
+    throw InputError(file, pp.initial_state.line,
+                     "initial state of planning problem " + std::to_string(pp.id) + " lies on no lanelet");
+  bool any_goal = false;
+  const std::vector<bool> goal = goal_lanes(net, pp, any_goal);
+  Route r;
+  for (std::size_t i = 0; any_goal && i < starts.size() && r.lanes.empty(); ++i)
+    r.lanes = shortest_route(net, starts[i], goal);
+  r.reaches_goal = !r.lanes.empty();
+  if (!r.reaches_goal) {
+    if (any_goal)
+      r.warning = file + ":" + std::to_string(pp.line) + ": no route from the initial state of planning problem " +
+                  std::to_string(pp.id) + " to its goal: driving the straightest chain";
+    r.lanes = straightest_chain(net, starts.front(), kOpenRouteLengthM);
+  }
   r.reference = reference_path(net, r.lanes);
   return r;
 }

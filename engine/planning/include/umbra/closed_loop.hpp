@@ -67,10 +67,27 @@ struct DriveStep {
   bool module_ran = true;  // the occlusion module ran this step (every cadence_steps-th)
 };
 
+// How a drive ended. A run stops at the first collision of either kind;
+// success is Goal (reached without any collision).
+enum class DriveOutcome {
+  Goal,      // the goal's position, time, velocity and orientation held at one step
+  EgoFault,  // the ego, moving, ran its front or side into another
+  Struck,    // the ego was hit while standing, or from behind, by traffic that does not react
+  Timeout,   // neither by the scenario's end (or the goal's latest time)
+};
+const char* to_string(DriveOutcome o);
+
 struct DriveResult {
   std::vector<DriveStep> steps;
+  DriveOutcome outcome = DriveOutcome::Timeout;
   bool collision = false;
   int collision_step = -1;
+  Id collision_obstacle = 0;   // the obstacle hit (0: none)
+  double time_to_goal_s = -1;  // from the initial state (-1: goal not reached)
+  // An obstacle recorded where the ego starts (find_ego_obstacle), left out of
+  // the occluders and collision checks (0: none).
+  Id ego_obstacle = 0;
+  std::vector<std::string> warnings;  // e.g. the ego obstacle, a route that misses the goal
   double min_velocity_mps = 0;
   bool goal_reached = false;
   // Per added agent: the first step at which the ego sees it (-1: never), and the ego's s then.
@@ -105,6 +122,27 @@ struct AgentPlacementError : std::invalid_argument {
 // a configuration the safety module cannot honour; messages name sc.file),
 // AgentPlacementError for an added agent on no lanelet.
 DriveResult drive(const Scenario& sc, const DriveOptions& o, const std::function<void(const DriveView&)>& on_step = {});
+
+// The obstacle that is the ego itself in a recorded scenario: one whose pose
+// at the initial time lies within kEgoObstacleDistanceM of the initial
+// position with heading within kEgoObstacleHeadingRad (the nearest of
+// several). Nullopt when none does or the problem has no initial position.
+inline constexpr double kEgoObstacleDistanceM = 0.5;
+inline constexpr double kEgoObstacleHeadingRad = 0.35;  // 20 degrees
+std::optional<std::size_t> find_ego_obstacle(const Scenario& sc, const PlanningProblem& pp);
+
+// Whether `goal` holds for the ego at (position, orientation, velocity) at
+// time step `step` (CommonRoad's rules: every field the goal state gives
+// must hold: position in one of its shapes or lanelets, time, velocity and
+// orientation within their intervals). A goal without a position holds
+// anywhere.
+bool goal_state_reached(const State& goal, const RoadNetwork& net, const Vec2& position, double orientation_rad,
+                        double velocity_mps, int step);
+
+// The desired speed the planner aims at (PlannerConfig::desired_speed_mps
+// when positive, else the goal's velocity interval midpoint, else the start
+// lane's speed limit, else urban_speed_mps).
+double desired_speed(const PlannerConfig& pc, const PlanningProblem& pp, const RoadNetwork& net, int start_lane);
 
 // The scenario with the added agents appended as dynamic obstacles. Throws
 // AgentPlacementError for an agent that stands on no lanelet (in its

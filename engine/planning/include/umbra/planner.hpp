@@ -5,8 +5,9 @@
 // obstacles the ego knows about, sorted by cost. The caller (umbra drive)
 // then walks them in cost order through the risk check.
 //
-// Complexity per plan(): O(end times * offsets * speeds * steps * (route
-// lanes + obstacles)). Preconditions: the reference path is at least as long
+// Complexity per plan(): O(end times * offsets * speeds * steps * (road
+// lanes + obstacles)); the cheap checks (kinematics in the Frenet frame)
+// come first, so a rejected candidate costs little. Preconditions: the reference path is at least as long
 // as the distance the ego can cover in the horizon (past its end the path is
 // extrapolated along the last segment).
 #pragma once
@@ -20,20 +21,43 @@
 
 namespace umbra {
 
+// Sampling and vehicle parameters, after the reference's Frenetix planner
+// (docs/reproduction.md, "The planner"): a BMW 320i, 8 end times x 10 end
+// speeds x 10 end offsets = 800 candidates per cycle.
 struct PlannerConfig {
-  double desired_speed_mps = 10.0;                        // highest target speed
-  double speed_step_mps = 1.0;                            // target speeds 0, step, ..., desired
-  double horizon_s = 3.0;                                 // trajectory length (the risk horizon)
-  std::vector<double> end_times_s{1.0, 2.0, 3.0};         // when the target speed and offset are reached
-  std::vector<double> lateral_offsets_m{-0.5, 0.0, 0.5};  // end offsets from the reference path
-  double max_accel_mps2 = 3.0;                            // longitudinal limits
-  double max_decel_mps2 = 8.0;
-  double max_curvature_1pm = 0.3;  // path curvature limit
-  double w_jerk = 0.05;            // cost weights: integrated squared jerk (lon + lat),
-  double w_speed = 1.0;            // squared end speed below the desired speed,
-  double w_offset = 2.0;           // mean squared offset from the path
-  double obstacle_margin_m = 0.3;  // added to the ego box for the collision check with obstacles
-  double ego_length_m = 4.508, ego_width_m = 1.61;
+  // Desired speed: 0 takes the goal's velocity interval (its midpoint, when
+  // the planning problem gives one), else the start lanelet's speed limit,
+  // else urban_speed_mps. A positive value is used as given.
+  double desired_speed_mps = 0.0;
+  double urban_speed_mps = 50.0 / 3.6;  // a German town's limit, when nothing else gives a speed
+  int speed_count = 10;                 // end speeds 0 .. v + max_accel_mps2 * speed_reach_s, evenly spaced
+  double speed_reach_s = 0.5;           // the top end speed: what max_accel_mps2 adds in this time (v + a_max/2)
+  double horizon_s = 3.0;               // trajectory length (the risk horizon)
+  std::vector<double> end_times_s{0.8, 1.1, 1.4, 1.7, 2.0, 2.3, 2.6, 3.0};  // when the targets are reached
+  // End offsets from the reference path: 10 evenly over +-3 m.
+  std::vector<double> lateral_offsets_m{-3.0, -7.0 / 3, -5.0 / 3, -1.0, -1.0 / 3, 1.0 / 3, 1.0, 5.0 / 3, 7.0 / 3, 3.0};
+  // BMW 320i (CommonRoad vehicle type 2).
+  double ego_length_m = 4.508, ego_width_m = 1.61, wheelbase_m = 2.578;
+  double max_accel_mps2 = 11.5;           // longitudinal limit, both ways (the reference's a_max)
+  double max_steering_angle_rad = 1.066;  // curvature limit tan(angle) / wheelbase (0.70 1/m)
+  // Yaw rate limit: speed x curvature at most max_accel_mps2 / speed (the
+  // lateral acceleration the tyres allow).
+  bool check_yaw_rate = true;
+  // Cost weights (the reference's): integrated squared lateral and
+  // longitudinal jerk, squared end-speed difference to the desired speed,
+  // mean squared distance to the reference path, summed collision
+  // probability with the predicted obstacles.
+  double w_lat_jerk = 0.5, w_lon_jerk = 0.1, w_velocity = 0.1, w_distance = 10.0, w_collision_probability = 0.05;
+  // Collision probability of a predicted obstacle at one step: a Gaussian of
+  // this standard deviation (m) over the gap between its box and the ego's
+  // (the ego's taken as aligned with it: cheap, and exact when following).
+  double prediction_sigma_m = 1.0;
+  // Obstacles slower than this are checked as hard collisions; faster ones
+  // enter only through the collision-probability cost (the `paper` profile:
+  // 2 m/s, the reference's rule; `strict`: infinity, every obstacle hard).
+  double hard_check_below_mps = 2.0;
+  double obstacle_margin_m = 0.3;  // added to the ego box for the hard check
+  double max_curvature_1pm() const;
 };
 
 // The ego in the frame of the reference path: arc length s, offset d, and
@@ -49,6 +73,7 @@ struct ObstacleForecast {
   std::vector<Vec2> centre;
   std::vector<double> heading_rad;
   double length_m = 0, width_m = 0;
+  double speed_mps = 0;  // its speed now: slow ones are hard-checked (PlannerConfig::hard_check_below_mps)
 };
 
 class FrenetPlanner {
@@ -58,6 +83,8 @@ class FrenetPlanner {
   FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gamma, std::vector<int> route_lanes,
                 const PlannerConfig& cfg, double dt_s);
 
+  // Candidates per cycle: end times x offsets x speed_count.
+  int candidates() const { return candidates_; }
   // Samples every candidate from `start`; `feasible()` holds those that pass
   // the kinematic, road and collision checks, sorted by cost (stable: equal
   // costs keep their sampling order), `rejected()` the others.
@@ -79,21 +106,34 @@ class FrenetPlanner {
   const PlannerConfig& config() const { return cfg_; }
 
  private:
-  // One sampled candidate: its trajectory, checks and cost (defined in the .cpp).
-  struct Sample;
-  // Steps of plan(), in order.
-  std::vector<double> target_speeds() const;
-  Sample sample(const FrenetState& start, double t_end, double d_end, double v_end) const;
-  bool collision_free(const Sample& c, std::span<const ObstacleForecast> obstacles) const;
-  void store_sorted(const std::vector<Sample>& all);
-  void store_fallback(const Sample* brake);
+  // Steps of plan(), in order (docs/design.md, "The planning cycle").
+  void set_target_speeds(double v_now);
+  void sample(int c, const FrenetState& start, double t_end, double d_end, double v_end);
+  bool kinematics_ok(int c) const;
+  void to_world(int c);
+  bool on_road(int c) const;
+  void score(int c, std::span<const ObstacleForecast> obstacles);
+  bool collision_free(int c, std::span<const ObstacleForecast> obstacles) const;
+  void store_sorted();
+  void store_fallback(int brake);
+  std::size_t at(int c, int k) const {
+    return static_cast<std::size_t>(c) * static_cast<std::size_t>(steps_) + static_cast<std::size_t>(k);
+  }
 
   const RoadNetwork& net_;
   CurvilinearFrame gamma_;
   std::vector<int> route_lanes_;
+  std::vector<int> road_lanes_;  // drivable lanes of the route and beside it: the road check's first try
   PlannerConfig cfg_;
   double dt_s_;
-  int steps_;
+  int steps_, candidates_;
+  // Every candidate of a cycle, [c * steps + t], sized once.
+  std::vector<FrenetState> cf_;
+  std::vector<double> cx_, cy_, ch_, cv_;
+  std::vector<double> ccost_, cv_end_, ct_end_, cjerk_;
+  std::vector<unsigned char> cdrivable_, cok_;
+  std::vector<double> speeds_;
+  std::vector<int> order_;
   TrajectoryBatch feasible_, rejected_, fallback_;
   std::vector<double> cost_;
   std::vector<FrenetState> frenet_;  // feasible, [i * steps + t]

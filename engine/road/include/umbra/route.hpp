@@ -16,11 +16,16 @@ namespace umbra {
 struct Route {
   std::vector<int> lanes;      // lane indices, start to goal
   CurvilinearFrame reference;  // smooth, along the route's centre lines
-  bool reaches_goal = false;   // false when the goal has no position
+  bool reaches_goal = false;   // false when the goal has no position or no route reaches it
+  std::string warning;         // "FILE:LINE: ..." when no route reaches the goal (empty otherwise)
 };
 
-// Throws InputError when the initial state lies on no lanelet or no route
-// reaches the goal.
+// Tries every drivable lanelet under the initial state (those agreeing best
+// with its heading first; within 5 m of a centre line when none holds it)
+// and routes over successors and same-direction lane changes to the goal's
+// lanelets (given, or holding a point of its shapes). When no start reaches
+// the goal, the route is the straightest chain from the best start, with a
+// warning. Throws InputError when the initial state lies on no lanelet.
 Route plan_route(const RoadNetwork& net, const PlanningProblem& problem, const std::string& file = "");
 
 // The successor that continues a lane's end heading most nearly (the first
