@@ -14,7 +14,7 @@ ln -s "$S/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml" "$tmp/set/a.xml
 ln -s "$S/Frenetix-Occlusion/scenario1.xml" "$tmp/set/sub/b.xml"
 ln -s "$S/OcclusionAwareMotionPlanning/T-Junction-left-turn.xml" "$tmp/set/sub/copy.xml"
 printf '<commonRoad><lanelet id="1">\n' > "$tmp/set/bad.xml"
-printf '<?xml version="1.0"?>\n<commonRoad commonRoadVersion="2020a"></commonRoad>\n' > "$tmp/set/empty.xml"
+printf '<?xml version="1.0"?>\n<commonRoad commonRoadVersion="2020a" timeStepSize="0.1"></commonRoad>\n' > "$tmp/set/empty.xml"
 for j in 1 2; do
   "$umbra" evaluate "$tmp/set" --mode ours,baseline --steps 30 --jobs $j --out "$tmp/j$j" > "$tmp/j$j.txt" 2>&1
   rc=$?

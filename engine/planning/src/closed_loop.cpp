@@ -328,11 +328,12 @@ void ClosedLoop::start_state() {
   t0_ = pp_.initial_state.time_step ? static_cast<int>(pp_.initial_state.time_step->lo) : 0;
 }
 
-// Until the scenario's end (or the goal's latest time), at most o.steps.
+// Until the scenario's end (or the goal's latest time) inclusive, at most o.steps.
 int ClosedLoop::step_count() const {
-  int steps = sc_.last_step() > t0_ ? sc_.last_step() - t0_ : kDefaultSteps;
+  // Inclusive: a goal whose time window ends at the last step can be met there.
+  int steps = sc_.last_step() > t0_ ? sc_.last_step() - t0_ + 1 : kDefaultSteps;
   for (const State& g : pp_.goal_states)
-    if (g.time_step) steps = std::max(steps, static_cast<int>(g.time_step->hi) - t0_);
+    if (g.time_step) steps = std::max(steps, static_cast<int>(g.time_step->hi) - t0_ + 1);
   if (o_.steps >= 0) steps = std::min(steps, o_.steps);
   return steps;
 }
