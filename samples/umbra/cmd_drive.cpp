@@ -106,6 +106,13 @@ Cli parse(const Args& args) {
   return c;
 }
 
+// steps.csv's collision_kind: 0 none, 1 ego_fault, 2 struck (numeric, as
+// every column of steps.csv; summary.json names the outcome).
+int collision_kind(const DriveStep& s, const DriveResult& r) {
+  if (!s.collision) return 0;
+  return r.outcome == DriveOutcome::Struck ? 2 : 1;
+}
+
 void write_outputs(const std::string& out, const std::string& scenario, const DriveOptions& d, const DriveResult& r) {
   namespace fs = std::filesystem;
   make_output_dir(out);
@@ -117,10 +124,10 @@ void write_outputs(const std::string& out, const std::string& scenario, const Dr
   std::vector<double> us;
   for (const DriveStep& s : r.steps) {
     char line[400];
-    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f,%d,%s\n",
+    std::snprintf(line, sizeof line, "%d,%.3f,%.3f,%.4f,%.4f,%.5f,%.4f,%.4f,%.6f,%d,%d,%d,%d,%d,%d,%.1f,%d,%d\n",
                   s.step, s.time_s, s.s_m, s.x, s.y, s.orientation_rad, s.velocity_mps, s.acceleration_mps2, s.max_risk,
                   s.phantoms, s.tracked, s.collision ? 1 : 0, s.candidates, s.feasible, s.fallback ? 1 : 0, s.step_us,
-                  s.module_ran ? 1 : 0, s.collision ? to_string(r.outcome) : "none");
+                  s.module_ran ? 1 : 0, collision_kind(s, r));
     csv << line;
     if (s.module_ran) us.push_back(s.step_us);  // planning cycles only (cadence_steps)
   }
