@@ -175,6 +175,9 @@ TEST(DriveOutcome, ReplayedCarIntoTheStandingEgoIsStruck) {
   DriveOptions o;
   o.mode = DriveMode::Baseline;
   o.planner.desired_speed_mps = 1e-3;
+  // Without the cost of driving into a prediction: the ego stays put (with
+  // it, it drives away from the car closing in from behind).
+  o.planner.w_predicted_collision = 0;
   const DriveResult r = drive(sc, o);
   ASSERT_TRUE(r.collision);
   EXPECT_EQ(r.outcome, DriveOutcome::Struck);
@@ -194,6 +197,57 @@ TEST(DriveOutcome, TimeGoalMissedIsATimeoutAndATimeGoalMetIsGoal) {
   EXPECT_NEAR(r.time_to_goal_s, 10.0, 1e-9);
   o.steps = 50;
   EXPECT_EQ(drive(sc, o).outcome, DriveOutcome::Timeout);
+}
+
+// A goal region 80-100 m down a straight road that opens only at step 150:
+// at its nominal speed the ego would pass it near step 80 and miss it.
+Scenario late_goal_scenario() {
+  Scenario sc;
+  sc.file = "hand-made";
+  sc.dt_s = 0.1;
+  sc.lanelets = {straight(1, 0, 400, -2, 2)};
+  State goal;
+  ShapePrimitive box;
+  box.length_m = 20;
+  box.width_m = 4;
+  box.center = Vec2(90, 0);
+  goal.position_shapes = {box};
+  goal.time_step = Interval{150, 200};
+  sc.planning_problems = {problem(Vec2(10, 0), 0, 10, goal)};
+  return sc;
+}
+
+TEST(DriveOutcome, EarlyEgoHoldsInTheGoalRegionUntilItsTimeOpens) {
+  const Scenario sc = late_goal_scenario();
+  const RoadNetwork net(sc);
+  const Route route = plan_route(net, sc.planning_problems[0]);
+  const GoalApproach g = goal_approach(sc.planning_problems[0], net, route.reference);
+  ASSERT_TRUE(g.valid);
+  const double s_start = route.reference.project(Vec2(10, 0))->s;
+  EXPECT_NEAR(g.s_in_m - s_start, 70.0, 0.6);  // the region along the path, to the scan's 0.5 m
+  EXPECT_NEAR(g.s_out_m - s_start, 90.0, 0.6);
+  EXPECT_EQ(g.first_step, 150);
+  // Before the window: a stop mid-region; from its first step: none.
+  const PlannerStop early = goal_stop(g, s_start, 0, sc.dt_s);
+  EXPECT_TRUE(early.active);
+  EXPECT_NEAR(early.s_stop_m, 0.5 * (g.s_in_m + g.s_out_m), 1e-9);
+  EXPECT_NEAR(early.floor_mps, (early.s_stop_m - s_start) / 15.0, 1e-9);  // arrive as it opens
+  EXPECT_FALSE(goal_stop(g, s_start, 150, sc.dt_s).active);
+  EXPECT_FALSE(goal_stop(g, g.s_out_m + 1, 10, sc.dt_s).active);
+
+  DriveOptions o;
+  o.mode = DriveMode::Baseline;
+  const DriveResult r = drive(sc, o);
+  EXPECT_EQ(r.outcome, DriveOutcome::Goal);
+  EXPECT_NEAR(r.time_to_goal_s, 15.0, 1e-9);  // at the window's first step
+  EXPECT_GT(r.steps.back().x, 80.0);
+  EXPECT_LT(r.steps.back().x, 100.0);
+  // Without the hold it drives past: the same drive with the region's time
+  // ignored by the planner would leave it (a drive at constant speed 10 m/s
+  // passes x = 100 at step 90).
+  double fastest = 0;
+  for (const DriveStep& st : r.steps) fastest = std::max(fastest, st.velocity_mps);
+  EXPECT_GT(fastest, 10.0 - 1e-9);  // it did not crawl from the start
 }
 
 TEST(DriveOutcome, RecordedEgoAmongTheObstaclesIsLeftOut) {
@@ -239,10 +293,15 @@ TEST(Planner, SamplesEightHundredCandidatesWithinTheLimits) {
       const std::size_t k = static_cast<std::size_t>(i) * b.steps + t;
       const double step = std::hypot(b.x[k] - b.x[k - 1], b.y[k] - b.y[k - 1]);
       const double turn = std::fabs(wrap_angle(b.orientation_rad[k] - b.orientation_rad[k - 1]));
-      if (step > 0.05) {
-        EXPECT_LE(turn / step, kappa + 1e-9);
-        const double v = 0.5 * (b.velocity_mps[k] + b.velocity_mps[k - 1]);
-        EXPECT_LE(turn / 0.1 * v, cfg.max_accel_mps2 + 1e-9);
+      if (step > 0.05) EXPECT_LE(turn / step, kappa + 1e-9);
+      // Lateral acceleration: speed x yaw rate, the yaw rate averaged over
+      // 0.3 s (the planner's window, which keeps the reference path's vertex
+      // noise out of the limit).
+      if (t >= 3) {
+        const std::size_t j = k - 3;
+        const double v = 0.5 * (b.velocity_mps[k] + b.velocity_mps[j]);
+        const double yaw = std::fabs(wrap_angle(b.orientation_rad[k] - b.orientation_rad[j])) / 0.3;
+        EXPECT_LE(yaw * v, cfg.max_accel_mps2 + 1e-9);
       }
       // On the road: inside one of the two lanelets.
       EXPECT_LE(std::fabs(b.y[k] - 2.0), 4.0 + 1e-9);

@@ -192,6 +192,42 @@ double desired_speed(const PlannerConfig& pc, const PlanningProblem& pp, const R
   return pc.urban_speed_mps;
 }
 
+// The path is sampled this finely to find where it runs through the goal region.
+constexpr double kGoalScanStepM = 0.5;
+
+GoalApproach goal_approach(const PlanningProblem& pp, const RoadNetwork& net, const CurvilinearFrame& reference) {
+  GoalApproach out;
+  for (const State& g : pp.goal_states) {
+    if (!g.time_step || !has_position(g)) continue;
+    bool found = false;
+    for (double s = 0; s <= reference.length(); s += kGoalScanStepM) {
+      if (in_position(g, net, reference.point(s))) {
+        if (!found) out.s_in_m = s;
+        out.s_out_m = s;
+        found = true;
+      } else if (found) {
+        break;  // the first stretch through the region
+      }
+    }
+    if (!found) continue;
+    out.valid = true;
+    out.first_step = static_cast<int>(std::ceil(g.time_step->lo - 1e-9));
+    out.velocity_mps = g.velocity_mps;
+    return out;
+  }
+  return out;
+}
+
+PlannerStop goal_stop(const GoalApproach& g, double s_m, int step, double dt_s) {
+  PlannerStop stop;
+  if (!g.valid || step >= g.first_step || s_m > g.s_out_m) return stop;
+  stop.active = true;
+  stop.s_stop_m = g.s_in_m + kGoalHoldFraction * (g.s_out_m - g.s_in_m);
+  stop.floor_mps = std::max(0.0, stop.s_stop_m - s_m) / ((g.first_step - step) * dt_s);
+  if (g.velocity_mps) stop.floor_mps = std::max(stop.floor_mps, g.velocity_mps->lo);
+  return stop;
+}
+
 Scenario with_added_agents(Scenario sc, const RoadNetwork& net, const std::vector<AddedAgent>& agents) {
   Id next_id = 1;
   for (const Obstacle& o : sc.obstacles) next_id = std::max(next_id, o.id + 1);
@@ -242,6 +278,7 @@ class ClosedLoop {
   std::unique_ptr<SafetyModule> safety_;
   FrenetPlanner planner_;
   Replay replay_;
+  GoalApproach approach_;  // a goal region that opens later (goal_stop)
   FrenetState fs_;
   double heading_ = 0;
   int t0_ = 0;
@@ -302,6 +339,7 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
       planner_(net, route_.reference, route_.lanes, pc_, sc.dt_s),
       replay_(sc, eng_, safety_.get()) {
   start_state();
+  approach_ = goal_approach(pp_, net_, route_.reference);
   chosen_.resize(1, planner_.steps());
   res_.agent_visible_step.assign(o.agents.size(), -1);
   last_seen_.assign(sc.obstacles.size(), -1);
@@ -512,6 +550,7 @@ void ClosedLoop::brake_along_path() {
 // along the path. Returns the batch the chosen trajectory came from (null
 // for the brake along the path), `pick` its index there.
 const TrajectoryBatch* ClosedLoop::plan(DriveStep& ds, int& pick) {
+  planner_.set_stop(goal_stop(approach_, fs_.s, ds.step, sc_.dt_s));
   planner_.plan(fs_, forecasts_);
   const TrajectoryBatch& fb = planner_.feasible();
   ds.candidates = fb.count + planner_.rejected().count;

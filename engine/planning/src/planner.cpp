@@ -15,6 +15,11 @@ namespace {
 constexpr double kSlowMps = 0.1;
 // Curvature is measured between samples at least this far apart.
 constexpr double kMinCurvatureStepM = 0.05;
+// The yaw rate (and so the lateral acceleration, speed x yaw rate) is
+// measured over this many steps (0.3 s at dt 0.1 s): the reference path's
+// heading is piecewise constant per 0.5 m segment, so the heading change of a
+// single step measures the vertices' noise as much as the turn.
+constexpr int kYawWindowSteps = 3;
 
 struct Quartic {  // s(t) = s0 + v0 t + a0/2 t^2 + c3 t^3 + c4 t^4 up to T, then constant speed
   double s0, v0, a0, c3, c4, T;
@@ -131,6 +136,7 @@ void FrenetPlanner::plan(const FrenetState& st, std::span<const ObstacleForecast
         cdrivable_[cc] = cdrivable_[cc] && kinematics_ok(c) && on_road(c);
         score(c, obstacles);
         cok_[cc] = cdrivable_[cc] && collision_free(c, obstacles);
+
         ++c;
       }
   store_sorted();
@@ -186,7 +192,8 @@ void FrenetPlanner::to_world(int c) {
 
 // Step 2, the steering limits: curvature (heading change per metre, between
 // samples far enough apart to measure it) at most max_curvature_1pm(), and
-// the yaw rate at most max_accel_mps2 / speed (lateral acceleration).
+// the yaw rate, averaged over kYawWindowSteps, at most max_accel_mps2 /
+// speed (lateral acceleration).
 bool FrenetPlanner::kinematics_ok(int c) const {
   const double kappa_max = cfg_.max_curvature_1pm();
   for (int k = 1; k < steps_; ++k) {
@@ -195,8 +202,13 @@ bool FrenetPlanner::kinematics_ok(int c) const {
     if (step <= kMinCurvatureStepM) continue;
     const double turn = std::fabs(wrap_angle(ch_[i] - ch_[i - 1]));
     if (turn / step > kappa_max) return false;
-    const double v = 0.5 * (cv_[i] + cv_[i - 1]);
-    if (cfg_.check_yaw_rate && v > kSlowMps && (turn / dt_s_) * v > cfg_.max_accel_mps2) return false;
+  }
+  if (!cfg_.check_yaw_rate) return true;
+  for (int k = kYawWindowSteps; k < steps_; ++k) {
+    const std::size_t i = at(c, k), j = at(c, k - kYawWindowSteps);
+    const double turn = std::fabs(wrap_angle(ch_[i] - ch_[j]));
+    const double v = 0.5 * (cv_[i] + cv_[j]);
+    if (v > kSlowMps && turn / (kYawWindowSteps * dt_s_) * v > cfg_.max_accel_mps2) return false;
   }
   return true;
 }
@@ -222,24 +234,46 @@ bool FrenetPlanner::on_road(int c) const {
 }
 
 // Step 2, the cost: jerks and distance (from sample()), the end speed's
-// squared difference to the desired speed, and the summed collision
-// probability with every predicted obstacle.
+// squared difference to the desired speed (lower before a stop: PlannerStop), the summed collision probability
+// with every predicted obstacle, and w_predicted_collision per step at which
+// the ego box (grown by obstacle_margin_m) overlaps the predicted box of an
+// obstacle that the hard check leaves out (the moving ones).
 void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
   const std::size_t cc = static_cast<std::size_t>(c);
-  const double dv = cv_end_[cc] - cfg_.desired_speed_mps;
+  double v_des = cfg_.desired_speed_mps;
+  if (stop_.active) {
+    const double left = std::max(0.0, stop_.s_stop_m - cf_[at(c, steps_ - 1)].s);
+    v_des = std::min(v_des, std::max(stop_.floor_mps, std::sqrt(2 * stop_.decel_mps2 * left)));
+  }
+  const double dv = cv_end_[cc] - v_des;
+  const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
+  const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
+  // Beyond this gap (m) between the boxes as if aligned, the real (rotated)
+  // boxes cannot overlap: the ego reaches at most half its diagonal plus the
+  // margin from its centre.
+  const double overlap_gap_m = 0.5 * std::hypot(len, wid);
   double prob = 0;
-  if (cfg_.w_collision_probability > 0 && cdrivable_[cc])
-    for (const ObstacleForecast& o : obstacles)
+  int overlaps = 0;
+  if (cdrivable_[cc])
+    for (const ObstacleForecast& o : obstacles) {
+      const bool soft = !(o.speed_mps < cfg_.hard_check_below_mps);
       for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
         const std::size_t i = at(c, k), kk = static_cast<std::size_t>(k);
         const Vec2 rel = Vec2(cx_[i], cy_[i]) - o.centre[kk];
         const double ch = std::cos(o.heading_rad[kk]), sh = std::sin(o.heading_rad[kk]);
         const double lx = std::fabs(ch * rel.x() + sh * rel.y()) - 0.5 * (o.length_m + cfg_.ego_length_m);
         const double ly = std::fabs(-sh * rel.x() + ch * rel.y()) - 0.5 * (o.width_m + cfg_.ego_width_m);
-        const double gap = std::hypot(std::max(0.0, lx), std::max(0.0, ly)) / cfg_.prediction_sigma_m;
+        const double gap_m = std::hypot(std::max(0.0, lx), std::max(0.0, ly));
+        const double gap = gap_m / cfg_.prediction_sigma_m;
         prob += std::exp(-0.5 * gap * gap);
+        if (soft && gap_m < overlap_gap_m &&
+            boxes_overlap(Vec2(cx_[i], cy_[i]), ch_[i], len, wid, o.centre[kk], o.heading_rad[kk], o.length_m,
+                          o.width_m))
+          ++overlaps;
       }
-  ccost_[cc] = cjerk_[cc] + cfg_.w_velocity * dv * dv + cfg_.w_collision_probability * prob;
+    }
+  ccost_[cc] = cjerk_[cc] + cfg_.w_velocity * dv * dv + cfg_.w_collision_probability * prob +
+               cfg_.w_predicted_collision * overlaps;
 }
 
 // Step 2, hard collisions: the ego box, grown by obstacle_margin_m, against

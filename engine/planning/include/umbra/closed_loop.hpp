@@ -144,6 +144,32 @@ bool goal_state_reached(const State& goal, const RoadNetwork& net, const Vec2& p
 // lane's speed limit, else urban_speed_mps).
 double desired_speed(const PlannerConfig& pc, const PlanningProblem& pp, const RoadNetwork& net, int start_lane);
 
+// A goal that opens later: where the reference path runs through the goal
+// region ([s_in_m, s_out_m], the path's centre line inside the position) and
+// from which step (first_step). Valid only for a goal state with both a
+// position and a time interval that the path meets.
+struct GoalApproach {
+  bool valid = false;
+  double s_in_m = 0, s_out_m = 0;
+  int first_step = 0;
+  std::optional<Interval> velocity_mps;  // the goal's velocity interval, if any
+};
+// The first goal state with a position and a time interval the path meets.
+GoalApproach goal_approach(const PlanningProblem& pp, const RoadNetwork& net, const CurvilinearFrame& reference);
+
+// The hold point: this fraction of the way through the region along the path.
+inline constexpr double kGoalHoldFraction = 0.5;
+
+// Where the planner should stop at step `step` (dt_s per step) with the ego
+// at arc length s_m: CommonRoad's goal asks to be in the region at a step
+// inside the interval, so an ego before the interval opens aims at the hold
+// point (mid-region), and stops and waits there when early (PlannerStop).
+// Its speed floor is what reaches the hold point as the interval opens
+// (distance / time left), at least the goal's lower velocity bound (standing
+// would miss a goal with a velocity interval). Inactive once the interval has
+// opened, past the region, or without a valid approach.
+PlannerStop goal_stop(const GoalApproach& g, double s_m, int step, double dt_s);
+
 // The scenario with the added agents appended as dynamic obstacles. Throws
 // AgentPlacementError for an agent that stands on no lanelet (in its
 // orientation, when given).

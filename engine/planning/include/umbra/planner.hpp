@@ -40,8 +40,8 @@ struct PlannerConfig {
   double ego_length_m = 4.508, ego_width_m = 1.61, wheelbase_m = 2.578;
   double max_accel_mps2 = 11.5;           // longitudinal limit, both ways (the reference's a_max)
   double max_steering_angle_rad = 1.066;  // curvature limit tan(angle) / wheelbase (0.70 1/m)
-  // Yaw rate limit: speed x curvature at most max_accel_mps2 / speed (the
-  // lateral acceleration the tyres allow).
+  // Yaw rate limit: yaw rate (its mean over 0.3 s) at most max_accel_mps2 /
+  // speed (the lateral acceleration the tyres allow).
   bool check_yaw_rate = true;
   // Cost weights (the reference's): integrated squared lateral and
   // longitudinal jerk, squared end-speed difference to the desired speed,
@@ -56,8 +56,30 @@ struct PlannerConfig {
   // enter only through the collision-probability cost (the `paper` profile:
   // 2 m/s, the reference's rule; `strict`: infinity, every obstacle hard).
   double hard_check_below_mps = 2.0;
+  // Cost per step at which a candidate's box (grown by obstacle_margin_m)
+  // overlaps the predicted box of an obstacle the hard check leaves out: a
+  // candidate on collision course with a visible moving obstacle's
+  // prediction stays feasible (the reference's soft rule) but ranks after
+  // every drivable one that is not (the largest other costs, the jerk of a
+  // 3 m lateral step in 0.8 s, are about 1e4), and among those on collision
+  // course the ones overlapping fewer steps come first. 0 turns it off (the
+  // reference's collision-probability cost alone).
+  double w_predicted_collision = 1e6;
   double obstacle_margin_m = 0.3;  // added to the ego box for the hard check
   double max_curvature_1pm() const;
+};
+
+// A point on the reference path to stop at (a goal region reached before its
+// time interval opens). While active, each candidate's desired end speed is
+// min(desired_speed_mps, max(floor_mps, sqrt(2 decel_mps2 D))), D >= 0 the
+// distance from the candidate's end (at the horizon) to s_stop_m: the speed
+// from which it still stops there at decel_mps2, so the candidates that slow
+// down in time are the cheap ones.
+struct PlannerStop {
+  bool active = false;
+  double s_stop_m = 0;
+  double decel_mps2 = 3.0;  // comfortable braking toward the stop (m/s^2)
+  double floor_mps = 0;     // never aim below this
 };
 
 // The ego in the frame of the reference path: arc length s, offset d, and
@@ -103,6 +125,8 @@ class FrenetPlanner {
   bool has_fallback() const { return fallback_.count == 1; }
   int steps() const { return steps_; }
   const CurvilinearFrame& reference() const { return gamma_; }
+  // A point to stop at for the next plan() calls (the closed loop's goal_stop).
+  void set_stop(const PlannerStop& stop) { stop_ = stop; }
   const PlannerConfig& config() const { return cfg_; }
 
  private:
@@ -138,6 +162,7 @@ class FrenetPlanner {
   std::vector<double> cost_;
   std::vector<FrenetState> frenet_;  // feasible, [i * steps + t]
   std::vector<FrenetState> fallback_frenet_;
+  PlannerStop stop_;
 };
 
 }  // namespace umbra
