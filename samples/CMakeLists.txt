@@ -11,7 +11,7 @@ target_link_libraries(umbra_exports PUBLIC umbra_core umbra_io umbra_polygon umb
                       nlohmann_json::nlohmann_json
                       PRIVATE umbra_options)
 add_executable(umbra umbra/main.cpp umbra/options.cpp umbra/models.cpp umbra/frames.cpp
-               umbra/cmd_validate.cpp umbra/cmd_run.cpp umbra/cmd_compare.cpp umbra/cmd_drive.cpp)
+               umbra/inputs.cpp umbra/cmd_validate.cpp umbra/cmd_run.cpp umbra/cmd_compare.cpp umbra/cmd_drive.cpp)
 target_link_libraries(umbra PRIVATE umbra_core umbra_io umbra_polygon umbra_render umbra_exports umbra_options CLI11::CLI11
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(umbra PRIVATE UMBRA_VERSION="${PROJECT_VERSION}"

@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(umbra_tests
   test_main.cpp
   test_reader.cpp
+  test_obstacle_csv.cpp
   test_exports.cpp
   test_bad_input.cpp
   test_frames.cpp
@@ -93,3 +94,7 @@ endif()
 # limit (pmccabe), every source formatted (.clang-format).
 add_test(NAME function_length COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})
+# The inputs besides the scenario file: object lists, --ego-obstacle, --start/--goal.
+add_test(NAME cli_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_inputs.sh $<TARGET_FILE:umbra>
+         ${PROJECT_SOURCE_DIR} ${UMBRA_SHARED_DIR} $<BOOL:${UMBRA_REQUIRE_SHARED_DATA}>)
+set_tests_properties(cli_inputs PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")

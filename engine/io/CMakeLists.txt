@@ -1,8 +1,10 @@
-# engine/io: readers and writers of files: CommonRoad XML, YAML configuration, OctoMap, ego CSV.
+# engine/io: readers and writers of files: CommonRoad XML, YAML configuration, OctoMap, ego CSV, obstacle CSV.
 target_sources(umbra_io PRIVATE
   src/commonroad_reader.cpp
   src/commonroad_writer.cpp
   src/config_yaml.cpp
+  src/csv_table.cpp
+  src/obstacle_csv.cpp
   src/ego_csv.cpp
   src/octomap.cpp
 )

@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "frames.hpp"
+#include "inputs.hpp"
 #include "options.hpp"
 #include "output_file.hpp"
 #include "report.hpp"
@@ -42,6 +43,7 @@ const char* kCompareHelp =
     "  --resolution M         grid cell size in metres (default 0.25)\n"
     "  --sweep M1,M2,...      one grid per resolution instead (e.g. 1,0.5,0.25,0.1)\n"
     "  --ego route|FILE.csv   ego motion, as for umbra run (default route)\n"
+    "%s"  // InputOptions::help
     "  --steps N              at most N steps per scenario\n"
     "  --threads N            grid worker threads (default: all cores; the polygon\n"
     "                         variant runs on one)\n"
@@ -57,6 +59,7 @@ struct Options {
   std::vector<std::string> scenarios;
   std::vector<double> resolutions;
   std::string ego = "route";
+  InputOptions in;
   int steps = -1;
   std::string out;
   EngineConfig cfg;
@@ -74,11 +77,13 @@ Options parse(const Args& args) {
       ->allow_extra_args(false)
       ->check(positive_number())
       ->excludes(res);
-  app.add_option("--ego", o.ego);
+  CLI::Option* ego = app.add_option("--ego", o.ego);
+  o.in.add_to(app);
   app.add_option("--steps", o.steps)->check(whole_number(0, kMaxSteps));
   app.add_option("--threads", o.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
   app.add_option("--out", o.out);
   set.parse(args);
+  if (o.in.ego_obstacle && ego->count() > 0) throw UsageError("--ego and --ego-obstacle both give the ego's motion");
   if (o.resolutions.empty()) o.resolutions.push_back(o.cfg.resolution_m);
   return o;
 }
@@ -114,12 +119,16 @@ void add_step(Row& r, const StepResult& g, const StepResult& p, const PolygonOcc
 }
 
 std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
-  const Scenario sc = read_commonroad_file(file);
+  Inputs inputs = load_inputs(file, o.in, o.cfg);
+  const Scenario& sc = inputs.scenario;
   const RoadNetwork net(sc);
-  const EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
+  const EgoPath ego = inputs.ego_path    ? *inputs.ego_path
+                      : o.ego == "route" ? ego_along_route(sc, net)
+                                         : read_ego_csv(o.ego);
   int steps = static_cast<int>(ego.states.size());
   if (o.steps >= 0) steps = std::min(steps, o.steps);
   PolygonOcclusion poly(net, o.cfg, sc.dt_s, file);
+  poly.set_static_segments(inputs.static_segments);
   Replay poly_replay(sc, poly);
   // One grid per resolution, each stepped on the polygon replay's outlines
   // (both models share the local frame, so one set feeds all).
@@ -130,6 +139,7 @@ std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
     c.resolution_m = res;
     grids.push_back(std::make_unique<GridOcclusion>(net, c, sc.dt_s, file));
     grids.back()->set_obstacle_capacity(sc.obstacles.size());
+    grids.back()->set_static_segments(inputs.static_segments);
     Row r;
     r.scenario = file;
     r.resolution_m = res;
@@ -151,7 +161,8 @@ std::vector<Row> compare_scenario(const std::string& file, const Options& o) {
 
 int cmd_compare(const Args& args) {
   Options o;
-  if (const auto stop = parse_or_exit([&] { o = parse(args); }, kCompareHelp)) return *stop;
+  const std::string help = with_input_help(kCompareHelp);
+  if (const auto stop = parse_or_exit([&] { o = parse(args); }, help.c_str())) return *stop;
   namespace fs = std::filesystem;
   std::unique_ptr<OutputFile> csv_file;  // renamed into place when every scenario is done
   if (!o.out.empty()) {

@@ -12,6 +12,7 @@
 #include "exports.hpp"
 #include "frames.hpp"
 #include "html_report.hpp"
+#include "inputs.hpp"
 #include "options.hpp"
 #include "output_file.hpp"
 #include "report.hpp"
@@ -41,6 +42,7 @@ const char* kDriveHelp =
     "  --add-agent SPEC       TYPE,x,y,velocity,step[,orientation]: an agent that appears\n"
     "                         at that step and follows the lanelet it stands on\n"
     "                         (repeatable), e.g. bicycle,16.2,9.5,5.5,15\n"
+    "%s"  // InputOptions::help
     "  --steps N              at most N steps\n"
     "  --replan-every K       replanning interval in steps (default 1)\n"
     "  --desired-speed V      highest target speed (m/s, default 10)\n"
@@ -78,6 +80,7 @@ const char* kReproduceHelp =
 struct Cli : OutputOptions {
   std::string scenario = UMBRA_DEFAULT_SCENARIO;
   DriveOptions d;
+  InputOptions in;
   std::string solution;
 };
 
@@ -91,6 +94,7 @@ Cli parse(const Args& args) {
   app.add_option_function<std::string>("--mode", [&c](const std::string& m) { c.d.mode = parse_mode(m); });
   app.add_option("--rmax", c.d.cfg.safety.r_max)->check(number_in(0, 1e300, true));
   app.add_option("--add-agent", agents)->allow_extra_args(false);
+  c.in.add_to(app);
   app.add_option("--steps", c.d.steps)->check(whole_number(0, kMaxSteps));
   app.add_option("--replan-every", c.d.replan_every)->check(whole_number(1, kMaxSteps));
   app.add_option("--desired-speed", c.d.planner.desired_speed_mps)->check(positive_number());
@@ -195,13 +199,13 @@ void write_drive_frame(const std::string& out, const DriveView& v) {
   write_scene_frame(out, v.step.step, f);
 }
 
-DriveResult run_one(const std::string& scenario, const DriveOptions& d, const std::string& out, bool frames) {
+DriveResult run_one(const Scenario& sc, const DriveOptions& d, const std::string& out, bool frames) {
   std::function<void(const DriveView&)> on_step;
   if (frames) {
     std::filesystem::create_directories(std::filesystem::path(out) / "frames");
     on_step = [&](const DriveView& v) { write_drive_frame(out, v); };
   }
-  return drive(read_commonroad_file(scenario), d, on_step);
+  return drive(sc, d, on_step);
 }
 
 // One run of the reproduction: its name, options and result.
@@ -327,11 +331,14 @@ void reproduce_at(const std::string& scenario, int steps, EngineConfig base, con
 
 int cmd_drive(const Args& args) {
   Cli c;
-  if (const auto stop = parse_or_exit([&] { c = parse(args); }, kDriveHelp)) return *stop;
+  const std::string help = with_input_help(kDriveHelp);
+  if (const auto stop = parse_or_exit([&] { c = parse(args); }, help.c_str())) return *stop;
   if (!c.video.empty() && !ffmpeg_available()) throw InputError(c.video, 0, kNeedsFfmpeg);  // before the run
+  Inputs inputs = load_inputs(c.scenario, c.in, c.d.cfg);
+  c.d.static_segments = std::move(inputs.static_segments);
   DriveResult r;
   try {
-    r = run_one(c.scenario, c.d, c.out, c.frames);
+    r = run_one(inputs.scenario, c.d, c.out, c.frames);
   } catch (const AgentPlacementError& e) {
     print_error(e.what());
     return 1;
@@ -345,7 +352,7 @@ int cmd_drive(const Args& args) {
   if (!c.solution.empty()) {
     double planning_us = 0;
     for (const DriveStep& s : r.steps) planning_us += s.step_us;
-    write_solution(c.solution, read_commonroad_file(c.scenario), r, planning_us * 1e-6);
+    write_solution(c.solution, inputs.scenario, r, planning_us * 1e-6);
     std::printf("wrote %s (a CommonRoad solution, %zu states)\n", c.solution.c_str(), r.steps.size());
   }
   return 0;

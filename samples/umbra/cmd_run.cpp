@@ -15,6 +15,7 @@
 #include "exports.hpp"
 #include "frames.hpp"
 #include "html_report.hpp"
+#include "inputs.hpp"
 #include "models.hpp"
 #include "options.hpp"
 #include "output_file.hpp"
@@ -24,7 +25,6 @@
 #include "umbra/ego_csv.hpp"
 #include "umbra/ego_path.hpp"
 #include "umbra/error.hpp"
-#include "umbra/octomap.hpp"
 #include "umbra/replay.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/safety.hpp"
@@ -54,7 +54,7 @@ const char* kRunHelp =
     "  --safety on|off        tracked obstacles, phantoms and the risk of the ego's path\n"
     "                         (default on; grid variant only)\n"
     "  --rmax R               risk threshold R_max (default 0.10)\n"
-    "  --occluder-map FILE.bt static occluders from an OctoMap\n"
+    "%s"  // InputOptions::help
     "  --threads N            worker threads (default: all cores)\n"
     "  --config FILE.yaml     every parameter (see umbra config); options override it\n"
     "  --profile P            paper (default: the reference's semantics) or strict\n"
@@ -81,7 +81,7 @@ struct Options : OutputOptions {
   std::string ego = "route";
   std::string variant = "grid";
   int steps = -1;
-  std::string occluder_map;
+  InputOptions in;
   bool safety = true;
   std::string export_commonroad, export_areas;
   std::string config_file;
@@ -94,7 +94,7 @@ Options parse(const Args& args) {
   CLI::App& app = set.app();
   set.add_profile_and_config(o.cfg, &o.config_file);  // first: the other options override them
   app.add_option("scenario", o.scenario);
-  app.add_option("--ego", o.ego);
+  CLI::Option* ego = app.add_option("--ego", o.ego);
   app.add_option("--steps", o.steps)->check(whole_number(0, kMaxSteps));
   app.add_option("--variant", o.variant)->check(CLI::IsMember({"grid", "polygon"}));
   app.add_option("--resolution", o.cfg.resolution_m)->check(positive_number());
@@ -102,7 +102,7 @@ Options parse(const Args& args) {
   app.add_option("--sensor-fov", o.cfg.sensor_fov_deg)->check(number_in(1e-9, 360));
   add_on_off(app, "--tracking", o.cfg.tracking, "occlusion tracking");
   app.add_option("--update-every", o.cfg.update_every)->check(whole_number(1, kMaxSteps));
-  app.add_option("--occluder-map", o.occluder_map);
+  o.in.add_to(app);
   add_on_off(app, "--safety", o.safety, "the safety assessment");
   app.add_option("--rmax", o.cfg.safety.r_max)->check(number_in(0, 1e300, true));
   app.add_option("--threads", o.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
@@ -112,6 +112,8 @@ Options parse(const Args& args) {
   app.add_option("--export-areas", o.export_areas);
   set.parse(args);
   o.check();
+  if (o.in.ego_obstacle && ego->count() > 0) throw UsageError("--ego and --ego-obstacle both give the ego's motion");
+  if (o.in.ego_obstacle) o.ego = "obstacle";
   if (o.variant != "grid" && !(o.export_areas.empty() && o.export_commonroad.empty()))
     throw UsageError("--export-areas and --export-commonroad need the grid variant");
   if (!o.safety && !o.export_commonroad.empty()) throw UsageError("--export-commonroad needs --safety on");
@@ -296,15 +298,18 @@ void write_exports(const Options& o, const RunTotals& tot) {
 
 int cmd_run(const Args& args) {
   Options o;
-  if (const auto stop = parse_or_exit([&] { o = parse(args); }, kRunHelp)) return *stop;
+  const std::string help = with_input_help(kRunHelp);
+  if (const auto stop = parse_or_exit([&] { o = parse(args); }, help.c_str())) return *stop;
   if (!o.video.empty() && !ffmpeg_available()) throw InputError(o.video, 0, kNeedsFfmpeg);  // before the run, not after
-  const Scenario sc = read_commonroad_file(o.scenario);
+  Inputs inputs = load_inputs(o.scenario, o.in, o.cfg);
+  const Scenario& sc = inputs.scenario;
   const RoadNetwork net(sc);
   print_warnings(sc, net);
   std::unique_ptr<OcclusionModel> model = make_model(o.variant, net, o.cfg, sc.dt_s, o.scenario);
-  if (!o.occluder_map.empty())
-    model->set_static_segments(octomap_segments(o.occluder_map, o.cfg.sensor_height_m, o.cfg.occluder_band_m));
-  const EgoPath ego = o.ego == "route" ? ego_along_route(sc, net) : read_ego_csv(o.ego);
+  if (!inputs.static_segments.empty()) model->set_static_segments(inputs.static_segments);
+  const EgoPath ego = inputs.ego_path    ? *inputs.ego_path
+                      : o.ego == "route" ? ego_along_route(sc, net)
+                                         : read_ego_csv(o.ego);
   int steps = static_cast<int>(ego.states.size());
   if (o.steps >= 0) steps = std::min(steps, o.steps);
   std::unique_ptr<SafetyModule> safety = make_safety(o, sc, net, *model, ego);

@@ -235,6 +235,7 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
       safety_(safety_for(o, eng_, cfg_, sc, route_)),
       planner_(net, route_.reference, route_.lanes, pc_, sc.dt_s),
       replay_(sc, eng_, safety_.get()) {
+  if (!o.static_segments.empty()) eng_.set_static_segments(o.static_segments);
   start_state();
   chosen_.resize(1, planner_.steps());
   res_.agent_visible_step.assign(o.agents.size(), -1);

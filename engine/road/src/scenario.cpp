@@ -1,6 +1,7 @@
 #include "umbra/scenario.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <climits>
 #include <cmath>
 
@@ -66,6 +67,19 @@ const char* to_string(ObstacleType t) {
     case ObstacleType::MedianStrip: return "medianStrip";
   }
   return "unknown";
+}
+
+std::optional<ObstacleType> obstacle_type_from_string(const std::string& name) {
+  auto lower = [](std::string v) {
+    for (char& c : v) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return v;
+  };
+  const std::string want = lower(name);
+  for (int i = 0; i <= static_cast<int>(ObstacleType::MedianStrip); ++i) {
+    const auto t = static_cast<ObstacleType>(i);
+    if (lower(to_string(t)) == want) return t;
+  }
+  return std::nullopt;
 }
 
 bool Lanelet::has_type(LaneletType t) const { return std::find(types.begin(), types.end(), t) != types.end(); }

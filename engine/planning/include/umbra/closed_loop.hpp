@@ -8,6 +8,7 @@
 //   plan (candidates) -> risk check and selection -> follow one step
 #pragma once
 
+#include <array>
 #include <functional>
 #include <optional>
 #include <stdexcept>
@@ -53,6 +54,9 @@ struct DriveOptions {
   std::vector<AddedAgent> agents;
   EngineConfig cfg;  // engine and safety (r_max in cfg.safety)
   PlannerConfig planner;
+  // Static occluders (world frame: an OctoMap, an occupancy grid, a map's
+  // buildings), as OcclusionModel::set_static_segments takes them.
+  std::vector<std::array<Vec2, 2>> static_segments;
 };
 
 struct DriveStep {

@@ -57,6 +57,8 @@ const char* to_string(LaneletType t);
 const char* to_string(LineMarking m);
 const char* to_string(ObstacleRole r);
 const char* to_string(ObstacleType t);
+// The type whose to_string() equals `name`, ignoring case; none if unknown.
+std::optional<ObstacleType> obstacle_type_from_string(const std::string& name);
 
 // A value given as <exact> or <intervalStart>/<intervalEnd>; exact means lo == hi.
 struct Interval {

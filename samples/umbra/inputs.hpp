@@ -1,0 +1,56 @@
+// What run, drive and compare read besides their options: the scenario or
+// map file, obstacles from an object list, static occluders from sensor-like
+// files, and the ego's task given on the command line (docs/inputs.md).
+//
+//   InputOptions in;  in.add_to(app);                      // before parsing
+//   Inputs inputs = load_inputs(file, in, cfg);             // after
+//
+// Order of application: read the file; add --obstacles; take the ego out of
+// the obstacles (--ego-obstacle); set --start / --goal; collect the static
+// occluder segments.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "umbra/config.hpp"
+#include "umbra/ego_path.hpp"
+#include "umbra/scenario.hpp"
+
+namespace umbra::cli {
+
+struct InputOptions {
+  std::string obstacles;           // --obstacles FILE.csv
+  std::optional<Id> ego_obstacle;  // --ego-obstacle ID
+  std::string occluder_map;        // --occluder-map FILE.bt (OctoMap)
+  std::string start;               // --start x,y,heading,velocity
+  std::string goal;                // --goal x,y[,radius]
+  void add_to(CLI::App& app);
+  // The help lines of the options (for the commands' help texts).
+  static const char* help();
+};
+
+// `help` with its "%s" replaced by InputOptions::help().
+std::string with_input_help(const char* help);
+
+struct Inputs {
+  Scenario scenario;
+  // World-frame segments of every static occluder given (OctoMap, ...).
+  std::vector<std::array<Vec2, 2>> static_segments;
+  // The ego's recorded motion, with --ego-obstacle (its states, every step
+  // from its first to its last).
+  std::optional<EgoPath> ego_path;
+};
+
+// Reads and combines the inputs. Throws InputError naming the file and line
+// of what is unusable, UsageError for an option value that is malformed.
+Inputs load_inputs(const std::string& file, const InputOptions& in, const EngineConfig& cfg);
+
+// Where the goal of --goal x,y (without a radius) may be reached.
+inline constexpr double kDefaultGoalRadiusM = 2.0;
+
+}  // namespace umbra::cli

@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# The inputs of run, drive and compare besides the scenario file
+# (docs/inputs.md): --obstacles (object lists), --ego-obstacle, --start and
+# --goal; their errors are exit 2 (unusable files) or 1 (malformed options).
+set -u
+umbra=$1; src=$2; shared=$3; required=${4:-0}
+fail=0
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+out=$tmp/out
+py=/usr/bin/python3
+# check RC PATTERN CMD...: exit code RC within 120 s, output matching PATTERN.
+check() {
+  local want=$1 pat=$2; shift 2
+  timeout 120 "$@" >"$out" 2>&1; local rc=$?
+  if [ "$rc" != "$want" ]; then echo "FAIL (rc $rc, want $want): $*"; cat "$out"; fail=1; return; fi
+  grep -q -- "$pat" "$out" || { echo "FAIL (no '$pat'): $*"; cat "$out"; fail=1; }
+}
+# column NAME FILE ROW: the value of a CSV column in data row ROW (1 = first).
+column() { awk -F, -v n="$1" -v r="$3" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == n) c = i } NR == r + 1 { print $c }' "$2"; }
+
+# --obstacles: a parked car behind the bundled ego's start is one more
+# visible obstacle at step 0 and hides road (less visible area).
+check 0 "steps" "$umbra" run --steps 3 --out "$tmp/plain"
+printf 'step,id,type,x,y,orientation,length,width,velocity\n0,900001,car,-53,-1.75,0,4.5,1.8,0\n' > "$tmp/car.csv"
+check 0 "steps" "$umbra" run --steps 3 --obstacles "$tmp/car.csv" --out "$tmp/car"
+v0=$(column visible_obstacles "$tmp/plain/steps.csv" 1); v1=$(column visible_obstacles "$tmp/car/steps.csv" 1)
+[ "$v1" -eq $((v0 + 1)) ] || { echo "FAIL: --obstacles car not seen ($v0 -> $v1)"; fail=1; }
+a0=$(column visible_area_m2 "$tmp/plain/steps.csv" 1); a1=$(column visible_area_m2 "$tmp/car/steps.csv" 1)
+awk -v a="$a0" -v b="$a1" 'BEGIN { exit !(b < a - 1) }' || { echo "FAIL: the car hides nothing ($a0 -> $a1)"; fail=1; }
+# The same object list for compare (both variants see the car).
+check 0 "" "$umbra" compare "$src/samples/scenarios/umbra_t_junction.xml" --steps 2 --obstacles "$tmp/car.csv"
+# Unusable object lists: exit 2 with the file and line.
+printf 'step,id,type,x,y,orientation,length,width,velocity\n0,1,car,0,0,0,4,2\n' > "$tmp/short.csv"
+check 2 "short.csv:2: missing value for 'velocity'" "$umbra" run --steps 1 --obstacles "$tmp/short.csv"
+id=$(grep -o '<dynamicObstacle id="[0-9]*"' "$src/samples/scenarios/umbra_t_junction.xml" | head -1 | grep -o '[0-9]*')
+printf 'step,id,type,x,y,orientation,length,width,velocity\n0,%s,car,0,0,0,4,2,0\n' "$id" > "$tmp/clash.csv"
+check 2 "clash.csv:2: obstacle id $id is already used" "$umbra" run --steps 1 --obstacles "$tmp/clash.csv"
+check 2 "cannot open obstacle CSV" "$umbra" drive --steps 1 --obstacles "$tmp/none.csv"
+
+# --start and --goal: on a copy of the bundled scenario without its planning
+# problem, drive needs both; with them it reaches the goal 25 m ahead.
+$py - "$src/samples/scenarios/umbra_t_junction.xml" "$tmp/noplan.xml" <<'PY'
+import re, sys
+x = open(sys.argv[1]).read()
+open(sys.argv[2], "w").write(re.sub(r"<planningProblem.*?</planningProblem>", "", x, flags=re.S))
+PY
+check 2 "planning problem" "$umbra" drive "$tmp/noplan.xml" --steps 5
+check 2 "--start without a goal" "$umbra" drive "$tmp/noplan.xml" --steps 5 --start -45,-1.75,0,7
+check 1 "--start takes x,y,heading,velocity" "$umbra" drive --start -45,-1.75,0
+check 1 "--goal takes x,y\[,radius\]" "$umbra" drive --goal a,b
+check 0 "" "$umbra" drive "$tmp/noplan.xml" --start -45,-1.75,0,7 --goal -20,-1.75,3 --out "$tmp/drive"
+grep -q '"goal_reached": true' "$tmp/drive/summary.json" || { echo "FAIL: --goal not reached"; cat "$tmp/drive/summary.json"; fail=1; }
+x0=$(column ego_x "$tmp/drive/steps.csv" 1)
+awk -v x="$x0" 'BEGIN { exit !(x > -45.5 && x < -44) }' || { echo "FAIL: drive did not start at --start ($x0)"; fail=1; }
+
+# --ego-obstacle on a recorded scenario: the obstacle's path is the ego's,
+# and it is no longer an obstacle (the sensor is never inside it).
+wolfsburg=$shared/scenarios/OcclusionAwareMotionPlanning/evaluation_occlusion_tracking/DEU_Wolfsburg-5_1_T-3.xml
+if [ -f "$wolfsburg" ]; then
+  read -r oid ox oy <<<"$($py - "$wolfsburg" <<'PY'
+import sys, xml.etree.ElementTree as ET
+o = ET.parse(sys.argv[1]).getroot().find("dynamicObstacle")
+p = o.find("initialState/position/point")
+print(o.get("id"), p.findtext("x"), p.findtext("y"))
+PY
+)"
+  check 0 "steps" "$umbra" run "$wolfsburg" --ego-obstacle "$oid" --steps 20 --out "$tmp/self"
+  ex=$(column ego_x "$tmp/self/steps.csv" 1); ey=$(column ego_y "$tmp/self/steps.csv" 1)
+  awk -v a="$ex" -v b="$ey" -v x="$ox" -v y="$oy" 'BEGIN { exit !((a-x)^2 + (b-y)^2 < 1e-4) }' \
+    || { echo "FAIL: --ego-obstacle ego starts at ($ex, $ey), obstacle at ($ox, $oy)"; fail=1; }
+  grep -q "sensor is inside" "$out" && { echo "FAIL: the ego obstacle still occludes"; cat "$out"; fail=1; }
+  check 1 "--ego and --ego-obstacle" "$umbra" run "$wolfsburg" --ego-obstacle "$oid" --ego route
+  check 2 "--ego-obstacle 424242: no such obstacle" "$umbra" run "$wolfsburg" --ego-obstacle 424242
+elif [ "$required" = 1 ]; then
+  echo "FAIL: shared scenarios required but $wolfsburg is missing"; fail=1
+fi
+exit $fail
