@@ -13,6 +13,8 @@ endfunction()
 umbra_fuzz_target(fuzz_commonroad fuzz_commonroad.cpp)
 # The ego CSV reader (engine/io).
 umbra_fuzz_target(fuzz_ego_csv fuzz_ego_csv.cpp)
+# The object-list reader (engine/io, --obstacles).
+umbra_fuzz_target(fuzz_obstacle_csv fuzz_obstacle_csv.cpp)
 umbra_fuzz_target(fuzz_config fuzz_config.cpp)
 umbra_fuzz_target(fuzz_engine_step fuzz_engine_step.cpp)
 # What umbra writes (CommonRoad export, JSON), read back.

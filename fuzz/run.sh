@@ -34,6 +34,7 @@ run commonroad "$src/samples/scenarios" "$src/tests/data/bad" "$src/tests/data/l
 run export "$src/samples/scenarios" "$src/tests/data/lenient"
 extra=""
 run ego_csv "$src/fuzz/seeds/ego_csv"
+run obstacle_csv "$src/fuzz/seeds/obstacle_csv"
 run config "$src/fuzz/seeds/config"
 run engine_step
 exit $status
