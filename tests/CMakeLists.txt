@@ -4,6 +4,7 @@ add_executable(umbra_tests
   test_main.cpp
   test_reader.cpp
   test_obstacle_csv.cpp
+  test_geometry.cpp
   test_exports.cpp
   test_bad_input.cpp
   test_frames.cpp

@@ -105,16 +105,19 @@ float GridOcclusion::chamfer_factor(const LaneGrid& g, int r) const {
   const int margin = g.cols >= 5 ? 2 : 0;
   for (int c = margin; c < g.cols - margin; ++c) {
     const std::size_t b = static_cast<std::size_t>(r) * g.cols + c;
-    auto angle_from = [&](int rr, int cc) {
+    auto dir_from = [&](int rr, int cc) {
       const std::size_t a = static_cast<std::size_t>(rr) * g.cols + cc;
-      return std::atan2(static_cast<double>(y[b]) - y[a], static_cast<double>(x[b]) - x[a]);
+      return Vec2(static_cast<double>(x[b]) - x[a], static_cast<double>(y[b]) - y[a]);
     };
-    // Relative to the straight step, in (-pi, pi]: the stencil spans a half plane.
-    const double ref = angle_from(r - 1, c);
+    // Relative to the straight step, in [-pi, pi]: the stencil spans a half
+    // plane. One atan2 of (cross, dot) per direction, no wrap needed.
+    const Vec2 ref = dir_from(r - 1, c);
     double ang[9];
     int n = 0;
     auto add = [&](int rr, int cc) {
-      if (rr >= 0 && cc >= 0 && cc < g.cols) ang[n++] = std::remainder(angle_from(rr, cc) - ref, 2 * M_PI);
+      if (rr < 0 || cc < 0 || cc >= g.cols) return;
+      const Vec2 v = dir_from(rr, cc);
+      ang[n++] = std::atan2(ref.x() * v.y() - ref.y() * v.x(), ref.dot(v));
     };
     for (const auto& st : kStencil) add(r - st[0], c + st[1]);
     add(r, c - 1);

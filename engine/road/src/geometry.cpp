@@ -1,5 +1,6 @@
 #include "umbra/geometry.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace umbra {
@@ -12,6 +13,57 @@ bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p) {
     const Vec2& b = poly[j];
     if ((a.y() > p.y()) != (b.y() > p.y())) {
       const double x = (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x();
+      if (p.x() < x) in = !in;
+    }
+  }
+  return in;
+}
+
+namespace {
+// Bands per edge: about two edges per band on a polygon whose edges spread
+// evenly in y; more bands only cost memory.
+constexpr double kBandsPerEdge = 0.5;
+}  // namespace
+
+BandedPolygon::BandedPolygon(const std::vector<Vec2>& poly) {
+  const std::size_t n = poly.size();
+  if (n == 0) return;
+  double y1 = poly[0].y();
+  y0_ = y1;
+  for (const Vec2& v : poly) {
+    y0_ = std::min(y0_, v.y());
+    y1 = std::max(y1, v.y());
+  }
+  bands_ = std::max(1, static_cast<int>(kBandsPerEdge * static_cast<double>(n)));
+  inv_band_ = y1 > y0_ ? bands_ / (y1 - y0_) : 0.0;
+  auto band = [&](double y) { return std::clamp(static_cast<int>((y - y0_) * inv_band_), 0, bands_ - 1); };
+  std::vector<std::uint32_t> count(static_cast<std::size_t>(bands_) + 1, 0);
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+      const int lo = band(std::min(poly[i].y(), poly[j].y())), hi = band(std::max(poly[i].y(), poly[j].y()));
+      for (int b = lo; b <= hi; ++b) {
+        if (pass == 0) ++count[static_cast<std::size_t>(b) + 1];
+        else edges_[begin_[static_cast<std::size_t>(b)] + count[static_cast<std::size_t>(b)]++] = {poly[i], poly[j]};
+      }
+    }
+    if (pass == 0) {
+      for (int b = 0; b < bands_; ++b) count[static_cast<std::size_t>(b) + 1] += count[static_cast<std::size_t>(b)];
+      begin_ = count;
+      edges_.resize(begin_.back());
+      std::fill(count.begin(), count.end(), 0);
+    }
+  }
+}
+
+bool BandedPolygon::contains(const Vec2& p) const {
+  if (bands_ == 0) return false;
+  const int b = std::clamp(static_cast<int>((p.y() - y0_) * inv_band_), 0, bands_ - 1);
+  bool in = false;
+  for (std::uint32_t e = begin_[static_cast<std::size_t>(b)]; e < begin_[static_cast<std::size_t>(b) + 1]; ++e) {
+    const Vec2& a = edges_[e][0];
+    const Vec2& c = edges_[e][1];
+    if ((a.y() > p.y()) != (c.y() > p.y())) {
+      const double x = (c.x() - a.x()) * (p.y() - a.y()) / (c.y() - a.y()) + a.x();
       if (p.x() < x) in = !in;
     }
   }

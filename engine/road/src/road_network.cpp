@@ -48,7 +48,7 @@ RoadNetwork::~RoadNetwork() = default;
 RoadNetwork::RoadNetwork(RoadNetwork&&) noexcept = default;
 RoadNetwork& RoadNetwork::operator=(RoadNetwork&&) noexcept = default;
 
-bool Lane::contains(const Vec2& p) const { return box.contains(p) && point_in_polygon(polygon, p); }
+bool Lane::contains(const Vec2& p) const { return box.contains(p) && polygon_index.contains(p); }
 bool Lane::has_type(LaneletType t) const { return std::find(types.begin(), types.end(), t) != types.end(); }
 
 namespace {
@@ -89,6 +89,7 @@ LaneFrame lane_frame(const Scenario& sc, const Lanelet& l) {
 void set_polygon_and_box(const Lanelet& l, Lane& lane) {
   lane.polygon = l.left_bound;
   lane.polygon.insert(lane.polygon.end(), l.right_bound.rbegin(), l.right_bound.rend());
+  lane.polygon_index = BandedPolygon(lane.polygon);
   lane.box.lo = lane.box.hi = lane.polygon.front();
   for (const Vec2& p : lane.polygon) {
     lane.box.lo = lane.box.lo.cwiseMin(p);

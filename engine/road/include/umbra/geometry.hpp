@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -11,6 +12,24 @@ namespace umbra {
 
 // Even-odd point-in-polygon test; the polygon may be open or closed.
 bool point_in_polygon(const std::vector<Vec2>& poly, const Vec2& p);
+// The same test in O(k) for the k edges whose y-range meets p's band:
+// edges bucketed into horizontal bands of the polygon's y-extent at
+// construction (O(n + total band entries) memory). Gives exactly
+// point_in_polygon's answer: an edge that can cross p's horizontal ray spans
+// p.y, so it is listed in p's band, and each is tested with the same
+// arithmetic. Worth it for many queries on one polygon (lanelet outlines).
+class BandedPolygon {
+ public:
+  BandedPolygon() = default;
+  explicit BandedPolygon(const std::vector<Vec2>& poly);
+  bool contains(const Vec2& p) const;
+
+ private:
+  double y0_ = 0, inv_band_ = 0;
+  int bands_ = 0;
+  std::vector<std::uint32_t> begin_;  // per band, into edges_ (bands_ + 1 entries)
+  std::vector<std::array<Vec2, 2>> edges_;
+};
 // Signed area (CCW positive) of a simple polygon.
 double signed_area(const std::vector<Vec2>& poly);
 // Vertices of a shape primitive in world frame (rectangles: 4 corners CCW;

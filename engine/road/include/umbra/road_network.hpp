@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "umbra/curvilinear_frame.hpp"
+#include "umbra/geometry.hpp"
 #include "umbra/lane_frame.hpp"
 #include "umbra/scenario.hpp"
 
@@ -31,6 +32,7 @@ struct Lane {
   LaneFrame frame;            // ruled between the bounds, d > 0 to the left
   std::vector<Vec2> polygon;  // left bound, then right bound reversed
   Box2 box;
+  BandedPolygon polygon_index;  // of `polygon`, for contains()
   std::vector<int> successors, predecessors;
   int left = -1, right = -1;  // adjacent lanes
   bool left_same_direction = true, right_same_direction = true;
