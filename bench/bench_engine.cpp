@@ -4,9 +4,12 @@
 // the same replays. Reports the time per step and the engines' own
 // per-step p50/p99/max. BM_EngineStepAlongS: the same steps with the along-s
 // tracking model, for the ratio disc / along_s in one run.
+// BM_EngineStepSensors: the same steps with 1, 2 and 4 sensors of 60 m all
+// around (docs/inputs.md, "Several sensors"), for the cost per sensor.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -31,12 +34,25 @@ struct Fixture {
   std::vector<EgoState> ego;
 };
 
+// n mounted sensors, each 60 m all around: 1 the default at the centre;
+// 2 front and rear bumper; 4 the four corners of a car.
+std::vector<SensorMount> bench_sensors(int n) {
+  if (n == 2) return {{2.0, 0.0, 0.0, 60.0, 360.0}, {-2.0, 0.0, M_PI, 60.0, 360.0}};
+  if (n == 4)
+    return {{2.0, 0.9, 0.0, 60.0, 360.0},
+            {2.0, -0.9, 0.0, 60.0, 360.0},
+            {-2.0, 0.9, M_PI, 60.0, 360.0},
+            {-2.0, -0.9, M_PI, 60.0, 360.0}};
+  return {};
+}
+
 std::unique_ptr<Fixture> load(const std::string& file, int threads, double res, bool polygon = false,
-                              const std::string& model = "disc") {
+                              const std::string& model = "disc", int sensors = 1) {
   auto r = std::make_unique<Fixture>();
   r->sc = read_commonroad_file(file);
   r->net = std::make_unique<RoadNetwork>(r->sc);
   EngineConfig cfg;
+  cfg.sensors = bench_sensors(sensors);
   cfg.threads = threads;
   cfg.tracking_model = model;
   cfg.resolution_m = res;
@@ -59,12 +75,12 @@ std::unique_ptr<Fixture> load(const std::string& file, int threads, double res, 
   return r;
 }
 
-void BM_EngineStep(benchmark::State& st, std::string file, int threads, double res, std::string model) {
+void BM_EngineStep(benchmark::State& st, std::string file, int threads, double res, std::string model, int sensors) {
   if (!std::filesystem::exists(file)) {
     st.SkipWithError("shared scenario not found");
     return;
   }
-  auto r = load(file, threads, res, false, model);
+  auto r = load(file, threads, res, false, model, sensors);
   std::size_t k = 0;
   std::vector<double> step_us;
   step_us.reserve(1 << 20);
@@ -125,16 +141,25 @@ const int registered = [] {
     for (int threads : {1, 2}) {
       const std::string name =
           "BM_EngineStep/" + std::filesystem::path(f).stem().string() + "/threads:" + std::to_string(threads);
-      benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, threads, 0.25, std::string("disc"))
+      benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, threads, 0.25, std::string("disc"), 1)
           ->Unit(benchmark::kMicrosecond);
     }
   // The along-s tracking model on one thread: the disc model's cost as a
   // ratio within one run (docs/benchmarks.md).
   for (const std::string& f : files) {
     const std::string name = "BM_EngineStepAlongS/" + std::filesystem::path(f).stem().string() + "/threads:1";
-    benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, 1, 0.25, std::string("along_s"))
+    benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, f, 1, 0.25, std::string("along_s"), 1)
         ->Unit(benchmark::kMicrosecond);
   }
+  // 1, 2 and 4 sensors on the T-junction and the first evaluation scenario,
+  // one thread: the cost of a sensor as a ratio within one run.
+  for (std::size_t i = 0; i < std::min<std::size_t>(2, files.size()); ++i)
+    for (int n : {1, 2, 4}) {
+      const std::string name = "BM_EngineStepSensors/" + std::filesystem::path(files[i]).stem().string() +
+                               "/sensors:" + std::to_string(n) + "/threads:1";
+      benchmark::RegisterBenchmark(name.c_str(), BM_EngineStep, files[i], 1, 0.25, std::string("disc"), n)
+          ->Unit(benchmark::kMicrosecond);
+    }
   for (const std::string& f : files) {
     const std::string name = "BM_PolygonStep/" + std::filesystem::path(f).stem().string();
     benchmark::RegisterBenchmark(name.c_str(), BM_PolygonStep, f)->Unit(benchmark::kMicrosecond);

@@ -53,6 +53,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   cfg.max_cells = std::min<std::size_t>(cfg.max_cells, kMaxFuzzCells);
   if (cfg.resolution_m < kMinFuzzResolutionM) cfg.resolution_m = kMinFuzzResolutionM;
   cfg.sensor_range_m = std::min(cfg.sensor_range_m, kMaxFuzzRangeM);
+  for (SensorMount& m : cfg.sensors) m.range_m = std::min(m.range_m, kMaxFuzzRangeM);
   cfg.threads = 1;
   try {
     GridOcclusion eng(net, cfg, sc.dt_s, "fuzz.yaml");

@@ -51,6 +51,27 @@ void bind_safety_config(py::module_& m) {
                      "When no trajectory passes: 'feasible' (paper) or 'collision_free' (strict)");
 }
 
+void bind_sensor_mount(py::module_& m) {
+  py::class_<SensorMount>(m, "SensorMount",
+                          "One sensor on the ego: mount offset in the ego frame (x forward, y left), yaw to the ego "
+                          "heading, range and field of view")
+      .def(py::init([](double x_m, double y_m, double yaw_rad, double range_m, double fov_deg) {
+             return SensorMount{x_m, y_m, yaw_rad, range_m, fov_deg};
+           }),
+           py::arg("x_m") = 0.0, py::arg("y_m") = 0.0, py::arg("yaw_rad") = 0.0, py::arg("range_m") = 60.0,
+           py::arg("fov_deg") = 360.0, "A mount; the engine checks it (InputError) when it is built")
+      .def_readwrite("x_m", &SensorMount::x_m, "Mount offset forward of the ego position (m)")
+      .def_readwrite("y_m", &SensorMount::y_m, "Mount offset to the left (m)")
+      .def_readwrite("yaw_rad", &SensorMount::yaw_rad, "Mount heading relative to the ego heading (rad)")
+      .def_readwrite("range_m", &SensorMount::range_m, "Disc radius (m), > 0")
+      .def_readwrite("fov_deg", &SensorMount::fov_deg, "Field of view (deg) in (0, 360], centred on the mount heading")
+      .def("__repr__", [](const SensorMount& s) {
+        return "SensorMount(x_m=" + std::to_string(s.x_m) + ", y_m=" + std::to_string(s.y_m) +
+               ", yaw_rad=" + std::to_string(s.yaw_rad) + ", range_m=" + std::to_string(s.range_m) +
+               ", fov_deg=" + std::to_string(s.fov_deg) + ")";
+      });
+}
+
 void bind_engine_config(py::module_& m) {
   py::class_<EngineConfig>(m, "EngineConfig",
                            "Engine parameters (the main ones as attributes); from_yaml/to_yaml hold every one")
@@ -75,6 +96,9 @@ void bind_engine_config(py::module_& m) {
       .def_readwrite("resolution_m", &EngineConfig::resolution_m, "Lane grid cell size (m)")
       .def_readwrite("sensor_range_m", &EngineConfig::sensor_range_m, "Sensor disc radius (m)")
       .def_readwrite("sensor_fov_deg", &EngineConfig::sensor_fov_deg, "Field of view (deg), centred on the heading")
+      .def_readwrite("sensors", &EngineConfig::sensors,
+                     "Several sensors (list of SensorMount, at most 8, assigned whole: the getter returns a copy); "
+                     "empty: one sensor at the ego position with sensor_range_m and sensor_fov_deg")
       .def_readwrite("bicycles_occlude", &EngineConfig::bicycles_occlude, "Bicycles cast shadows")
       .def_readwrite("tracking", &EngineConfig::tracking, "Occlusion tracking (False: occluded = not visible now)")
       .def_readwrite("update_every", &EngineConfig::update_every, "Tracking updates every K steps")
@@ -97,6 +121,7 @@ void bind_engine_config(py::module_& m) {
 
 void bind_config(py::module_& m) {
   bind_safety_config(m);
+  bind_sensor_mount(m);
   bind_engine_config(m);
 }
 

@@ -104,6 +104,53 @@ FrameScene synthetic_scene() {
 
 const View kSyntheticView{{0, 0}, {100, 50}};
 
+// Whether some pixel within `radius` px of (x, y) is not white.
+bool drawn_near(const Png& png, double x, double y, int radius) {
+  for (int dy = -radius; dy <= radius; ++dy)
+    for (int dx = -radius; dx <= radius; ++dx) {
+      const int px = static_cast<int>(std::lround(x)) + dx, py = static_cast<int>(std::lround(y)) + dy;
+      if (px >= 0 && py >= 0 && px < png.width() && py < png.height() && !is_white(png.at(px, py))) return true;
+    }
+  return false;
+}
+
+// Two sensor fields on an empty scene: a full circle and a 90 deg wedge
+// looking along +x; each with its mount dot. Points on the wedge's arc and
+// sides are drawn, the rest of its circle is not.
+TEST_F(Render, SensorFieldsDrawCirclesWedgesAndMounts) {
+  FrameScene s;
+  s.ego_position = {50, 25};
+  s.ego_length_m = s.ego_width_m = 0;  // no ego box in the way
+  s.sensor_range_m = 0;                // the view reaches as far as the fields
+  s.sensors = {{{40, 25}, 0.0, 8, 360}, {{60, 25}, 0.0, 8, 90}};
+  const std::string path = file("sensors.png");
+  write_frame_png(path, s, kSyntheticView, 1000);
+  const Png png(path);
+  ASSERT_TRUE(png.ok());
+  const double cx = png.width() / 2.0, cy = png.height() / 2.0, k = png.width() / 100.0;
+  auto img = [&](double wx, double wy) { return std::pair<double, double>{cx + (wx - 50) * k, cy - (wy - 25) * k}; };
+  constexpr int kNear = 3;
+  auto drawn = [&](double wx, double wy) {
+    const auto [x, y] = img(wx, wy);
+    return drawn_near(png, x, y, kNear);
+  };
+  EXPECT_TRUE(drawn(40, 33));  // the circle, top
+  EXPECT_TRUE(drawn(32, 25));  // the circle, left
+  EXPECT_TRUE(drawn(40, 25));  // its mount
+  EXPECT_TRUE(drawn(68, 25));  // the wedge's arc, on its heading
+  EXPECT_TRUE(drawn(60, 25));  // its mount
+  const double d = 4 / std::sqrt(2.0);
+  EXPECT_TRUE(drawn(60 + d, 25 + d));  // its left side, half way out
+  EXPECT_TRUE(drawn(60 + d, 25 - d));  // its right side
+  EXPECT_FALSE(drawn(60, 33));         // 90 deg off its heading: outside the wedge
+  EXPECT_FALSE(drawn(52, 25));         // behind it
+  EXPECT_FALSE(drawn(36, 21));         // inside the circle: only the outline is drawn
+  // The view reaches around every field.
+  const View v = view_around(s, 0);
+  EXPECT_LE(v.lo.x(), 32);
+  EXPECT_GE(v.hi.x(), 68);
+}
+
 TEST_F(Render, FrameHasTheSizeAndTheColours) {
   constexpr int kWidth = 1000;
   const std::string path = file("frame.png");

@@ -25,6 +25,7 @@ from ._umbra import (
     Route,
     SafetyConfig,
     Scenario,
+    SensorMount,
     __version__,
     plan_route,
     read_commonroad,
@@ -39,6 +40,7 @@ __all__ = [
     "Route",
     "SafetyConfig",
     "Scenario",
+    "SensorMount",
     "plan_route",
     "read_commonroad",
 ]

@@ -100,12 +100,25 @@ class SafetyConfig:
     pedestrians_behind_turns: bool
     fallback: str
 
+class SensorMount:
+    """One sensor on the ego: mount offset (x forward, y left), yaw, range, field of view."""
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+    range_m: float
+    fov_deg: float
+    def __init__(
+        self, x_m: float = 0.0, y_m: float = 0.0, yaw_rad: float = 0.0, range_m: float = 60.0, fov_deg: float = 360.0
+    ) -> None: ...
+
 class EngineConfig:
     """Engine parameters; from_yaml/to_yaml hold every one."""
 
     resolution_m: float
     sensor_range_m: float
     sensor_fov_deg: float
+    sensors: List[SensorMount]
     bicycles_occlude: bool
     tracking: bool
     update_every: int

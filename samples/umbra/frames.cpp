@@ -53,12 +53,21 @@ render::FrameScene base_frame_scene(const Scenario& sc, const RoadNetwork& net, 
   return f;
 }
 
+void add_sensor_fields(render::FrameScene& f, const OcclusionModel& model, const EgoState& e) {
+  f.sensor_range_m = sensor_reach_m(model.config());
+  for (const SensorMount& m : model.sensors()) {
+    const SensorPose p = sensor_pose(e, m);
+    f.sensors.push_back({p.position, p.heading_rad, m.range_m, m.fov_deg});
+  }
+}
+
 render::FrameScene grid_frame_scene(const Scenario& sc, const RoadNetwork& net, const GridOcclusion& eng,
                                     const EgoPath& ego, int k, const StepResult& r) {
   render::FrameScene f = base_frame_scene(sc, net, eng.visible_obstacle(), ego, k, eng.config().sensor_range_m);
   const int t = ego.steps[static_cast<std::size_t>(k)];
   const EgoState& e = ego.states[static_cast<std::size_t>(k)];
-  const double reach = eng.config().sensor_range_m + kFrameMarginM;
+  add_sensor_fields(f, eng, e);
+  const double reach = f.sensor_range_m + kFrameMarginM;
   for (const LaneGrid& g : eng.grids()) {
     const Box2& b = net.lane(g.lane).box;
     if (b.hi.x() < e.position.x() - reach || b.lo.x() > e.position.x() + reach || b.hi.y() < e.position.y() - reach ||
@@ -88,6 +97,7 @@ void write_step_frame(const std::string& out_dir, const Scenario& sc, const Road
   }
   const auto& pe = dynamic_cast<const PolygonOcclusion&>(model);
   render::FrameScene f = base_frame_scene(sc, net, pe.visible_obstacle(), ego, k, pe.config().sensor_range_m);
+  add_sensor_fields(f, pe, ego.states[static_cast<std::size_t>(k)]);
   const int t = ego.steps[static_cast<std::size_t>(k)];
   f.visible_rings = pe.visible_rings();
   f.occluded_rings = pe.occluded_rings();

@@ -19,6 +19,9 @@ namespace umbra::cli {
 // obstacle), the ego, its sensor circle and route: what every frame shows.
 render::FrameScene base_frame_scene(const Scenario& sc, const RoadNetwork& net, const std::vector<char>& visible,
                                     const EgoPath& ego, int k, double sensor_range_m);
+// Sets f.sensors to the model's sensors mounted on the ego state e, and
+// f.sensor_range_m to their reach (sensor_reach_m).
+void add_sensor_fields(render::FrameScene& f, const OcclusionModel& model, const EgoState& e);
 // The base scene with the grid's visible and occluded cells near the ego.
 render::FrameScene grid_frame_scene(const Scenario& sc, const RoadNetwork& net, const GridOcclusion& eng,
                                     const EgoPath& ego, int k, const StepResult& r);

@@ -92,6 +92,7 @@ constexpr double kEgoOutlineWidthPx = 1.0;
 constexpr double kHeadingTickWidthPx = 2.0;
 constexpr double kHeadingTickBeyondPx = 10;  // how far the tick sticks out of the ego's front
 constexpr double kSensorCircleWidthPx = 1.0;
+constexpr double kSensorMountRadiusPx = 3.0;  // a sensor's mount point: visible at any zoom, smaller than the ego box
 constexpr double kTitleFontPx = 15;
 constexpr double kPanelPaddingPx = 6;
 constexpr double kLegendFontPx = 12;
@@ -427,7 +428,38 @@ void draw_ego(cairo_t* cr, const WorldToImage& map, const FrameScene& s) {
   cairo_stroke(cr);
 }
 
+// One sensor's field: a circle at 360 deg, else the wedge (sides and arc); the
+// mount point as a dot. Fields that are not finite are skipped.
+void draw_sensor_field(cairo_t* cr, const WorldToImage& map, const FrameScene::SensorField& f) {
+  if (!f.position.allFinite() || !std::isfinite(f.heading_rad) || !std::isfinite(f.range_m) || f.range_m <= 0 ||
+      !std::isfinite(f.fov_deg))
+    return;
+  const Px c = map(f.position);
+  const double r = f.range_m * map.scale;
+  cairo_new_sub_path(cr);
+  if (f.fov_deg >= 360.0) {
+    cairo_arc(cr, c.x, c.y, r, 0, kFullTurn);
+  } else {
+    // Image y points down: a world bearing a is the image angle -a, so the
+    // arc from heading - half to heading + half runs negatively.
+    const double half = 0.5 * std::max(0.0, f.fov_deg) * M_PI / 180.0;
+    cairo_move_to(cr, c.x, c.y);
+    cairo_arc_negative(cr, c.x, c.y, r, -(f.heading_rad - half), -(f.heading_rad + half));
+    cairo_close_path(cr);
+  }
+  set_colour(cr, kSensorCircle);
+  cairo_set_line_width(cr, kSensorCircleWidthPx);
+  cairo_stroke(cr);
+  cairo_new_sub_path(cr);
+  cairo_arc(cr, c.x, c.y, kSensorMountRadiusPx, 0, kFullTurn);
+  cairo_fill(cr);
+}
+
 void draw_sensor_circle(cairo_t* cr, const WorldToImage& map, const FrameScene& s) {
+  if (!s.sensors.empty()) {
+    for (const FrameScene::SensorField& f : s.sensors) draw_sensor_field(cr, map, f);
+    return;
+  }
   if (!s.ego_position.allFinite() || !std::isfinite(s.sensor_range_m) || s.sensor_range_m <= 0) return;
   const Px c = map(s.ego_position);
   cairo_new_sub_path(cr);
@@ -767,7 +799,11 @@ View view_around(const FrameScene& s, double margin_m) {
 
   const bool have_sensor = s.ego_position.allFinite() && std::isfinite(s.sensor_range_m) && std::isfinite(margin_m);
   if (!have_sensor) return have_road ? road : View{{0, 0}, {0, 0}};  // write_frame_png grows a zero-size view
-  const double half = std::max(0.0, std::max(0.0, s.sensor_range_m) + margin_m);
+  double reach = std::max(0.0, s.sensor_range_m);
+  for (const FrameScene::SensorField& f : s.sensors)
+    if (f.position.allFinite() && std::isfinite(f.range_m))
+      reach = std::max(reach, (f.position - s.ego_position).norm() + f.range_m);
+  const double half = std::max(0.0, reach + margin_m);
   const View sensor{s.ego_position - Vec2(half, half), s.ego_position + Vec2(half, half)};
   if (!have_road) return sensor;
 

@@ -45,8 +45,18 @@ struct FrameScene {
   double ego_heading_rad = 0;                     // CCW from +x
   double ego_length_m = 4.5;
   double ego_width_m = 1.8;    // ego box, orange, with heading tick
-  double sensor_range_m = 60;  // thin circle around the ego
-  std::string title;           // top-left text, e.g. "step 12  t=1.2 s  occluded 812 m2"
+  double sensor_range_m = 60;  // thin circle around the ego (when `sensors` is empty); the view's reach
+  // Each sensor's field: its range arc and, below 360 deg, the wedge's sides
+  // (thin), and its mount point (a dot). When not empty, drawn instead of the
+  // sensor_range_m circle.
+  struct SensorField {
+    Vec2 position{0, 0};  // mount point, world
+    double heading_rad = 0;
+    double range_m = 60;
+    double fov_deg = 360;
+  };
+  std::vector<SensorField> sensors;
+  std::string title;  // top-left text, e.g. "step 12  t=1.2 s  occluded 812 m2"
 };
 
 // The world rectangle to show (metres). The picture keeps its aspect ratio and
@@ -56,7 +66,8 @@ struct View {
 };
 
 // The bounding box of the road polygons intersected with the box of the sensor
-// circle around the ego grown by margin_m, so a frame zooms onto what the sensor
+// circle around the ego (radius sensor_range_m, or what covers every sensor
+// field when `sensors` is not empty) grown by margin_m, so a frame zooms onto what the sensor
 // covers. When the two do not overlap, the road bounding box; when there is no
 // road, the sensor box. A negative margin_m shrinks the sensor box.
 View view_around(const FrameScene& s, double margin_m);

@@ -1,5 +1,6 @@
 #include "umbra/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -54,6 +55,32 @@ EngineConfig profile_config(const std::string& name) {
   return c;
 }
 
+std::vector<SensorMount> effective_sensors(const EngineConfig& c) {
+  if (!c.sensors.empty()) return c.sensors;
+  SensorMount m;
+  m.range_m = c.sensor_range_m;
+  m.fov_deg = c.sensor_fov_deg;
+  return {m};
+}
+
+double sensor_reach_m(const EngineConfig& c) {
+  double reach = 0;
+  for (const SensorMount& m : effective_sensors(c)) reach = std::max(reach, std::hypot(m.x_m, m.y_m) + m.range_m);
+  return reach;
+}
+
+void check_sensor_mount(const SensorMount& m, const std::string& path, int line) {
+  if (!(m.range_m > 0) || !std::isfinite(m.range_m))
+    throw InputError(path, line, "a sensor's range_m must be a positive number");
+  if (!(m.fov_deg > 0 && m.fov_deg <= 360)) throw InputError(path, line, "a sensor's fov_deg must be in (0, 360]");
+  // Offsets farther than the range of any map make no sense and would lose
+  // the float precision of the depth buffers.
+  if (!(std::abs(m.x_m) <= kMaxSensorOffsetM && std::abs(m.y_m) <= kMaxSensorOffsetM))
+    throw InputError(path, line,
+                     "a sensor's x_m and y_m must be finite and within " + std::to_string(kMaxSensorOffsetM) + " m");
+  if (!std::isfinite(m.yaw_rad)) throw InputError(path, line, "a sensor's yaw_rad must be a finite number");
+}
+
 void check_config(const EngineConfig& c, const std::string& path) {
   if (c.profile != "paper" && c.profile != "strict")
     throw InputError(path, 0, "profile must be paper or strict, not '" + c.profile + "'");
@@ -68,6 +95,10 @@ void check_config(const EngineConfig& c, const std::string& path) {
   // Written so that NaN fails too.
   if (!(c.sensor_fov_deg > 0 && c.sensor_fov_deg <= 360))
     throw InputError(path, 0, "sensor_fov_deg must be in (0, 360]");
+  if (c.sensors.size() > kMaxSensors)
+    throw InputError(path, 0,
+                     "at most " + std::to_string(kMaxSensors) + " sensors, not " + std::to_string(c.sensors.size()));
+  for (const SensorMount& m : c.sensors) check_sensor_mount(m, path, 0);
   if (!std::isfinite(c.sensor_height_m)) throw InputError(path, 0, "sensor_height_m must be a finite number");
   if (!(c.occluder_band_m >= 0) || !std::isfinite(c.occluder_band_m))
     throw InputError(path, 0, "occluder_band_m must be a finite number >= 0");

@@ -61,16 +61,24 @@ GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, do
   build_reach();                      // 10. disc model: chamfer factors, join pairs (max_cells)
 }
 
-// Phase 1: the depth buffer's size follows from range and resolution (see
-// design.md): check it, in double, before it is converted or allocated.
+// Phase 1: each sensor's depth buffer size follows from its range and the
+// resolution (see design.md): check it, in double, before it is converted or
+// allocated. The limit holds for all sensors together, so several sensors
+// need no more memory than one could.
 void GridOcclusion::check_bin_budget() const {
-  const double bins = std::max(64.0, std::ceil(8.0 * cfg_.sensor_range_m / (0.5 * cfg_.resolution_m)));
-  if (bins > kMaxBins)
-    throw InputError(file_, 0,
-                     "sensor range " + std::to_string(cfg_.sensor_range_m) + " m at resolution " +
-                         std::to_string(cfg_.resolution_m) + " m needs " +
-                         std::to_string(static_cast<long long>(bins)) + " angular bins, beyond the limit of " +
-                         std::to_string(static_cast<long long>(kMaxBins)));
+  double total = 0;
+  for (const SensorMount& m : sensors_) {
+    const double bins = std::max(64.0, std::ceil(8.0 * m.range_m / (0.5 * cfg_.resolution_m)));
+    total += bins;
+    if (total > kMaxBins)
+      throw InputError(
+          file_, 0,
+          "sensor range " + std::to_string(m.range_m) + " m at resolution " + std::to_string(cfg_.resolution_m) +
+              " m needs " + std::to_string(static_cast<long long>(bins)) + " angular bins" +
+              (sensors_.size() > 1 ? " (all sensors together " + std::to_string(static_cast<long long>(total)) + ")"
+                                   : std::string()) +
+              ", beyond the limit of " + std::to_string(static_cast<long long>(kMaxBins)));
+  }
 }
 
 // Phase 2: size every grid first, so the budget check happens before any big
@@ -335,21 +343,34 @@ void GridOcclusion::size_tracking_buffers(std::size_t words) {
   lane_sums_all_.assign(grids_.size(), 0.0);
 }
 
-// Phase 9: the polar depth buffer (squared depth per angular bin) and the
-// owner of each bin's nearest edge.
+// Phase 9: per sensor, the polar depth buffer (squared depth per angular bin)
+// and the owner of each bin's nearest edge; with several sensors, the bitsets
+// that hold one sensor's cells before the union.
 void GridOcclusion::size_depth_buffer() {
-  depth2_.assign(static_cast<std::size_t>(kernels::bins_for(static_cast<float>(cfg_.sensor_range_m),
-                                                            static_cast<float>(0.5 * cfg_.resolution_m))),
-                 0.0f);
+  depth0_.assign(1, 0);
+  for (const SensorMount& m : sensors_)
+    depth0_.push_back(depth0_.back() +
+                      static_cast<std::size_t>(kernels::bins_for(static_cast<float>(m.range_m),
+                                                                 static_cast<float>(0.5 * cfg_.resolution_m))));
+  depth2_.assign(depth0_.back(), 0.0f);
   owner_.assign(depth2_.size(), -1);
+  views_.assign(sensors_.size(), kernels::PolarView{});
+  for (kernels::PolarView& v : views_) v.bins = 0;
+  if (sensors_.size() > 1) {
+    sensor_visible_.assign(visible_.size(), 0);
+    sensor_in_range_.assign(visible_.size(), 0);
+  }
 }
 
 GridOcclusion::~GridOcclusion() = default;
 
 bool GridOcclusion::point_visible(const Vec2& world) const {
-  if (view_.bins == 0) return false;
   const Vec2 p = world - origin_;
-  return kernels::point_visible(depth2_, view_, static_cast<float>(p.x()), static_cast<float>(p.y()));
+  for (std::size_t k = 0; k < views_.size(); ++k)
+    if (views_[k].bins > 0 &&
+        kernels::point_visible(depth_of(k), views_[k], static_cast<float>(p.x()), static_cast<float>(p.y())))
+      return true;
+  return false;
 }
 
 std::array<Vec2, 4> GridOcclusion::cell_corners(const LaneGrid& g, int r, int c) const {
@@ -378,63 +399,84 @@ double GridOcclusion::road_area_m2() const {
 
 bool GridOcclusion::parallel() const { return cx_.size() >= kParallelCellThreshold; }
 
-// Steps: (1) polar depth buffer of the occluders, (2) visible and in-range
-// cells per lane, (3) tracking, (4) union areas, (5) visible targets.
-// Allocation-free: every buffer was sized by the constructor.
-void GridOcclusion::compute(int step, const EgoState& ego, const Outlines& occluders, const Outlines& targets,
+// Steps: (1) per sensor, the polar depth buffer of the occluders, (2) visible
+// and in-range cells per lane (the union over the sensors), (3) tracking, (4)
+// union areas, (5) visible targets. Allocation-free: every buffer was sized
+// by the constructor.
+void GridOcclusion::compute(int step, const EgoState&, const Outlines& occluders, const Outlines& targets,
                             StepResult& res) {
-  const kernels::PolarView v = build_depth_buffer(ego, occluders);
-  visible_cells(ego, v);
+  for (std::size_t k = 0; k < sensors_.size(); ++k) build_depth_buffer(k, occluders);
+  visible_cells();
   update_tracking(step);
   sum_areas(res);
-  mark_visible_targets(targets, v);
+  mark_visible_targets(targets);
 }
 
-// Step 1: the sensor's polar view and, per angular bin, the squared depth of
-// the nearest occluder edge (static segments, then this step's outlines).
-kernels::PolarView GridOcclusion::build_depth_buffer(const EgoState& ego, const Outlines& occluders) {
-  const Vec2 s = ego.position - origin_;
+// Step 1, sensor k: its polar view (from this step's pose) and, per angular
+// bin, the squared depth of the nearest occluder edge (static segments, then
+// this step's outlines, except those holding this sensor).
+void GridOcclusion::build_depth_buffer(std::size_t k, const Outlines& occluders) {
+  const SensorMount& m = sensors_[k];
+  const Vec2 s = poses_[k].position - origin_;
   kernels::PolarView v;
   v.sx = static_cast<float>(s.x());
   v.sy = static_cast<float>(s.y());
-  v.bins = static_cast<int>(depth2_.size());
-  v.range_m = static_cast<float>(cfg_.sensor_range_m);
-  v.hx = static_cast<float>(std::cos(ego.orientation_rad));
-  v.hy = static_cast<float>(std::sin(ego.orientation_rad));
-  v.cos_half_fov =
-      cfg_.sensor_fov_deg >= 360.0 ? -2.0f : static_cast<float>(std::cos(0.5 * cfg_.sensor_fov_deg * M_PI / 180.0));
-  kernels::depth_clear(depth2_, v);
-  view_ = v;
-  for (const Segment& g : static_segments_) kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, -1);
+  v.bins = static_cast<int>(depth0_[k + 1] - depth0_[k]);
+  v.range_m = static_cast<float>(m.range_m);
+  v.hx = static_cast<float>(std::cos(poses_[k].heading_rad));
+  v.hy = static_cast<float>(std::sin(poses_[k].heading_rad));
+  v.cos_half_fov = m.fov_deg >= 360.0 ? -2.0f : static_cast<float>(std::cos(0.5 * m.fov_deg * M_PI / 180.0));
+  const std::span<float> depth = depth_of(k);
+  const std::span<std::int32_t> owner(owner_.data() + depth0_[k], depth.size());
+  kernels::depth_clear(depth, v);
+  views_[k] = v;
+  for (const Segment& g : static_segments_) kernels::depth_add_segment(depth, owner, v, g.ax, g.ay, g.bx, g.by, -1);
   // Outlines that bound no region (not usable()) are skipped. Scenario files
   // cannot produce them (the reader rejects such numbers); this guards
   // callers that fill Outlines themselves.
   for (const Segment& g : occluders.segments)
-    if (usable(g) && occludes(g.owner)) kernels::depth_add_segment(depth2_, owner_, v, g.ax, g.ay, g.bx, g.by, g.owner);
+    if (usable(g) && occludes(g.owner, k)) kernels::depth_add_segment(depth, owner, v, g.ax, g.ay, g.bx, g.by, g.owner);
   for (const Circle& c : occluders.circles)
-    if (usable(c) && occludes(c.owner)) kernels::depth_add_circle(depth2_, owner_, v, c.cx, c.cy, c.radius_m, c.owner);
-  return v;
+    if (usable(c) && occludes(c.owner, k)) kernels::depth_add_circle(depth, owner, v, c.cx, c.cy, c.radius_m, c.owner);
 }
 
 // Step 2: visible_ and in_range_ per lane, in parallel over lanes.
-void GridOcclusion::visible_cells(const EgoState& ego, const kernels::PolarView& v) {
-  const double range = cfg_.sensor_range_m;
-  for_lanes(threads_->arena, grids_.size(), parallel(),
-            [&](std::size_t i) { lane_visible_cells(i, ego.position, range, v); });
+void GridOcclusion::visible_cells() {
+  for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) { lane_visible_cells(i); });
 }
 
-// Step 2, one lane: a cell is visible when its centre is in range, in the field
-// of view and not behind the depth of its bin (kernels::visibility_cells).
-// Phase 1: a lane whose box is out of range is cleared; Phase 2: only rows
-// that may reach into the sensor disc are tested, the others cleared;
-// Phase 3: the test, then only valid cells count.
-void GridOcclusion::lane_visible_cells(std::size_t i, const Vec2& e, double range, const kernels::PolarView& v) {
+// Step 2, one lane: sensor 0 writes visible_ and in_range_, every further
+// sensor its own bits, ORed in (each lane writes only its own words, so lanes
+// stay independent and the result is the same for any thread count).
+void GridOcclusion::lane_visible_cells(std::size_t i) {
   const LaneGrid& g = grids_[i];
+  u64* vis = visible_.data() + g.word0;
+  u64* inr = in_range_.data() + g.word0;
+  lane_sensor_cells(i, 0, vis, inr);
+  for (std::size_t k = 1; k < sensors_.size(); ++k) {
+    u64* svis = sensor_visible_.data() + g.word0;
+    u64* sinr = sensor_in_range_.data() + g.word0;
+    lane_sensor_cells(i, k, svis, sinr);
+    for (std::size_t w = 0; w < g.nwords(); ++w) {
+      vis[w] |= svis[w];
+      inr[w] |= sinr[w];
+    }
+  }
+}
+
+// Step 2, one lane and sensor: a cell is visible when its centre is in range,
+// in the field of view and not behind the depth of its bin
+// (kernels::visibility_cells). Phase 1: a lane whose box is out of range is
+// cleared; Phase 2: only rows that may reach into the sensor disc are tested,
+// the others cleared; Phase 3: the test, then only valid cells count.
+void GridOcclusion::lane_sensor_cells(std::size_t i, std::size_t k, u64* vis, u64* inr) {
+  const LaneGrid& g = grids_[i];
+  const kernels::PolarView& v = views_[k];
+  const Vec2& e = poses_[k].position;
+  const double range = sensors_[k].range_m;
   const Box2& b = net_.lane(g.lane).box;
   const double dx = std::max({b.lo.x() - e.x(), 0.0, e.x() - b.hi.x()});
   const double dy = std::max({b.lo.y() - e.y(), 0.0, e.y() - b.hi.y()});
-  u64* vis = visible_.data() + g.word0;
-  u64* inr = in_range_.data() + g.word0;
   // Phase 1: the whole lane is out of range.
   if (dx * dx + dy * dy > range * range) {
     std::fill(vis, vis + g.nwords(), 0);
@@ -455,8 +497,8 @@ void GridOcclusion::lane_visible_cells(std::size_t i, const Vec2& e, double rang
   std::fill(inr + w_hi, inr + g.nwords(), 0);
   // Phase 3: the cell test on those rows, then only valid cells.
   const std::size_t c_lo = g.cell0 + static_cast<std::size_t>(lo) * g.cols;
-  kernels::visibility_cells(v, depth2_, cx_.data() + c_lo, cy_.data() + c_lo, hi + 1 - lo, g.cols, g.words, vis + w_lo,
-                            inr + w_lo);
+  kernels::visibility_cells(v, depth_of(k), cx_.data() + c_lo, cy_.data() + c_lo, hi + 1 - lo, g.cols, g.words,
+                            vis + w_lo, inr + w_lo);
   const u64* val = valid_.data() + g.word0;
   for (std::size_t w = 0; w < g.nwords(); ++w) {
     vis[w] &= val[w];
@@ -525,13 +567,18 @@ GridOcclusion::AreaPair GridOcclusion::effective_sums(const std::vector<std::uin
 }
 
 // Step 5: a target is visible when some part of its outline is not behind
-// the depth (a segment is skipped once its owner is visible).
-void GridOcclusion::mark_visible_targets(const Outlines& targets, const kernels::PolarView& v) {
-  for (const Segment& g : targets.segments)
-    if (!already_visible(g.owner) && usable(g) && kernels::segment_visible(depth2_, v, g.ax, g.ay, g.bx, g.by))
-      mark_visible(g.owner);
-  for (const Circle& c : targets.circles)
-    if (usable(c) && kernels::circle_visible(depth2_, v, c.cx, c.cy, c.radius_m)) mark_visible(c.owner);
+// the depth of some sensor (an outline is skipped once its owner is visible).
+void GridOcclusion::mark_visible_targets(const Outlines& targets) {
+  for (std::size_t k = 0; k < sensors_.size(); ++k) {
+    const std::span<const float> depth = depth_of(k);
+    const kernels::PolarView& v = views_[k];
+    for (const Segment& g : targets.segments)
+      if (!already_visible(g.owner) && usable(g) && kernels::segment_visible(depth, v, g.ax, g.ay, g.bx, g.by))
+        mark_visible(g.owner);
+    for (const Circle& c : targets.circles)
+      if (!already_visible(c.owner) && usable(c) && kernels::circle_visible(depth, v, c.cx, c.cy, c.radius_m))
+        mark_visible(c.owner);
+  }
 }
 
 }  // namespace umbra

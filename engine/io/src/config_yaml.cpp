@@ -68,6 +68,60 @@ Field field_at(const char* key, const char* doc, Ref ref) {
           [ref](EngineConfig& c, const YAML::Node& n) { ref(c) = n.as<T>(); }};
 }
 
+// The sensors list as one flow sequence, so every key stays on one line.
+std::string sensors_text(const EngineConfig& c) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < c.sensors.size(); ++i) {
+    const SensorMount& m = c.sensors[i];
+    out += (i ? ", " : "") + std::string("{x_m: ") + shortest(m.x_m) + ", y_m: " + shortest(m.y_m) +
+           ", yaw_rad: " + shortest(m.yaw_rad) + ", range_m: " + shortest(m.range_m) +
+           ", fov_deg: " + shortest(m.fov_deg) + "}";
+  }
+  return out + "]";
+}
+
+// One item of `sensors:`: a mapping of the SensorMount keys (omitted ones
+// keep SensorMount's defaults), checked with its line.
+SensorMount read_sensor(const YAML::Node& n, const std::string& path) {
+  const int line = n.Mark().line + 1;
+  if (!n.IsMap()) throw InputError(path, line, "a sensor must be a mapping {x_m, y_m, yaw_rad, range_m, fov_deg}");
+  SensorMount m;
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const int kl = it->first.Mark().line + 1;
+    const std::string key = it->first.IsScalar() ? it->first.as<std::string>() : "";
+    double* dst = key == "x_m"       ? &m.x_m
+                  : key == "y_m"     ? &m.y_m
+                  : key == "yaw_rad" ? &m.yaw_rad
+                  : key == "range_m" ? &m.range_m
+                  : key == "fov_deg" ? &m.fov_deg
+                                     : nullptr;
+    if (!dst) throw InputError(path, kl, "unknown sensor key '" + key + "' (x_m, y_m, yaw_rad, range_m, fov_deg)");
+    try {
+      *dst = it->second.as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path, kl, "bad value for sensor key '" + key + "'");
+    }
+  }
+  check_sensor_mount(m, path, line);
+  return m;
+}
+
+static_assert(kMaxSensors == 8, "the sensors field's doc says at most 8");
+
+// `sensors:`: a sequence (empty or null: the single default sensor) of at
+// most kMaxSensors mappings.
+std::vector<SensorMount> read_sensors(const YAML::Node& n, const std::string& path) {
+  const int line = n.Mark().line + 1;
+  if (n.IsNull()) return {};
+  if (!n.IsSequence()) throw InputError(path, line, "sensors must be a list of {x_m, y_m, yaw_rad, range_m, fov_deg}");
+  if (n.size() > kMaxSensors)
+    throw InputError(path, line,
+                     "at most " + std::to_string(kMaxSensors) + " sensors, not " + std::to_string(n.size()));
+  std::vector<SensorMount> out;
+  for (const YAML::Node& item : n) out.push_back(read_sensor(item, path));
+  return out;
+}
+
 #define UMBRA_SAFETY_FIELD(key, doc)     \
   field_at<decltype(SafetyConfig::key)>( \
       #key, doc, [](EngineConfig & c) -> auto& { return c.safety.key; })
@@ -103,6 +157,11 @@ std::vector<Field> engine_fields() {
       field("sensor_range_m", "sensor disc radius (m)", &EngineConfig::sensor_range_m),
       field("sensor_fov_deg", "field of view around the ego heading (deg); 360 = all around",
             &EngineConfig::sensor_fov_deg),
+      {"sensors",
+       "several sensors: [{x_m, y_m (mount in the ego frame: x forward, y left, m), yaw_rad (to the ego heading), "
+       "range_m, fov_deg}, ...], at most 8; [] = one sensor at the ego position with sensor_range_m and "
+       "sensor_fov_deg, which a non-empty list replaces",
+       sensors_text, [](EngineConfig&, const YAML::Node&) {}},  // read by read_sensors, with lines
       field("sensor_height_m", "sensor height for OctoMap occluders (m)", &EngineConfig::sensor_height_m),
       field("occluder_band_m", "OctoMap voxels within +- this of the sensor height occlude (m)",
             &EngineConfig::occluder_band_m),
@@ -303,6 +362,10 @@ EngineConfig config_from_yaml_string(const std::string& text, const std::string&
     for (const Field& x : fields())
       if (key == x.key) f = &x;
     if (!f) throw InputError(path, line, "unknown parameter '" + key + "' (umbra config lists them)");
+    if (key == "sensors") {  // checked item by item, with their lines
+      c.sensors = read_sensors(it->second, path);
+      continue;
+    }
     try {
       f->set(c, it->second);
     } catch (const YAML::Exception&) {

@@ -19,6 +19,15 @@ OcclusionModel::OcclusionModel(const RoadNetwork& net, const EngineConfig& cfg, 
     throw std::invalid_argument("the time step must be a positive number of seconds");
   const Box2 bounds = net.bounds();
   origin_ = 0.5 * (bounds.lo + bounds.hi);
+  sensors_ = effective_sensors(cfg);
+}
+
+SensorPose sensor_pose(const EgoState& ego, const SensorMount& m) {
+  const double c = std::cos(ego.orientation_rad), s = std::sin(ego.orientation_rad);
+  SensorPose p;
+  p.position = ego.position + Vec2(c * m.x_m - s * m.y_m, s * m.x_m + c * m.y_m);
+  p.heading_rad = ego.orientation_rad + m.yaw_rad;
+  return p;
 }
 
 OcclusionModel::~OcclusionModel() = default;
@@ -41,43 +50,47 @@ StepResult OcclusionModel::step(int step, const EgoState& ego, const Outlines& o
   StepResult res;
   res.step = step;
   std::fill(visible_obstacle_.begin(), visible_obstacle_.end(), 0);
-  res.sensor_inside = find_sensor_inside(s, occluders);
+  std::fill(sensor_inside_.begin(), sensor_inside_.end(), 0);
+  for (std::size_t k = 0; k < sensors_.size(); ++k) {
+    poses_[k] = sensor_pose(ego, sensors_[k]);
+    find_sensor_inside(k, poses_[k].position - origin_, occluders);
+  }
+  // They count as seen (the ego touches them).
+  for (std::size_t k = 0; k < sensor_inside_.size(); ++k)
+    if (sensor_inside_[k]) {
+      visible_obstacle_[k] = 1;
+      if (res.sensor_inside < 0) res.sensor_inside = static_cast<int>(k);
+    }
   compute(step, ego, occluders, targets, res);
   for (char c : visible_obstacle_) res.visible_obstacles += c;
   res.step_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
 
-// step(): the owners whose outline holds the sensor: rays from it to +x, -x,
+// step(): the owners whose outline holds sensor k: rays from it to +x, -x,
 // +y and -y each cross their segments an odd number of times (all four, so
 // that an open outline, e.g. a single wall segment, never counts), or it lies
-// in one of their circles. They occlude nothing this step and count as seen
-// (the ego touches them). Returns the first such owner (-1: none).
-// O(occluder outlines).
-int OcclusionModel::find_sensor_inside(const Vec2& sensor_local, const Outlines& occluders) {
-  std::fill(sensor_inside_.begin(), sensor_inside_.end(), 0);
+// in one of their circles. They occlude nothing for that sensor this step
+// (bit k of sensor_inside_). O(occluder outlines).
+void OcclusionModel::find_sensor_inside(std::size_t k, const Vec2& sensor_local, const Outlines& occluders) {
+  std::fill(parity_.begin(), parity_.end(), 0);
   const double px = sensor_local.x(), py = sensor_local.y();
   const std::size_t n = sensor_inside_.size();
   constexpr char kAllRays = 0xF;
+  const auto bit = static_cast<std::uint8_t>(1u << k);
   for (const Segment& g : occluders.segments) {
     if (g.owner < 0 || static_cast<std::size_t>(g.owner) >= n || !usable(g)) continue;
-    char& bits = sensor_inside_[static_cast<std::size_t>(g.owner)];
+    char& bits = parity_[static_cast<std::size_t>(g.owner)];
     const double ax = g.ax, ay = g.ay, bx = g.bx, by = g.by;
     if ((ay > py) != (by > py)) bits ^= ax + (py - ay) * (bx - ax) / (by - ay) > px ? 1 : 2;
     if ((ax > px) != (bx > px)) bits ^= ay + (px - ax) * (by - ay) / (bx - ax) > py ? 4 : 8;
   }
-  for (char& bits : sensor_inside_) bits = bits == kAllRays;
+  for (std::size_t i = 0; i < n; ++i)
+    if (parity_[i] == kAllRays) sensor_inside_[i] |= bit;
   for (const Circle& c : occluders.circles)
     if (c.owner >= 0 && static_cast<std::size_t>(c.owner) < n && usable(c) &&
         std::hypot(c.cx - px, c.cy - py) < c.radius_m)
-      sensor_inside_[static_cast<std::size_t>(c.owner)] = 1;
-  int first = -1;
-  for (std::size_t k = 0; k < n; ++k)
-    if (sensor_inside_[k]) {
-      visible_obstacle_[k] = 1;
-      if (first < 0) first = static_cast<int>(k);
-    }
-  return first;
+      sensor_inside_[static_cast<std::size_t>(c.owner)] |= bit;
 }
 
 double propagation_speed_mps(const Lane& l, const EngineConfig& c) {

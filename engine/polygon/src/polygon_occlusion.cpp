@@ -476,27 +476,57 @@ VisibleOverlap PolygonOcclusion::visible_overlap(const std::vector<std::vector<V
   return o;
 }
 
-// Steps (docs/polygon-variant.md): (1) sensor disc and shape, (2) occluder
-// edges, (3) the union of their shadows, (4) what the sensor sees and the
-// visible road, (5) tracking per lane chain, (6) visible targets.
-void PolygonOcclusion::compute(int step, const EgoState& ego, const Outlines& occluders, const Outlines& targets,
+// Steps (docs/polygon-variant.md): per sensor (1) its disc and shape, (2)
+// occluder edges, (3) the union of their shadows and what it sees; then (4)
+// the union over the sensors and the visible road, (5) tracking per lane
+// chain, (6) visible targets (seen by some sensor).
+void PolygonOcclusion::compute(int step, const EgoState&, const Outlines& occluders, const Outlines& targets,
                                StepResult& res) {
-  const Vec2 e = ego.position - origin_;
-  View v;
-  sensor_shape(e, ego.orientation_rad, v);
-  bool blind = false;  // the sensor is inside a circle: it sees nothing
-  const std::vector<Edge> edges = occluder_edges(e, occluders, blind);
-  shadow_union(e, edges, blind, v);
+  std::vector<View> views(sensors_.size());
+  for (std::size_t k = 0; k < sensors_.size(); ++k) sensor_view(k, occluders, views[k]);
+  View v = union_view(views);
   visible_road(v, res);
   track_chains(step, v, res);
-  mark_visible_targets(e, targets, v);
+  for (std::size_t k = 0; k < sensors_.size(); ++k)
+    mark_visible_targets(poses_[k].position - origin_, targets, views[k]);
+}
+
+// Steps 1 to 3 for sensor k: disc, shape, shadows of the outlines that do not
+// hold it, and what it sees (shape minus shadows, off the road too).
+void PolygonOcclusion::sensor_view(std::size_t k, const Outlines& occluders, View& v) const {
+  const Vec2 e = poses_[k].position - origin_;
+  sensor_shape(e, poses_[k].heading_rad, sensors_[k], v);
+  bool blind = false;  // the sensor is inside a circle: it sees nothing
+  const std::vector<Edge> edges = occluder_edges(e, occluders, k, blind);
+  shadow_union(e, edges, blind, sensors_[k].range_m, v);
+  v.seen = g_->difference(v.sensor, v.shadows);
+}
+
+// Step 4a: the discs and what is seen, united over the sensors (one sensor:
+// its own, unchanged).
+PolygonOcclusion::View PolygonOcclusion::union_view(const std::vector<View>& views) const {
+  Geos& G = *g_;
+  View u;
+  if (views.size() == 1) {
+    u.disc = G.clone(views[0].disc);
+    u.seen = G.clone(views[0].seen);
+    return u;
+  }
+  std::vector<Geom> discs, seen;
+  for (const View& v : views) {
+    discs.push_back(G.clone(v.disc));
+    seen.push_back(G.clone(v.seen));
+  }
+  u.disc = G.union_all(std::move(discs));
+  u.seen = G.union_all(std::move(seen));
+  return u;
 }
 
 // Step 1: sensor disc (inscribed polygon) and field of view (the disc, or a
-// sector from the sensor).
-void PolygonOcclusion::sensor_shape(const Vec2& e, double orientation_rad, View& v) const {
+// sector from the sensor around `heading_rad`).
+void PolygonOcclusion::sensor_shape(const Vec2& e, double orientation_rad, const SensorMount& m, View& v) const {
   Geos& G = *g_;
-  const double R = cfg_.sensor_range_m;
+  const double R = m.range_m;
   const int nv = cfg_.polygon_sensor_vertices;
   std::vector<Vec2> ring;
   for (int k = 0; k < nv; ++k) {
@@ -504,11 +534,11 @@ void PolygonOcclusion::sensor_shape(const Vec2& e, double orientation_rad, View&
     ring.push_back(e + R * Vec2(std::cos(a), std::sin(a)));
   }
   v.disc = G.polygon(ring);
-  if (cfg_.sensor_fov_deg >= 360.0) {
+  if (m.fov_deg >= 360.0) {
     v.sensor = G.clone(v.disc);
   } else {
-    const double half = 0.5 * cfg_.sensor_fov_deg * M_PI / 180.0;
-    const int n = std::max(2, static_cast<int>(std::ceil(nv * cfg_.sensor_fov_deg / 360.0)));
+    const double half = 0.5 * m.fov_deg * M_PI / 180.0;
+    const int n = std::max(2, static_cast<int>(std::ceil(nv * m.fov_deg / 360.0)));
     ring.assign(1, e);
     for (int k = 0; k <= n; ++k) {
       const double a = orientation_rad - half + 2 * half * k / n;
@@ -519,10 +549,10 @@ void PolygonOcclusion::sensor_shape(const Vec2& e, double orientation_rad, View&
 }
 
 // Step 2: occluder edges, sorted and unique: segments as given, circles as
-// inscribed polygons. The sensor inside a circle sees nothing (as in
-// GridOcclusion): `blind`.
+// inscribed polygons; outlines holding sensor k are skipped. The sensor
+// inside a circle sees nothing (as in GridOcclusion): `blind`.
 std::vector<PolygonOcclusion::Edge> PolygonOcclusion::occluder_edges(const Vec2& e, const Outlines& occluders,
-                                                                     bool& blind) const {
+                                                                     std::size_t k, bool& blind) const {
   std::vector<Edge> edges;
   auto add_edge = [&](double ax, double ay, double bx, double by) {
     // Canonical direction, so the set of edges (not their order or
@@ -535,10 +565,10 @@ std::vector<PolygonOcclusion::Edge> PolygonOcclusion::occluder_edges(const Vec2&
   };
   for (const Segment& g : static_segments_) add_edge(g.ax, g.ay, g.bx, g.by);
   for (const Segment& g : occluders.segments)
-    if (usable(g) && occludes(g.owner)) add_edge(g.ax, g.ay, g.bx, g.by);
+    if (usable(g) && occludes(g.owner, k)) add_edge(g.ax, g.ay, g.bx, g.by);
   const int cv = cfg_.polygon_circle_vertices;
   for (const Circle& c : occluders.circles) {
-    if (!usable(c) || !occludes(c.owner)) continue;
+    if (!usable(c) || !occludes(c.owner, k)) continue;
     const Vec2 cc(c.cx, c.cy);
     const double r = c.radius_m;
     if ((cc - e).norm() < r) {
@@ -564,10 +594,11 @@ std::vector<PolygonOcclusion::Edge> PolygonOcclusion::occluder_edges(const Vec2&
 // between the rays from the sensor through a and b, from the edge out to a far
 // chord at one distance D for all quads (see shadow_pieces); the whole disc
 // when blind.
-void PolygonOcclusion::shadow_union(const Vec2& e, const std::vector<Edge>& edges, bool blind, View& v) const {
+void PolygonOcclusion::shadow_union(const Vec2& e, const std::vector<Edge>& edges, bool blind, double range_m,
+                                    View& v) const {
   Geos& G = *g_;
-  double far = cfg_.sensor_range_m;
-  const std::vector<ShadowPiece> pieces = shadow_pieces(e, edges, far);
+  double far = range_m;
+  const std::vector<ShadowPiece> pieces = shadow_pieces(e, edges, range_m, far);
   const double D = std::sqrt(2.0) * (far + kShadowMarginM);
   std::vector<Geom> quads;
   quads.reserve(pieces.size() + 1);
@@ -589,8 +620,8 @@ void PolygonOcclusion::shadow_union(const Vec2& e, const std::vector<Edge>& edge
 // end point.
 std::vector<PolygonOcclusion::ShadowPiece> PolygonOcclusion::shadow_pieces(const Vec2& e,
                                                                            const std::vector<Edge>& edges,
-                                                                           double& far) const {
-  const double R = cfg_.sensor_range_m;
+                                                                           double range_m, double& far) const {
+  const double R = range_m;
   std::vector<ShadowPiece> pieces;
   for (const auto& s : edges) {
     const Vec2 a(s[0], s[1]), b(s[2], s[3]);
@@ -619,11 +650,10 @@ std::vector<PolygonOcclusion::ShadowPiece> PolygonOcclusion::shadow_pieces(const
   return pieces;
 }
 
-// Step 4: what the sensor sees (off the road too), the visible road, and the
-// part of the road in range not visible (the memoryless baseline).
+// Step 4: the visible road (what some sensor sees), and the part of the road
+// in some sensor's range not visible (the memoryless baseline).
 void PolygonOcclusion::visible_road(View& v, StepResult& res) {
   Geos& G = *g_;
-  v.seen = G.difference(v.sensor, v.shadows);
   Geom road_in_range = G.intersection(G.road, v.disc);
   G.visible = G.intersection(road_in_range, v.seen);
   res.visible_area_m2 = G.area(G.visible);

@@ -83,39 +83,44 @@ void SafetyModule::add_walkable_candidate(int li, std::span<const Observation> o
   if (best.lane == li && best.time_to_path_s < 1e300) m.candidates.push_back(best);
 }
 
-// update(), step 5 for one static obstacle near the ego: just outside the
-// silhouette corner nearer the path.
-void SafetyModule::add_obstacle_candidate(const Observation& ob, const EgoState& ego,
+// update(), step 5 for one static obstacle near the ego: just outside a
+// silhouette corner, as seen from each sensor (the shadows are cast from the
+// sensors, not the ego centre), the one nearest the path. Which obstacles are
+// near stays measured from the ego position.
+void SafetyModule::add_obstacle_candidate(const Observation& ob, const EgoState&,
                                           std::span<const Observation> observations) {
   Impl& m = *impl_;
-  Vec2 lo_corner, hi_corner;
-  safety_detail::silhouette_corners(ob, ego.position, lo_corner, hi_corner);
   Impl::Candidate best{};
   best.time_to_path_s = 1e300;
-  const Vec2 corners[2] = {lo_corner, hi_corner};
-  for (int ci = 0; ci < 2; ++ci) {
-    const Vec2& corner = corners[ci];
+  // One corner seen from `eye`; corner_id (2 * sensor + side) names it in the phantom's id.
+  auto try_corner = [&](const Vec2& eye, const Vec2& corner, int corner_id) {
     // Past the corner along the sight line, then sideways into the shadow
     // (a silhouette ray only grazes the obstacle, so this stays outside it).
-    const Vec2 radial = (corner - ego.position).normalized();
+    const Vec2 radial = (corner - eye).normalized();
     Vec2 side(-radial.y(), radial.x());
     if (side.dot(ob.position - corner) < 0) side = -side;
     const Vec2 p = corner + cfg_.pedestrian_offset_m * radial + (0.5 * cfg_.pedestrian_width_m + kShadowInsetM) * side;
-    if (eng_.point_visible(p)) continue;
+    if (eng_.point_visible(p)) return;
     double sn, dist, lo, hi;
-    if (!m.near_path(p, cfg_.aoi_half_width_m, sn, dist, lo, hi) || hi < aoi_s0_ || lo > aoi_s1_) continue;
+    if (!m.near_path(p, cfg_.aoi_half_width_m, sn, dist, lo, hi) || hi < aoi_s0_ || lo > aoi_s1_) return;
     const Vec2 target = m.gamma.point(std::clamp(sn, aoi_s0_, aoi_s1_), 0.0);
     const double t = (target - p).norm() / cfg_.pedestrian_speed_mps;
-    if (!(t < best.time_to_path_s)) continue;
-    if (safety_detail::touches_visible(observations, p, 0.0, cfg_.pedestrian_length_m, cfg_.pedestrian_width_m))
-      continue;
+    if (!(t < best.time_to_path_s)) return;
+    if (safety_detail::touches_visible(observations, p, 0.0, cfg_.pedestrian_length_m, cfg_.pedestrian_width_m)) return;
     best.time_to_path_s = best.rank_key = t;
     best.type = AgentType::Pedestrian;
     best.lane = -1;
     best.row = ob.slot;
-    best.col = ci;
+    best.col = corner_id;
     best.position = p;
     best.target = target;
+  };
+  const std::span<const SensorPose> sensors = eng_.sensor_poses();
+  for (std::size_t k = 0; k < sensors.size(); ++k) {
+    Vec2 lo_corner, hi_corner;
+    safety_detail::silhouette_corners(ob, sensors[k].position, lo_corner, hi_corner);
+    try_corner(sensors[k].position, lo_corner, 2 * static_cast<int>(k));
+    try_corner(sensors[k].position, hi_corner, 2 * static_cast<int>(k) + 1);
   }
   if (best.time_to_path_s < 1e300) m.candidates.push_back(best);
 }

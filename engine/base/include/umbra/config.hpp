@@ -113,6 +113,22 @@ struct SafetyConfig {
   int max_trajectories = 2000;  // budget of one assess() call
 };
 
+// One sensor on the ego (docs/inputs.md, "Several sensors"). The mount is
+// given in the ego frame of EgoState (x forward along the heading, y left).
+struct SensorMount {
+  double x_m = 0.0, y_m = 0.0;  // mount offset from the ego position (m)
+  double yaw_rad = 0.0;         // mount heading relative to the ego heading
+  double range_m = 60.0;        // disc radius (m), > 0
+  double fov_deg = 360.0;       // field of view centred on the mount heading, in (0, 360]
+};
+
+// Most sensors one configuration may list: each has its own depth buffer,
+// so the step's cost and memory grow with the count.
+inline constexpr std::size_t kMaxSensors = 8;
+// A mount farther than this from the ego position is not on the ego (a typo
+// or a unit error): check_sensor_mount rejects it.
+inline constexpr double kMaxSensorOffsetM = 100.0;
+
 struct EngineConfig {
   // The preset this configuration started from: "paper" (the default, the
   // reference's semantics) or "strict" (umbra's stricter choices); see
@@ -125,6 +141,12 @@ struct EngineConfig {
   double resolution_m = 0.25;     // lane grid cell size along s and across d
   double sensor_range_m = 60.0;   // sensor disc radius
   double sensor_fov_deg = 360.0;  // field of view, centred on the ego heading
+  // Several sensors: when the list is empty (the default) the ego has one
+  // sensor at its position with sensor_range_m and sensor_fov_deg; when it
+  // is not, these mounts replace that sensor and sensor_range_m /
+  // sensor_fov_deg are not used. At most kMaxSensors. A cell or obstacle is
+  // visible when any sensor sees it.
+  std::vector<SensorMount> sensors;
   double sensor_height_m = 1.5;   // for static occluders from an OctoMap
   double occluder_band_m = 1.0;   // voxels within +- this of the sensor height occlude
   bool bicycles_occlude = false;  // the reference lets bicycles not occlude
@@ -172,8 +194,22 @@ struct EngineConfig {
   std::size_t polygon_max_chains = 100'000;  // budget: road networks with more lane chains are rejected
 };
 
+// The sensors the models use: `sensors` when not empty, else the single
+// default {0, 0, 0, sensor_range_m, sensor_fov_deg}. Allocates (call it at
+// construction, not per step).
+std::vector<SensorMount> effective_sensors(const EngineConfig& c);
+// How far from the ego position any sensor sees: max over the effective
+// sensors of |mount offset| + range_m (m). For drawing and extents.
+double sensor_reach_m(const EngineConfig& c);
+
+// Throws InputError (naming `file` and `line`, 0: none) unless range_m > 0,
+// fov_deg in (0, 360], |x_m|, |y_m| <= kMaxSensorOffsetM and yaw_rad finite.
+void check_sensor_mount(const SensorMount& m, const std::string& file, int line);
+
 // Throws InputError (naming `file`) when a value is out of its range: not
 // finite, resolution or range not positive, field of view outside (0, 360],
+// more than kMaxSensors sensors or a sensor with a range, field of view or
+// offset out of range,
 // update_every < 1, negative speeds, threads outside [0, 1024], budgets < 1.
 // config_from_yaml_* and GridOcclusion call it.
 void check_config(const EngineConfig& c, const std::string& file);

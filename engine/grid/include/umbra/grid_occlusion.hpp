@@ -2,11 +2,12 @@
 // grids, ray-cast visibility, occlusion tracking. Built once per road
 // network; step() allocates nothing.
 //
-// One step: occluders at t -> polar depth buffer -> visible cells per lane
-// grid -> tracking (disc model: budgets swept through each lane, passed over
-// joins; along_s: dilate along s, exchange between lanes; then inflow,
-// subtract visible) -> union areas. Worst case per step: O(cells * 9 +
-// bins + occluder edges * bins spanned + rounds * (join pairs + cells) +
+// One step: occluders at t -> a polar depth buffer per sensor -> visible
+// cells per lane grid (the union over the sensors) -> tracking (disc model:
+// budgets swept through each lane, passed over joins; along_s: dilate along
+// s, exchange between lanes; then inflow, subtract visible) -> union areas.
+// Worst case per step: O(sensors * (cells + bins + occluder edges * bins
+// spanned) + cells * 9 + rounds * (join pairs + cells) +
 // overlap aliases * log lanes), bounded by EngineConfig::max_cells /
 // max_columns (cells and join pairs), the bin count (from range and
 // resolution), the occluder capacity reserved from the scenario, and the
@@ -45,8 +46,9 @@ struct LaneGrid {
 class GridOcclusion final : public OcclusionModel {
  public:
   // Throws InputError when the configuration is out of range (check_config),
-  // or the grids, overlap links, tracking buffers or depth buffer would
-  // exceed their budgets (max_cells, max_columns, 2^24 angular bins).
+  // or the grids, overlap links, tracking buffers or depth buffers would
+  // exceed their budgets (max_cells, max_columns, 2^24 angular bins for all
+  // sensors together).
   // dt_s: the scenario's time step (tracking moves fronts by v * dt_s *
   // update_every per update).
   GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file = "");
@@ -71,8 +73,8 @@ class GridOcclusion final : public OcclusionModel {
   bool valid(const LaneGrid& g, int r, int c) const { return bit(valid_, g, r, c); }
   // World corners of a cell (for drawing), counter-clockwise.
   std::array<Vec2, 4> cell_corners(const LaneGrid& g, int r, int c) const;
-  // After step(): whether the sensor saw a world point (same test as a cell
-  // centre). False before the first step.
+  // After step(): whether some sensor saw a world point (same test as a cell
+  // centre). False before the first step. O(sensors).
   bool point_visible(const Vec2& world) const;
 
  private:
@@ -114,13 +116,20 @@ class GridOcclusion final : public OcclusionModel {
 
   // Steps of compute(), in order; none allocates.
   bool parallel() const;  // whether per-lane loops run on the worker threads
-  kernels::PolarView build_depth_buffer(const EgoState& ego, const Outlines& occluders);
-  void visible_cells(const EgoState& ego, const kernels::PolarView& v);
+  void build_depth_buffer(std::size_t sensor, const Outlines& occluders);
+  std::span<float> depth_of(std::size_t sensor) {
+    return {depth2_.data() + depth0_[sensor], depth0_[sensor + 1] - depth0_[sensor]};
+  }
+  std::span<const float> depth_of(std::size_t sensor) const {
+    return {depth2_.data() + depth0_[sensor], depth0_[sensor + 1] - depth0_[sensor]};
+  }
+  void visible_cells();
   struct RowSpan {
     int lo, hi;  // empty when hi < lo
   };
   RowSpan rows_in_reach(std::size_t lane, const kernels::PolarView& v) const;
-  void lane_visible_cells(std::size_t lane, const Vec2& ego, double range, const kernels::PolarView& v);
+  void lane_visible_cells(std::size_t lane);
+  void lane_sensor_cells(std::size_t lane, std::size_t sensor, std::uint64_t* vis, std::uint64_t* inr);
   void update_tracking(int step);  // grid_tracking.cpp
   void init_from_not_visible();
   void add_inflow();
@@ -150,7 +159,7 @@ class GridOcclusion final : public OcclusionModel {
   // Area of `bits` (a cell counts when it or a cell overlapping it is set),
   // inside the sensor range and, when whole_road, on the whole road (else 0).
   AreaPair effective_sums(const std::vector<std::uint64_t>& bits, bool whole_road = true);
-  void mark_visible_targets(const Outlines& targets, const kernels::PolarView& v);
+  void mark_visible_targets(const Outlines& targets);
 
   std::vector<LaneGrid> grids_;
   std::vector<float> cx_, cy_, area_, weight_;
@@ -207,9 +216,15 @@ class GridOcclusion final : public OcclusionModel {
   double vmax_mps_ = 0, min_lanelet_m_ = 0;  // for the rounds of join exchanges an update needs
   int last_update_step_ = 0;                 // step of the last update (or initialisation)
   float top_s_ = 0;                          // during an update: the largest budget (the update's dt)
+  // Per sensor k: its depth buffer (and owners) in [depth0_[k], depth0_[k+1])
+  // and its polar view of the last step (bins 0 before the first).
   std::vector<float> depth2_;
-  kernels::PolarView view_;  // of the last step
+  std::vector<std::size_t> depth0_;
+  std::vector<kernels::PolarView> views_;
   std::vector<std::int32_t> owner_;
+  // With several sensors: one sensor's visible and in-range bits before they
+  // are ORed into visible_ and in_range_ (flat, like them).
+  std::vector<std::uint64_t> sensor_visible_, sensor_in_range_;
   struct Threads;
   std::unique_ptr<Threads> threads_;
 };

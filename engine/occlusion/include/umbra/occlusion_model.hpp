@@ -26,6 +26,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -36,10 +37,20 @@
 namespace umbra {
 
 struct EgoState {
-  Vec2 position{0, 0};  // sensor position (world, m)
+  Vec2 position{0, 0};  // ego reference point (world, m); the sensors are mounted relative to it
   double orientation_rad = 0;
   double velocity_mps = 0;
 };
+
+// Where one sensor is and looks at one step (world frame).
+struct SensorPose {
+  Vec2 position{0, 0};
+  double heading_rad = 0;
+};
+// The mount placed on the ego: position + R(orientation) * (x_m, y_m),
+// heading orientation + yaw_rad. A mount at (0, 0, 0) gives the ego's own
+// position and heading exactly.
+SensorPose sensor_pose(const EgoState& ego, const SensorMount& m);
 
 struct StepResult {
   int step = 0;
@@ -48,9 +59,9 @@ struct StepResult {
   double occluded_area_all_m2 = 0;         // tracked occluded, whole road
   double memoryless_occluded_area_m2 = 0;  // not visible, inside range (the baseline)
   int visible_obstacles = 0;
-  // An occluder whose outline holds the sensor (a replayed ego overlapping an
-  // obstacle) occludes nothing this step: the owner (-1: none), the first
-  // one if several.
+  // An occluder whose outline holds a sensor (a replayed ego overlapping an
+  // obstacle) occludes nothing for that sensor this step: the owner (-1:
+  // none), the first one if several.
   int sensor_inside = -1;
   double step_us = 0;
 };
@@ -75,12 +86,18 @@ class OcclusionModel {
   void set_obstacle_capacity(std::size_t n) {
     visible_obstacle_.assign(n, 0);
     sensor_inside_.assign(n, 0);
+    parity_.assign(n, 0);
   }
   // Of the last step: per owner, whether some part of its outline was seen.
   const std::vector<char>& visible_obstacle() const { return visible_obstacle_; }
   Vec2 origin() const { return origin_; }
   Vec2 to_local(const Vec2& p) const { return p - origin_; }
   const EngineConfig& config() const { return cfg_; }
+  // The sensors (effective_sensors(config()), at least one, at most kMaxSensors).
+  const std::vector<SensorMount>& sensors() const { return sensors_; }
+  // Where each sensor (sensors() order) was at the last step, world frame;
+  // zero before the first.
+  std::span<const SensorPose> sensor_poses() const { return {poses_.data(), sensors_.size()}; }
   const RoadNetwork& network() const { return net_; }
 
  protected:
@@ -95,11 +112,12 @@ class OcclusionModel {
   // the step on the update_every cadence); otherwise the tracked set only
   // loses what is seen.
   bool tracking_update_due(int step) const { return cfg_.tracking && initialised_ && step % cfg_.update_every == 0; }
-  // Whether an occluder outline of this owner casts shadows this step: not
-  // when its outline holds the sensor (step() finds those first).
-  bool occludes(std::int32_t owner) const {
+  // Whether an occluder outline of this owner casts shadows for sensor k
+  // this step: not when its outline holds that sensor (step() finds those
+  // first).
+  bool occludes(std::int32_t owner, std::size_t k) const {
     return owner < 0 || static_cast<std::size_t>(owner) >= sensor_inside_.size() ||
-           !sensor_inside_[static_cast<std::size_t>(owner)];
+           !((sensor_inside_[static_cast<std::size_t>(owner)] >> k) & 1u);
   }
   bool already_visible(std::int32_t owner) const {
     return owner >= 0 && static_cast<std::size_t>(owner) < visible_obstacle_.size() &&
@@ -116,12 +134,16 @@ class OcclusionModel {
   std::string file_;  // for messages
   Vec2 origin_{0, 0};
   std::vector<Segment> static_segments_;
-  bool initialised_ = false;  // tracking has a history
+  bool initialised_ = false;                     // tracking has a history
+  std::vector<SensorMount> sensors_;             // effective_sensors(cfg_)
+  std::array<SensorPose, kMaxSensors> poses_{};  // this step's, world frame (first sensors_.size())
 
  private:
-  int find_sensor_inside(const Vec2& sensor_local, const Outlines& occluders);
+  void find_sensor_inside(std::size_t k, const Vec2& sensor_local, const Outlines& occluders);
   std::vector<char> visible_obstacle_;
-  std::vector<char> sensor_inside_;  // per owner, this step: its outline holds the sensor
+  // Per owner, this step: bit k set when its outline holds sensor k.
+  std::vector<std::uint8_t> sensor_inside_;
+  std::vector<char> parity_;  // per owner: the ray crossings of find_sensor_inside (scratch)
 };
 
 // Propagation speed of hidden road users on a lanelet (both models): its

@@ -108,11 +108,14 @@ class PolygonOcclusion final : public OcclusionModel {
   void set_chain_speeds();
   void build_road();
   void build_chain_polygons();
-  // Steps of compute(), in order (e: the sensor, local frame).
-  void sensor_shape(const Vec2& e, double orientation_rad, View& v) const;
-  std::vector<Edge> occluder_edges(const Vec2& e, const Outlines& occluders, bool& blind) const;
-  void shadow_union(const Vec2& e, const std::vector<Edge>& edges, bool blind, View& v) const;
-  std::vector<ShadowPiece> shadow_pieces(const Vec2& e, const std::vector<Edge>& edges, double& far) const;
+  // Steps of compute(), in order (e: the sensor, local frame; k: its index).
+  void sensor_view(std::size_t k, const Outlines& occluders, View& v) const;
+  void sensor_shape(const Vec2& e, double orientation_rad, const SensorMount& m, View& v) const;
+  std::vector<Edge> occluder_edges(const Vec2& e, const Outlines& occluders, std::size_t k, bool& blind) const;
+  void shadow_union(const Vec2& e, const std::vector<Edge>& edges, bool blind, double range_m, View& v) const;
+  std::vector<ShadowPiece> shadow_pieces(const Vec2& e, const std::vector<Edge>& edges, double range_m,
+                                         double& far) const;
+  View union_view(const std::vector<View>& views) const;
   void visible_road(View& v, StepResult& res);
   void track_chains(int step, const View& v, StepResult& res);
   void grow_tracked(std::size_t chain, const View& v);
