@@ -129,7 +129,10 @@ TEST_F(Render, SensorFieldsDrawCirclesWedgesAndMounts) {
   ASSERT_TRUE(png.ok());
   const double cx = png.width() / 2.0, cy = png.height() / 2.0, k = png.width() / 100.0;
   auto img = [&](double wx, double wy) { return std::pair<double, double>{cx + (wx - 50) * k, cy - (wy - 25) * k}; };
-  constexpr int kNear = 3;
+  // The margins make the scale slightly below k (about 2.5%): 18 m from the
+  // centre that is under 5 px, and every point tested as not drawn is
+  // metres (tens of px) from anything drawn.
+  constexpr int kNear = 6;
   auto drawn = [&](double wx, double wy) {
     const auto [x, y] = img(wx, wy);
     return drawn_near(png, x, y, kNear);

@@ -226,6 +226,34 @@ TEST(Phantoms, PedestrianBehindTheStaticObstacleWalksToThePath) {
   EXPECT_LE(peds, 3);
 }
 
+// The same obstacle (x in [3.75, 6.25], y in [-10, -2]), seen by one sensor
+// mounted 12 m ahead of the ego, at world (2, 0): the pedestrians stand in
+// the obstacle's shadow as that sensor sees it (between the bearings of its
+// silhouette corners (6.25, -2) and (3.75, -10)), hidden from it.
+TEST(Phantoms, PedestrianBehindTheStaticObstacleAsTheMountedSensorSeesIt) {
+  SafetyConfig s;
+  s.max_vehicles = 0;
+  EngineConfig cfg;
+  cfg.sensors = {{12.0, 0.0, 0.0, 60.0, 360.0}};
+  Rig rig(crossing_xml(5, -6, 8, 2.5), cfg, s);
+  rig.step(0, kEgo);
+  ASSERT_EQ(rig.eng->sensor_poses().size(), 1u);
+  const Vec2 eye = rig.eng->sensor_poses()[0].position;
+  EXPECT_NEAR(eye.x(), 2.0, 1e-12);
+  int peds = 0;
+  for (const Agent& a : rig.safety->agents()) {
+    if (!a.phantom) continue;
+    ++peds;
+    EXPECT_FALSE(rig.eng->point_visible(a.position));
+    const Vec2 d = a.position - eye;
+    const double bearing = std::atan2(d.y(), d.x());
+    EXPECT_GT(bearing, std::atan2(-10.0, 1.75));
+    EXPECT_LT(bearing, std::atan2(-2.0, 4.25));
+    EXPECT_GT(d.norm(), std::hypot(4.25, 2.0));
+  }
+  EXPECT_GE(peds, 1);
+}
+
 TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
   Rig rig(crossing_xml(0, 0, 0, 0));
   Observation car;

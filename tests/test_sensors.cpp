@@ -253,12 +253,12 @@ TEST(SensorsGrid, InsideAnOccluderCountsPerSensor) {
 
 // Steps of a replay along the scenario's route (the ego at its initial speed):
 // each step's result and, for the grid, its visible and occluded bits.
-struct Run {
+struct RouteRun {
   std::vector<StepResult> res;
   std::vector<std::vector<std::uint64_t>> bits;
 };
 template <class Model>
-Run run_route(const std::string& file, const EngineConfig& cfg, int steps) {
+RouteRun run_route(const std::string& file, const EngineConfig& cfg, int steps) {
   Scenario sc = read_commonroad_file(file);
   RoadNetwork net(sc);
   Model m(net, cfg, sc.dt_s, file);
@@ -270,7 +270,7 @@ Run run_route(const std::string& file, const EngineConfig& cfg, int steps) {
   Outlines occ, targets;
   reserve_for(sc, occ);
   reserve_for(sc, targets);
-  Run out;
+  RouteRun out;
   for (int t = 0; t < steps; ++t) {
     const double s = s0->s + v * sc.dt_s * t;
     if (s > route.reference.length()) break;
@@ -292,7 +292,7 @@ EngineConfig two_sensor_config() {
   return cfg;
 }
 
-void expect_same_results(const Run& a, const Run& b) {
+void expect_same_results(const RouteRun& a, const RouteRun& b) {
   ASSERT_EQ(a.res.size(), b.res.size());
   for (std::size_t i = 0; i < a.res.size(); ++i) {
     EXPECT_EQ(a.res[i].visible_area_m2, b.res[i].visible_area_m2) << i;
@@ -324,7 +324,7 @@ TEST(SensorsGrid, SameResultForAnyThreadCount) {
   EngineConfig c1 = two_sensor_config(), c2 = two_sensor_config();
   c1.threads = 1;
   c2.threads = 2;
-  const Run a = run_route<GridOcclusion>(f, c1, 60), b = run_route<GridOcclusion>(f, c2, 60);
+  const RouteRun a = run_route<GridOcclusion>(f, c1, 60), b = run_route<GridOcclusion>(f, c2, 60);
   ASSERT_FALSE(a.res.empty());
   expect_same_results(a, b);
 }
@@ -338,8 +338,8 @@ TEST(SensorsGrid, UnionSeesAtLeastEachSensor) {
   both.tracking = false;
   front.sensors = {both.sensors[0]};
   rear.sensors = {both.sensors[1]};
-  const Run a = run_route<GridOcclusion>(f, front, 30), b = run_route<GridOcclusion>(f, rear, 30),
-            u = run_route<GridOcclusion>(f, both, 30);
+  const RouteRun a = run_route<GridOcclusion>(f, front, 30), b = run_route<GridOcclusion>(f, rear, 30),
+                 u = run_route<GridOcclusion>(f, both, 30);
   ASSERT_EQ(a.res.size(), u.res.size());
   double gain = 0;
   for (std::size_t i = 0; i < u.res.size(); ++i) {
@@ -357,8 +357,8 @@ TEST(SensorsPolygon, AgreesWithGridWithTwoSensors) {
   else test::note_missing_shared();
   for (const std::string& f : files) {
     SCOPED_TRACE(f);
-    const Run g = run_route<GridOcclusion>(f, two_sensor_config(), 20);
-    const Run p = run_route<PolygonOcclusion>(f, two_sensor_config(), 20);
+    const RouteRun g = run_route<GridOcclusion>(f, two_sensor_config(), 20);
+    const RouteRun p = run_route<PolygonOcclusion>(f, two_sensor_config(), 20);
     ASSERT_EQ(g.res.size(), p.res.size());
     ASSERT_FALSE(g.res.empty());
     double gv = 0, pv = 0;

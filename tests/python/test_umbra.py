@@ -187,3 +187,24 @@ def test_profiles_from_python():
     assert "cadence_steps: 3 " in c.to_yaml()
     with pytest.raises(Exception):
         umbra.EngineConfig.from_profile("lenient")
+
+
+def test_several_sensors_from_python():
+    cfg = umbra.EngineConfig()
+    assert cfg.sensors == []
+    cfg.tracking = False
+    # Two 60 deg wedges of 30 m, forward and backward, on a 40 m wide road.
+    cfg.sensors = [umbra.SensorMount(range_m=30, fov_deg=60), umbra.SensorMount(yaw_rad=math.pi, range_m=30, fov_deg=60)]
+    assert len(cfg.sensors) == 2 and cfg.sensors[1].yaw_rad == math.pi
+    assert "sensors: [{x_m: 0, y_m: 0, yaw_rad: 0, range_m: 30, fov_deg: 60}, " in cfg.to_yaml()
+    back = umbra.EngineConfig.from_yaml_string(cfg.to_yaml())
+    assert [(s.yaw_rad, s.range_m, s.fov_deg) for s in back.sensors] == [(0, 30, 60), (math.pi, 30, 60)]
+    net = umbra.RoadNetwork.from_lanelets([straight(1, -40, 40, 20)])
+    r = umbra.Engine(net, cfg).step([0, 0, 0, 0])
+    sectors = 2 * (60 / 360) * math.pi * 30 ** 2
+    assert r["visible_area_m2"] == pytest.approx(sectors, rel=0.01)
+    cfg.sensors = [umbra.SensorMount(range_m=0)]
+    with pytest.raises(umbra.InputError, match="range_m"):
+        umbra.Engine(net, cfg)
+    with pytest.raises(umbra.InputError, match=r"<string>:2: a sensor's fov_deg"):
+        umbra.EngineConfig.from_yaml_string("sensors:\n  - {fov_deg: 400}\n")
