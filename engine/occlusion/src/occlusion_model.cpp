@@ -9,6 +9,9 @@
 
 namespace umbra {
 
+// sensor_inside_ keeps one bit per sensor in a byte.
+static_assert(kMaxSensors <= 8, "sensor_inside_ holds the sensors as the bits of one byte");
+
 OcclusionModel::OcclusionModel(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
     : net_(net), cfg_(cfg), dt_s_(dt_s), file_(file) {
   check_config(cfg, file);
