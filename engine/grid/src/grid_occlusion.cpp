@@ -355,7 +355,6 @@ void GridOcclusion::size_depth_buffer() {
   depth2_.assign(depth0_.back(), 0.0f);
   owner_.assign(depth2_.size(), -1);
   views_.assign(sensors_.size(), kernels::PolarView{});
-  for (kernels::PolarView& v : views_) v.bins = 0;
   if (sensors_.size() > 1) {
     sensor_visible_.assign(visible_.size(), 0);
     sensor_in_range_.assign(visible_.size(), 0);
