@@ -68,7 +68,7 @@ PY
   ex=$(column ego_x "$tmp/self/steps.csv" 1); ey=$(column ego_y "$tmp/self/steps.csv" 1)
   awk -v a="$ex" -v b="$ey" -v x="$ox" -v y="$oy" 'BEGIN { exit !((a-x)^2 + (b-y)^2 < 1e-4) }' \
     || { echo "FAIL: --ego-obstacle ego starts at ($ex, $ey), obstacle at ($ox, $oy)"; fail=1; }
-  grep -q "sensor is inside" "$out" && { echo "FAIL: the ego obstacle still occludes"; cat "$out"; fail=1; }
+  grep -q "is inside obstacle" "$out" && { echo "FAIL: the ego obstacle still occludes"; cat "$out"; fail=1; }
   check 1 "--ego and --ego-obstacle" "$umbra" run "$wolfsburg" --ego-obstacle "$oid" --ego route
   check 2 "--ego-obstacle 424242: no such obstacle" "$umbra" run "$wolfsburg" --ego-obstacle 424242
 elif [ "$required" = 1 ]; then

@@ -102,10 +102,10 @@ check 2 "$umbra" drive /nonexistent.xml
 # The bundled scenario does not open with the ego inside another obstacle;
 # an ego CSV that drives into the parked truck gets a warning naming it.
 check 0 "$umbra" run --steps 120
-grep -q "sensor is inside" /tmp/umbra_cli_out && { echo "FAIL: the bundled run puts the sensor inside an obstacle"; fail=1; }
+grep -q "is inside obstacle" /tmp/umbra_cli_out && { echo "FAIL: the bundled run puts the sensor inside an obstacle"; fail=1; }
 printf 'step,x,y,orientation,velocity\n0,-10,6.5,0,0\n1,-10,6.5,0,0\n2,-30,-1.75,0,0\n' > "$tmp/into_truck.csv"
 check 0 "$umbra" run --ego "$tmp/into_truck.csv"
-grep -q "warning: .*sensor is inside obstacle 1000 (truck) at steps 0-1" /tmp/umbra_cli_out || { echo "FAIL: sensor-inside warning"; cat /tmp/umbra_cli_out; fail=1; }
+grep -q "warning: .*a sensor of the ego is inside obstacle 1000 (truck) at steps 0-1" /tmp/umbra_cli_out || { echo "FAIL: sensor-inside warning"; cat /tmp/umbra_cli_out; fail=1; }
 # Profiles and cadence (docs/safety.md, "Profiles").
 check 0 "$umbra" config --profile strict
 "$umbra" config --profile strict | grep -q "^harm_parties: both " || { echo "FAIL: config --profile strict"; fail=1; }

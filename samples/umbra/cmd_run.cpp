@@ -98,8 +98,8 @@ Options parse(const Args& args) {
   app.add_option("--steps", o.steps)->check(whole_number(0, kMaxSteps));
   app.add_option("--variant", o.variant)->check(CLI::IsMember({"grid", "polygon"}));
   app.add_option("--resolution", o.cfg.resolution_m)->check(positive_number());
-  app.add_option("--sensor-range", o.cfg.sensor_range_m)->check(positive_number());
-  app.add_option("--sensor-fov", o.cfg.sensor_fov_deg)->check(number_in(1e-9, 360));
+  CLI::Option* range = app.add_option("--sensor-range", o.cfg.sensor_range_m)->check(positive_number());
+  CLI::Option* fov = app.add_option("--sensor-fov", o.cfg.sensor_fov_deg)->check(number_in(1e-9, 360));
   add_on_off(app, "--tracking", o.cfg.tracking, "occlusion tracking");
   app.add_option("--update-every", o.cfg.update_every)->check(whole_number(1, kMaxSteps));
   o.in.add_to(app);
@@ -112,6 +112,10 @@ Options parse(const Args& args) {
   app.add_option("--export-areas", o.export_areas);
   set.parse(args);
   o.check();
+  if (!o.cfg.sensors.empty() && range->count() + fov->count() > 0)
+    throw UsageError(
+        "--sensor-range and --sensor-fov set the single default sensor; the configuration lists "
+        "sensors (edit their range_m and fov_deg)");
   if (o.in.ego_obstacle && ego->count() > 0) throw UsageError("--ego and --ego-obstacle both give the ego's motion");
   if (o.in.ego_obstacle) o.ego = "obstacle";
   if (o.variant != "grid" && !(o.export_areas.empty() && o.export_commonroad.empty()))
@@ -167,7 +171,7 @@ void warn_sensor_inside(const Scenario& sc, const std::vector<std::pair<int, int
       ++j;
     const Obstacle& o = sc.obstacles[static_cast<std::size_t>(events[i].second)];
     std::fprintf(stderr,
-                 "warning: %s: the ego's sensor is inside obstacle %lld (%s) at steps %d-%d (t = %.1f-%.1f s): the "
+                 "warning: %s: a sensor of the ego is inside obstacle %lld (%s) at steps %d-%d (t = %.1f-%.1f s): the "
                  "ego overlaps it; it occludes nothing there\n",
                  sc.file.c_str(), static_cast<long long>(o.id), to_string(o.type), events[i].first, events[j].first,
                  events[i].first * sc.dt_s, events[j].first * sc.dt_s);
@@ -229,7 +233,8 @@ void write_summary(const Options& o, int steps, const OcclusionModel& model, boo
   j["tracking"] = o.cfg.tracking;
   j["update_every"] = o.cfg.update_every;
   j["resolution_m"] = json_number(o.cfg.resolution_m);
-  j["sensor_range_m"] = json_number(o.cfg.sensor_range_m);
+  j["sensor_range_m"] = json_number(sensor_reach_m(o.cfg));  // the farthest any sensor sees from the ego
+  j["sensors"] = effective_sensors(o.cfg).size();
   j["steps"] = steps;
   j["cells"] = model.cell_count();
   j["road_area_m2"] = json_number(model.road_area_m2());
