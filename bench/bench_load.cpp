@@ -4,6 +4,8 @@
 // construction (cells, overlaps, reach stencils, depth buffer) and the
 // safety module's reference path (crossing paths, each cell's place along
 // it). A set evaluation is load-bound when these take longer than many steps.
+// The Lanelet2 maps: the reader (XML, projection, links) and the network
+// and grid built on what it gives.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -11,6 +13,7 @@
 
 #include "umbra/commonroad.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/lanelet2.hpp"
 #include "umbra/route.hpp"
 #include "umbra/safety.hpp"
 
@@ -70,10 +73,42 @@ void BM_LoadSafetyReference(benchmark::State& st) {
   }
 }
 
+std::string map_file(int which) {
+  const std::string dir = std::string(UMBRA_SHARED_DIR) + "/maps/lanelet2/";
+  return dir + (which == 0 ? "mapping_example.osm" : "autoware_test_map.osm");
+}
+
+void BM_LoadLanelet2Read(benchmark::State& st) {
+  const std::string f = map_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  for (auto _ : st) benchmark::DoNotOptimize(read_lanelet2_file(f));
+}
+
+void BM_LoadLanelet2Network(benchmark::State& st) {
+  const std::string f = map_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  const Lanelet2Map m = read_lanelet2_file(f);
+  for (auto _ : st) benchmark::DoNotOptimize(RoadNetwork(m.scenario));
+}
+
+void BM_LoadLanelet2Grid(benchmark::State& st) {
+  const std::string f = map_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  const Lanelet2Map m = read_lanelet2_file(f);
+  const RoadNetwork net(m.scenario);
+  EngineConfig cfg;
+  cfg.threads = 1;
+  for (auto _ : st) benchmark::DoNotOptimize(GridOcclusion(net, cfg, m.scenario.dt_s));
+}
+
 // 0: the paper's T-junction; 1: DEU_Wolfsburg-5_1_T-3 (the largest evaluation scenario).
 BENCHMARK(BM_LoadRead)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadNetwork)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadGrid)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadSafetyReference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+// 0: Lanelet2's mapping_example.osm (lat/lon, projected); 1: Autoware's test map (local_x/local_y).
+BENCHMARK(BM_LoadLanelet2Read)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadLanelet2Network)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadLanelet2Grid)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace

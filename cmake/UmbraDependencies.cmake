@@ -7,6 +7,8 @@ find_package(nanoflann REQUIRED)
 find_package(pugixml REQUIRED)
 find_package(GEOS REQUIRED)
 find_package(yaml-cpp REQUIRED)
+# Lanelet2 maps in lat/lon (engine/io); PROJ's own CMake package, target PROJ::proj.
+find_package(PROJ REQUIRED CONFIG)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(PkgConfig REQUIRED)

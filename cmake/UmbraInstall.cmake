@@ -1,7 +1,7 @@
 # `cmake --install`: headers, the static libraries and a CMake package with
 # components, so that a program links only the part it needs (docs/api.md):
 #   find_package(umbra COMPONENTS core)     umbra::core (+ umbra::kernels): Eigen, TBB, nanoflann
-#   find_package(umbra COMPONENTS io)       umbra::io: adds pugixml, yaml-cpp, octomap
+#   find_package(umbra COMPONENTS io)       umbra::io: adds pugixml, yaml-cpp, octomap, PROJ
 #   find_package(umbra COMPONENTS polygon)  umbra::polygon: adds GEOS
 # Without COMPONENTS, all three.
 include(GNUInstallDirs)

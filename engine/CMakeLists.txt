@@ -3,8 +3,8 @@
 # package's components (find_package(umbra COMPONENTS ...)):
 #   umbra_core    base road occlusion grid replay safety planning api
 #                 (Eigen, TBB, nanoflann)
-#   umbra_io      io: CommonRoad XML, YAML configuration, OctoMap, ego CSV
-#                 (pugixml, yaml-cpp, octomap)
+#   umbra_io      io: CommonRoad XML, Lanelet2 maps, YAML configuration, OctoMap, ego CSV
+#                 (pugixml, yaml-cpp, octomap, PROJ)
 #   umbra_polygon polygon: the exact-polygon variant (GEOS)
 # Each part's folder holds include/umbra/ (public headers) and src/.
 add_library(umbra_core)
@@ -23,5 +23,5 @@ endforeach()
 # base/src holds internal headers shared by the parts (tsan_sync.hpp).
 target_include_directories(umbra_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/base/src)
 target_link_libraries(umbra_core PUBLIC Eigen3::Eigen umbra_kernels PRIVATE nanoflann::nanoflann TBB::tbb)
-target_link_libraries(umbra_io PUBLIC umbra_core PRIVATE pugixml::pugixml yaml-cpp umbra_octomap)
+target_link_libraries(umbra_io PUBLIC umbra_core PRIVATE pugixml::pugixml yaml-cpp umbra_octomap PROJ::proj)
 target_link_libraries(umbra_polygon PUBLIC umbra_core PRIVATE GEOS::geos_c)

@@ -11,6 +11,8 @@ function(umbra_fuzz_target name)
     UMBRA_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/samples/scenarios/umbra_t_junction.xml")
 endfunction()
 umbra_fuzz_target(fuzz_commonroad fuzz_commonroad.cpp)
+# The Lanelet2 map reader (engine/io) and the network, grid and steps after it.
+umbra_fuzz_target(fuzz_lanelet2 fuzz_lanelet2.cpp)
 # The ego CSV reader (engine/io).
 umbra_fuzz_target(fuzz_ego_csv fuzz_ego_csv.cpp)
 umbra_fuzz_target(fuzz_config fuzz_config.cpp)

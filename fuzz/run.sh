@@ -2,7 +2,7 @@
 # Bounded libFuzzer run of every target in fuzz/.
 #   bash fuzz/run.sh BUILD_DIR SECONDS_PER_TARGET [SHARED_DIR]
 # Seeds: the shipped scenarios (samples/scenarios), the reader's corpora
-# (tests/data), fuzz/seeds/, and SHARED_DIR/scenarios when it exists (read in
+# (tests/data), fuzz/seeds/, and SHARED_DIR/scenarios and maps/lanelet2 when they exist (read in
 # place: libFuzzer writes new inputs only into BUILD_DIR/fuzz-corpus/TARGET).
 # Crash reproducers go to BUILD_DIR/fuzz-artifacts/. Prints executions per
 # target; exits non-zero when any target finds a crash, leak, timeout or OOM.
@@ -33,6 +33,10 @@ extra="-dict=$src/fuzz/commonroad.dict"
 run commonroad "$src/samples/scenarios" "$src/tests/data/bad" "$src/tests/data/lenient" "$shared/scenarios"
 run export "$src/samples/scenarios" "$src/tests/data/lenient"
 extra=""
+# Seeds: a small hand-made map (fuzz/seeds/lanelet2; its first byte, '<',
+# picks a projection as every input's does) and the shared maps, whose
+# first 64 KiB libFuzzer keeps.
+run lanelet2 "$src/fuzz/seeds/lanelet2" "$shared/maps/lanelet2"
 run ego_csv "$src/fuzz/seeds/ego_csv"
 run config "$src/fuzz/seeds/config"
 run engine_step

@@ -1,8 +1,11 @@
-// umbra.Scenario (a CommonRoad scenario) and umbra.read_commonroad.
+// umbra.Scenario (a CommonRoad scenario or Lanelet2 map), umbra.read_commonroad and umbra.read_lanelet2.
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <optional>
+#include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bindings.hpp"
@@ -10,6 +13,7 @@
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/geometry.hpp"
+#include "umbra/lanelet2.hpp"
 #include "umbra/replay.hpp"
 
 namespace umbra {
@@ -37,6 +41,22 @@ py::list obstacles_at(const Scenario& s, int step) {
     if (o.pose_at(step) && obstacle_box(o.shape, Vec2::Zero(), 0.0)) out.append(observation_dict(obs[i]));
   }
   return out;
+}
+
+// read_lanelet2: the projection by name, the segments as ((x0, y0), (x1, y1)).
+py::tuple read_lanelet2(const std::string& path, std::optional<std::pair<double, double>> origin,
+                        const std::string& projection) {
+  Lanelet2Options opt;
+  opt.origin_latlon_deg = origin;
+  if (projection == "local") opt.projection = Lanelet2Options::Projection::Local;
+  else if (projection == "utm") opt.projection = Lanelet2Options::Projection::Utm;
+  else if (projection != "auto")
+    throw std::invalid_argument("projection must be 'auto', 'local' or 'utm', got '" + projection + "'");
+  Lanelet2Map m = read_lanelet2_file(path, opt);
+  py::list segments;
+  for (const auto& s : m.occluder_segments)
+    segments.append(py::make_tuple(py::make_tuple(s[0].x(), s[0].y()), py::make_tuple(s[1].x(), s[1].y())));
+  return py::make_tuple(std::make_shared<Scenario>(std::move(m.scenario)), segments);
 }
 
 }  // namespace
@@ -75,6 +95,13 @@ void bind_scenario(py::module_& m) {
       py::arg("path"),
       "Read a CommonRoad XML file (2020a or 2018b) into a Scenario; raises InputError 'FILE:LINE: what' for a file "
       "it cannot use");
+  m.def("read_lanelet2", &read_lanelet2, py::arg("path"), py::arg("origin") = py::none(),
+        py::arg("projection") = "auto",
+        "Read a Lanelet2 map (.osm) into (Scenario, occluder segments): lanelets only, segments of buildings, "
+        "walls and fences as ((x0, y0), (x1, y1)) in metres. origin: (lat, lon) in degrees for lat/lon maps "
+        "(default: the first node); projection: 'auto' (local_x/local_y when every lanelet node has them), "
+        "'local' (transverse Mercator around the origin) or 'utm'. Raises InputError 'FILE:LINE: what' "
+        "(docs/inputs.md)");
 }
 
 }  // namespace py_binding

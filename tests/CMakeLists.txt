@@ -3,6 +3,7 @@ include(GoogleTest)
 add_executable(umbra_tests
   test_main.cpp
   test_reader.cpp
+  test_lanelet2.cpp
   test_exports.cpp
   test_bad_input.cpp
   test_frames.cpp

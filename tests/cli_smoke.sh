@@ -147,4 +147,18 @@ check 1 "$umbra" run --report
 # Without ffmpeg on PATH, --video is refused before the run: nothing written.
 env PATH=/nonexistent "$umbra" run --steps 2 --out "$tmp/novideo" --video "$tmp/novideo/v.mp4" >"$tmp/nv.txt" 2>&1
 [ $? = 2 ] && grep -q "needs ffmpeg" "$tmp/nv.txt" && [ ! -e "$tmp/novideo/steps.csv" ] || { echo "FAIL: --video without ffmpeg"; cat "$tmp/nv.txt"; fail=1; }
+# Lanelet2 maps: both shared maps validate (counts of lanelet relations in
+# the raw files: 371 and 48); a map naming a missing node exits 2 with FILE:LINE.
+if [ -d "$shared/maps/lanelet2" ]; then
+  check 0 "$umbra" validate "$shared/maps/lanelet2/mapping_example.osm" "$shared/maps/lanelet2/autoware_test_map.osm"
+  grep -q "lanelets 371:" /tmp/umbra_cli_out && grep -q "lanelets 48:" /tmp/umbra_cli_out &&
+    grep -q "static occluder segments 104" /tmp/umbra_cli_out || { echo "FAIL: validate Lanelet2 maps"; cat /tmp/umbra_cli_out; fail=1; }
+  check 0 "$umbra" validate --origin 49.0,8.4 --projection utm "$shared/maps/lanelet2/mapping_example.osm"
+fi
+check 1 "$umbra" validate --origin 49.0 "$src/samples/scenarios/umbra_t_junction.xml"
+printf '%s\n' "<osm>" "<node id='1' lat='49' lon='8'/>" "<way id='2'><nd ref='1'/><nd ref='9'/></way>" \
+  "<relation id='3'><member type='way' role='left' ref='2'/><member type='way' role='right' ref='2'/>" \
+  "<tag k='type' v='lanelet'/></relation>" "</osm>" >"$tmp/bad.osm"
+check 2 "$umbra" validate "$tmp/bad.osm"
+grep -q "bad.osm:3: way 2 references missing node 9" /tmp/umbra_cli_out || { echo "FAIL: bad Lanelet2 map message"; cat /tmp/umbra_cli_out; fail=1; }
 exit $fail

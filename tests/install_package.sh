@@ -28,7 +28,7 @@ cmake -S "$src/samples/embed/core_only" -B "$work/core" -G "$generator" -DCMAKE_
   -DCMAKE_PREFIX_PATH="$work/prefix" -DCMAKE_BUILD_TYPE=Release >>"$work.log" 2>&1 || { cat "$work.log"; exit 1; }
 cmake --build "$work/core" >>"$work.log" 2>&1 || { cat "$work.log"; exit 1; }
 link=$(cd "$work/core" && if [ -f build.ninja ]; then ninja -t commands core_only | tail -1; else cat CMakeFiles/core_only.dir/link.txt; fi)
-for lib in geos octomap pugixml yaml-cpp umbra_io umbra_polygon; do
+for lib in geos octomap pugixml yaml-cpp proj umbra_io umbra_polygon; do
   if grep -q "$lib" <<<"$link"; then echo "core-only program links $lib: $link"; exit 1; fi
 done
 grep -q "libumbra_core.a" <<<"$link" || { echo "core-only program does not link umbra_core: $link"; exit 1; }

@@ -1,10 +1,17 @@
-# engine/io: readers and writers of files: CommonRoad XML, YAML configuration, OctoMap, ego CSV.
+# engine/io: readers and writers of files: CommonRoad XML, Lanelet2 maps (PROJ), YAML configuration, OctoMap, ego CSV.
 target_sources(umbra_io PRIVATE
   src/commonroad_reader.cpp
   src/commonroad_writer.cpp
   src/config_yaml.cpp
   src/ego_csv.cpp
+  src/lanelet2_osm.cpp
+  src/lanelet2_projection.cpp
+  src/lanelet2_reader.cpp
+  src/lanelet2_tags.cpp
+  src/lanelet2_topology.cpp
   src/octomap.cpp
+  src/scenario_file.cpp
+  src/xml_input.cpp
 )
 target_include_directories(umbra_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

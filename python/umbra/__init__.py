@@ -28,6 +28,7 @@ from ._umbra import (
     __version__,
     plan_route,
     read_commonroad,
+    read_lanelet2,
 )
 
 __all__ = [
@@ -41,4 +42,5 @@ __all__ = [
     "Scenario",
     "plan_route",
     "read_commonroad",
+    "read_lanelet2",
 ]

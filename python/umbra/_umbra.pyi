@@ -40,6 +40,9 @@ class Scenario:
     def obstacles_at(self, step: int) -> List[Dict[str, Any]]: ...
 
 def read_commonroad(path: str) -> Scenario: ...
+def read_lanelet2(
+    path: str, origin: Optional[Tuple[float, float]] = None, projection: str = "auto"
+) -> Tuple[Scenario, List[Tuple[Tuple[float, float], Tuple[float, float]]]]: ...
 
 class RoadNetwork:
     """The road network: lanes (indices 0 .. size-1) linked by successors and neighbours."""

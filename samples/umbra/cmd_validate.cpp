@@ -1,4 +1,7 @@
-// umbra validate FILE...: what each CommonRoad file holds, and its warnings.
+// umbra validate FILE...: what each CommonRoad scenario or Lanelet2 map
+// holds, and its warnings.
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -6,21 +9,29 @@
 
 #include "commands.hpp"
 #include "options.hpp"
-#include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/route.hpp"
+#include "umbra/scenario_file.hpp"
 
 namespace umbra::cli {
 namespace {
 
 const char* kHelp =
-    "usage: umbra validate FILE...\n"
+    "usage: umbra validate [--origin LAT,LON] [--projection auto|local|utm] FILE...\n"
     "\n"
-    "Reads each CommonRoad file (2020a or 2018b) and prints what it holds: lanelets by\n"
-    "type, obstacles by type and role, time steps, planning problems (and whether a\n"
-    "route to the goal exists), then every warning. Exit 0 when every file is usable,\n"
-    "2 when one is not (\"error: FILE:LINE: what is wrong\" on stderr).\n";
+    "Reads each CommonRoad file (2020a or 2018b) or Lanelet2 map (.osm, told apart by\n"
+    "content) and prints what it holds: lanelets by type, obstacles by type and role,\n"
+    "time steps, planning problems (and whether a route to the goal exists); for a\n"
+    "Lanelet2 map the links found (successors, neighbours) and the static occluder\n"
+    "segments; then every warning. Exit 0 when every file is usable, 2 when one is not\n"
+    "(\"error: FILE:LINE: what is wrong\" on stderr).\n"
+    "\n"
+    "  --origin LAT,LON    Lanelet2 maps in lat/lon: the projection's origin in degrees\n"
+    "                      (default: the file's first node)\n"
+    "  --projection P      auto (local_x/local_y tags when every lanelet node has them,\n"
+    "                      else local), local (transverse Mercator around the origin) or\n"
+    "                      utm (the origin's zone)\n";
 
 std::string join_counts(const std::map<std::string, int>& m) {
   std::string s;
@@ -28,56 +39,99 @@ std::string join_counts(const std::map<std::string, int>& m) {
   return s.empty() ? "none" : s;
 }
 
+// "49.0,8.4" -> (49.0, 8.4); UsageError otherwise.
+std::pair<double, double> parse_origin(const std::string& s) {
+  const auto comma = s.find(',');
+  double lat = 0.0, lon = 0.0;
+  auto ok = [](std::string_view t, double& v) {
+    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    return !t.empty() && ec == std::errc() && p == t.data() + t.size();
+  };
+  if (comma == std::string::npos || !ok(std::string_view(s).substr(0, comma), lat) ||
+      !ok(std::string_view(s).substr(comma + 1), lon) || std::abs(lat) > 90.0 || std::abs(lon) > 180.0)
+    throw UsageError("--origin takes LAT,LON in degrees, got '" + s + "'; see umbra validate --help");
+  return {lat, lon};
+}
+
+void print_links(const Scenario& sc, std::size_t occluder_segments) {
+  int successors = 0, no_successor = 0, no_predecessor = 0, same = 0, opposite = 0;
+  for (const Lanelet& l : sc.lanelets) {
+    successors += static_cast<int>(l.successors.size());
+    no_successor += l.successors.empty();
+    no_predecessor += l.predecessors.empty();
+    for (const auto& n : {l.adjacent_left, l.adjacent_right})
+      if (n) (n->same_direction ? same : opposite) += 1;
+  }
+  std::printf(
+      "  links: successors %d (lanelets without successor %d, without predecessor %d), "
+      "neighbours same direction %d, opposite %d\n",
+      successors, no_successor, no_predecessor, same, opposite);
+  std::printf("  static occluder segments %zu\n", occluder_segments);
+}
+
+void print_scenario(const std::string& file, const ScenarioFile& in, const RoadNetwork& net,
+                    std::vector<std::string>& warnings) {
+  const Scenario& sc = in.scenario;
+  std::map<std::string, int> lanelet_types, obstacle_types;
+  for (const Lanelet& l : sc.lanelets) {
+    if (l.types.empty()) ++lanelet_types["(no type)"];
+    for (LaneletType t : l.types) ++lanelet_types[to_string(t)];
+  }
+  for (const Obstacle& o : sc.obstacles) ++obstacle_types[std::string(to_string(o.role)) + " " + to_string(o.type)];
+  std::printf("%s\n", file.c_str());
+  std::printf("  format %s, benchmark %s, dt %.3g s, %d time steps\n", sc.version.empty() ? "?" : sc.version.c_str(),
+              sc.benchmark_id.c_str(), sc.dt_s, sc.last_step() + 1);
+  std::printf("  lanelets %zu: %s\n", sc.lanelets.size(), join_counts(lanelet_types).c_str());
+  if (in.format == ScenarioFormat::Lanelet2) print_links(sc, in.occluder_segments.size());
+  std::printf("  traffic signs %zu, traffic lights %zu, intersections %zu\n", sc.traffic_signs.size(),
+              sc.traffic_lights.size(), sc.intersections.size());
+  std::printf("  obstacles %zu: %s\n", sc.obstacles.size(), join_counts(obstacle_types).c_str());
+  if (!sc.phantoms.empty()) std::printf("  phantom obstacles %zu (occupancy sets; not replayed)\n", sc.phantoms.size());
+  std::printf("  planning problems %zu\n", sc.planning_problems.size());
+  for (const PlanningProblem& pp : sc.planning_problems) {
+    std::string route;
+    try {
+      Route r = plan_route(net, pp, file);
+      route = std::to_string(r.lanes.size()) + " lanelets, " + std::to_string(static_cast<int>(r.reference.length())) +
+              " m" + (r.reaches_goal ? "" : " (goal has no position: straightest chain)");
+    } catch (const InputError& e) {
+      route = std::string("none (") + e.what() + ")";
+      warnings.push_back(e.what());
+    }
+    std::printf("    %lld: %zu goal state(s), route %s\n", static_cast<long long>(pp.id), pp.goal_states.size(),
+                route.c_str());
+  }
+}
+
 }  // namespace
 
 int cmd_validate(const Args& args) {
   std::vector<std::string> files;
+  std::string origin, projection = "auto";
+  ScenarioFileOptions opt;
   const auto stop = parse_or_exit(
       [&] {
         OptionSet set("validate");
+        set.app().add_option("--origin", origin);
+        set.app().add_option("--projection", projection)->check(CLI::IsMember({"auto", "local", "utm"}));
         set.app().add_option("FILE", files)->required();
         set.parse(args);
+        if (!origin.empty()) opt.lanelet2.origin_latlon_deg = parse_origin(origin);
       },
       kHelp);
   if (stop) return *stop;
+  using P = Lanelet2Options::Projection;
+  opt.lanelet2.projection = projection == "utm" ? P::Utm : projection == "local" ? P::Local : P::Auto;
   int rc = 0;
   for (const std::string& file : files) {
     try {
-      Scenario sc = read_commonroad_file(file);
-      RoadNetwork net(sc);
-      sc.warnings.insert(sc.warnings.end(), net.warnings().begin(), net.warnings().end());
-      std::map<std::string, int> lanelet_types, obstacle_types;
-      for (const Lanelet& l : sc.lanelets) {
-        if (l.types.empty()) ++lanelet_types["(no type)"];
-        for (LaneletType t : l.types) ++lanelet_types[to_string(t)];
-      }
-      for (const Obstacle& o : sc.obstacles) ++obstacle_types[std::string(to_string(o.role)) + " " + to_string(o.type)];
-      std::printf("%s\n", file.c_str());
-      std::printf("  format %s, benchmark %s, dt %.3g s, %d time steps\n",
-                  sc.version.empty() ? "?" : sc.version.c_str(), sc.benchmark_id.c_str(), sc.dt_s, sc.last_step() + 1);
-      std::printf("  lanelets %zu: %s\n", sc.lanelets.size(), join_counts(lanelet_types).c_str());
-      std::printf("  traffic signs %zu, traffic lights %zu, intersections %zu\n", sc.traffic_signs.size(),
-                  sc.traffic_lights.size(), sc.intersections.size());
-      std::printf("  obstacles %zu: %s\n", sc.obstacles.size(), join_counts(obstacle_types).c_str());
-      if (!sc.phantoms.empty())
-        std::printf("  phantom obstacles %zu (occupancy sets; not replayed)\n", sc.phantoms.size());
-      std::printf("  planning problems %zu\n", sc.planning_problems.size());
-      for (const PlanningProblem& pp : sc.planning_problems) {
-        std::string route;
-        try {
-          Route r = plan_route(net, pp, file);
-          route = std::to_string(r.lanes.size()) + " lanelets, " +
-                  std::to_string(static_cast<int>(r.reference.length())) + " m" +
-                  (r.reaches_goal ? "" : " (goal has no position: straightest chain)");
-        } catch (const InputError& e) {
-          route = std::string("none (") + e.what() + ")";
-          sc.warnings.push_back(e.what());
-        }
-        std::printf("    %lld: %zu goal state(s), route %s\n", static_cast<long long>(pp.id), pp.goal_states.size(),
-                    route.c_str());
-      }
-      std::printf("  warnings %zu\n", sc.warnings.size());
-      for (const std::string& w : sc.warnings) std::printf("    warning: %s\n", w.c_str());
+      ScenarioFile in = read_scenario_file(file, opt);
+      RoadNetwork net(in.scenario);
+      std::vector<std::string> warnings = in.scenario.warnings;
+      warnings.insert(warnings.end(), net.warnings().begin(), net.warnings().end());
+      print_scenario(file, in, net, warnings);
+      std::printf("  warnings %zu\n", warnings.size());
+      for (const std::string& w : warnings) std::printf("    warning: %s\n", w.c_str());
     } catch (const InputError& e) {
       print_error(e.what());
       rc = kExitBadInput;

@@ -16,7 +16,7 @@ const char* kUsage =
     "usage: umbra <command> [options]\n"
     "\n"
     "commands:\n"
-    "  validate FILE...     read CommonRoad files, print what they hold and every warning\n"
+    "  validate FILE...     read CommonRoad files or Lanelet2 maps, print what they hold and every warning\n"
     "  run [SCENARIO]       replay a scenario: visibility, occlusion tracking, phantoms, risk\n"
     "  compare SCENARIO...  grid against polygon variant: areas, IoU, step times\n"
     "  drive [SCENARIO]     closed loop: a Frenet planner with the occlusion module\n"

@@ -18,6 +18,7 @@
 
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
+#include "xml_input.hpp"
 
 namespace umbra {
 namespace {
@@ -33,23 +34,7 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-// Maps byte offsets of the parsed buffer to 1-based line numbers.
-class LineIndex {
- public:
-  explicit LineIndex(std::string_view text) {
-    starts_.push_back(0);
-    for (std::size_t i = 0; i < text.size(); ++i)
-      if (text[i] == '\n') starts_.push_back(i + 1);
-  }
-  int line_of(std::ptrdiff_t offset) const {
-    if (offset < 0) return 0;
-    auto it = std::upper_bound(starts_.begin(), starts_.end(), static_cast<std::size_t>(offset));
-    return static_cast<int>(it - starts_.begin());
-  }
-
- private:
-  std::vector<std::size_t> starts_;
-};
+using io_detail::LineIndex;
 
 class Reader {
  public:
@@ -610,50 +595,16 @@ class Reader {
 }  // namespace
 
 Scenario read_commonroad_string(std::string_view xml, const std::string& name, const ReaderLimits& limits) {
-  if (xml.size() > limits.max_file_bytes)
-    throw InputError(name, 0,
-                     "file is " + std::to_string(xml.size()) + " bytes, beyond the limit of " +
-                         std::to_string(limits.max_file_bytes));
-  LineIndex lines(xml);
-  // Entity declarations are how a file makes a parser's memory explode
-  // ("billion laughs"); CommonRoad never needs them.
-  if (auto pos = xml.find("<!ENTITY"); pos != std::string_view::npos)
-    throw InputError(name, lines.line_of(static_cast<std::ptrdiff_t>(pos)),
-                     "malformed XML: DOCTYPE entity declarations are not supported");
+  io_detail::check_xml_size(xml, name, limits.max_file_bytes);
+  const LineIndex lines(xml);
   pugi::xml_document doc;
-  // No DOCTYPE entity expansion (pugixml never expands custom entities), no
-  // processing instructions: nothing in the file can make the parse grow.
-  pugi::xml_parse_result res =
-      doc.load_buffer(xml.data(), xml.size(), pugi::parse_default & ~pugi::parse_pi, pugi::encoding_auto);
-  if (!res) throw InputError(name, lines.line_of(res.offset), std::string("malformed XML: ") + res.description());
-  if (xml.find_first_not_of(" \t\r\n") == std::string_view::npos)
-    throw InputError(name, 0, "malformed XML: empty file");
+  io_detail::parse_xml_bounded(xml, name, limits.max_file_bytes, lines, doc);
   Reader r(name, limits, lines);
   return r.read(doc);
 }
 
 Scenario read_commonroad_file(const std::string& path, const ReaderLimits& limits) {
-  // Only regular files: a FIFO would block in open() until a writer comes,
-  // and a directory or device has no meaningful size.
-  std::error_code ec;
-  const auto st = std::filesystem::status(path, ec);
-  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
-    throw InputError(path, 0, "not a regular file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, std::string("cannot open file: ") + std::strerror(errno));
-  // Read to the end instead of trusting the size from one moment: a file that
-  // grows or shrinks while it is read is parsed as what was read (a shortened
-  // file then fails as malformed XML), and never past the size limit.
-  std::string buf;
-  char chunk[1 << 16];
-  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
-    buf.append(chunk, static_cast<std::size_t>(in.gcount()));
-    if (buf.size() > limits.max_file_bytes)
-      throw InputError(path, 0,
-                       "file is more than " + std::to_string(limits.max_file_bytes) + " bytes, beyond the limit");
-  }
-  if (in.bad()) throw InputError(path, 0, "read error");
-  return read_commonroad_string(buf, path, limits);
+  return read_commonroad_string(io_detail::read_file_bounded(path, limits.max_file_bytes), path, limits);
 }
 
 }  // namespace umbra
