@@ -97,7 +97,7 @@ std::unordered_map<Id, Vec2> project_nodes(const OsmData& osm, const std::vector
         else ++missing;
       }
     if (missing > 0)
-      cx.warn(0, std::to_string(missing) + " occluder node(s) without local_x/local_y left out (lanelets use them)");
+      cx.warn(-1, std::to_string(missing) + " occluder node(s) without local_x/local_y left out (lanelets use them)");
     return out;
   }
   if (lanelet_nodes.empty() && other_nodes.empty()) return out;

@@ -3,6 +3,7 @@
 // -> connectivity (lanelet2_topology.cpp), plus the occluder segments.
 #include <algorithm>
 #include <set>
+#include <stdexcept>
 
 #include "lanelet2_internal.hpp"
 #include "umbra/error.hpp"
@@ -12,6 +13,9 @@ namespace umbra {
 namespace {
 
 using namespace l2;
+
+// Beyond this, "coincident" bound ends would join lanelets that do not meet.
+constexpr double kMaxToleranceM = 10.0;
 
 // A lanelet relation with its two bound ways resolved.
 struct LaneletSource {
@@ -115,8 +119,8 @@ class Builder {
     l.left_bound = points(lids);
     l.right_bound = points(rids);
     orient(l, lids, rids);
-    l.left_marking = line_marking(*s.left, cx_);
-    l.right_marking = line_marking(*s.right, cx_);
+    l.left_marking = marking(*s.left);
+    l.right_marking = marking(*s.right);
     apply_tagging(*s.rel, l);
     l.speed_limit_mps = speed_limit(*s.rel);
     left.push_back(std::move(lids));
@@ -151,6 +155,13 @@ class Builder {
       std::reverse(lids.begin(), lids.end());
       std::reverse(rids.begin(), rids.end());
     }
+  }
+
+  // Once per way, so that a way two lanelets share warns once.
+  LineMarking marking(const OsmWay& w) {
+    auto it = markings_.find(&w);
+    if (it == markings_.end()) it = markings_.emplace(&w, line_marking(w, cx_)).first;
+    return it->second;
   }
 
   void apply_tagging(const OsmRelation& r, Lanelet& l) {
@@ -203,12 +214,16 @@ class Builder {
   std::vector<const OsmRelation*> occluder_relations_;
   std::vector<const OsmWay*> occluder_ways_;
   std::unordered_map<Id, Vec2> xy_;
+  std::unordered_map<const OsmWay*, LineMarking> markings_;
 };
 
 }  // namespace
 
 Lanelet2Map read_lanelet2_string(std::string_view xml, const std::string& name, const Lanelet2Options& opt,
                                  const ReaderLimits& limits) {
+  // Options come from code (or are checked by the programs): misuse.
+  if (!(opt.coincident_tolerance_m >= 0.0 && opt.coincident_tolerance_m <= kMaxToleranceM))
+    throw std::invalid_argument("Lanelet2Options::coincident_tolerance_m must be in [0, 10] m");
   io_detail::check_xml_size(xml, name, limits.max_file_bytes);
   const io_detail::LineIndex lines(xml);
   pugi::xml_document doc;

@@ -118,7 +118,8 @@ LineMarking line_marking(const OsmWay& w, Context& cx) {
     if (sub == "solid" || sub == "solid_solid" || sub == "solid_dashed" || sub == "dashed_solid")
       return thick ? LineMarking::BroadSolid : LineMarking::Solid;
     if (sub == "dashed") return thick ? LineMarking::BroadDashed : LineMarking::Dashed;
-    cx.warn(w.offset, type + " with subtype \"" + sub + "\" read as unknown marking");
+    cx.warn(w.offset, sub.empty() ? type + " without subtype read as unknown marking"
+                                  : type + " with subtype \"" + sub + "\" read as unknown marking");
     return LineMarking::Unknown;
   }
   static const char* kUnpainted[] = {"curbstone",  "road_border",        "virtual",       "wall",    "fence",

@@ -34,7 +34,8 @@ struct Lanelet2Options {
   // UTM zone 1..60; when absent, from the origin's longitude.
   std::optional<int> utm_zone;
   // Bound ends closer than this count as one point when two lanelets share
-  // no node there (the fallback for successors).
+  // no node there (the fallback for successors). In [0, 10] m, else
+  // std::invalid_argument.
   double coincident_tolerance_m = 0.01;
 };
 
@@ -58,7 +59,9 @@ struct Lanelet2Map {
 // XML, a root that is not <osm>, a non-numeric or out-of-range coordinate, a
 // lanelet without a left or right way, a reference to a missing way or node,
 // a bound with fewer than 2 points, and files beyond limits.max_file_bytes
-// (every count is bounded by the file size). O(n log n) in the elements.
+// (every count is bounded by the file size); std::invalid_argument for
+// options out of range (origin, zone: InputError naming the file). O(n log n)
+// in the elements.
 Lanelet2Map read_lanelet2_file(const std::string& path, const Lanelet2Options& opt = {},
                                const ReaderLimits& limits = {});
 // `name` is used in messages in place of a file path.
