@@ -228,6 +228,10 @@ TEST(Lanelet2Small, GeometryLinksTagsAndOccluders) {
   double area = 0.0;
   for (const Lane& l : net.lanes()) area += shoelace(l.polygon);
   EXPECT_NEAR(area, 3 * 3.5 * 50.0, 1e-6);
+  EngineConfig cfg;
+  cfg.threads = 1;
+  const GridOcclusion eng(net, cfg, sc.dt_s);
+  EXPECT_NEAR(eng.road_area_m2(), 3 * 3.5 * 50.0, 0.01 * 525.0);
   const Lanelet& a = *sc.find_lanelet(100);
   const Lanelet& b = *sc.find_lanelet(101);
   const Lanelet& c = *sc.find_lanelet(102);
