@@ -353,6 +353,21 @@ TEST(Lanelet2Projection, LocalTransverseMercator) {
   EXPECT_NEAR(o.left_bound[1].norm(), 0.0, 1e-9);
 }
 
+TEST(Lanelet2Projection, PartlyLocalMapsAreProjected) {
+  // Node 2 alone has local_x/local_y: lat/lon for all, with a warning.
+  std::string x = latlon_map({{49.0, 8.4}, {49.001, 8.4}, {49.0, 8.4001}, {49.001, 8.4001}});
+  x.replace(x.find("lon='8.400000000'/>\n<node id='3'"), 19,
+            "lon='8.400000000'><tag k='local_x' v='5'/><tag k='local_y' v='5'/></node>");
+  const Lanelet2Map m = read_lanelet2_string(x, "part.osm");
+  EXPECT_NEAR(m.scenario.lanelets.at(0).left_bound[1].y(), meridian_arc_m(49.001) - meridian_arc_m(49.0), 1e-3);
+  // The other two: the untyped bound ways' markings.
+  ASSERT_EQ(m.scenario.warnings.size(), 3u);
+  int partly = 0;
+  for (const std::string& w : m.scenario.warnings)
+    partly += w.find("3 of 4 lanelet node(s) have no local_x/local_y") != std::string::npos;
+  EXPECT_EQ(partly, 1);
+}
+
 TEST(Lanelet2Projection, Utm) {
   // Zone 32's central meridian is 9°E: easting 500,000 m, northing 0.9996
   // times the meridian arc.

@@ -2,6 +2,7 @@
 // tags or lat/lon through PROJ (a transverse Mercator around the origin, or
 // UTM). PROJ pipelines from proj strings need no database, so the result
 // does not depend on the installed proj.db.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <memory>
@@ -101,6 +102,14 @@ std::unordered_map<Id, Vec2> project_nodes(const OsmData& osm, const std::vector
     return out;
   }
   if (lanelet_nodes.empty() && other_nodes.empty()) return out;
+  if (opt.projection == Lanelet2Options::Projection::Auto) {
+    const auto with_local = std::count_if(lanelet_nodes.begin(), lanelet_nodes.end(),
+                                          [&](Id id) { return osm.nodes.at(id).local.has_value(); });
+    if (with_local > 0)
+      cx.warn(-1, std::to_string(lanelet_nodes.size() - static_cast<std::size_t>(with_local)) + " of " +
+                      std::to_string(lanelet_nodes.size()) +
+                      " lanelet node(s) have no local_x/local_y; every node projected from lat/lon");
+  }
   const Projector project(definition(osm, opt, cx), cx);
   const double limit = cx.limits().max_abs_coordinate_m;
   for (const auto* ids : {&lanelet_nodes, &other_nodes})
