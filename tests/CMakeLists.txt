@@ -5,6 +5,7 @@ add_executable(umbra_tests
   test_reader.cpp
   test_obstacle_csv.cpp
   test_geometry.cpp
+  test_lanelet2.cpp
   test_exports.cpp
   test_bad_input.cpp
   test_frames.cpp

@@ -29,6 +29,7 @@ from ._umbra import (
     __version__,
     plan_route,
     read_commonroad,
+    read_lanelet2,
 )
 
 __all__ = [
@@ -43,4 +44,5 @@ __all__ = [
     "SensorMount",
     "plan_route",
     "read_commonroad",
+    "read_lanelet2",
 ]
