@@ -36,9 +36,10 @@ namespace {
 const char* kRunHelp =
     "usage: umbra run [SCENARIO] [options]\n"
     "\n"
-    "Replays a CommonRoad scenario with the grid engine: per step the visible area,\n"
-    "the occluded area (tracked) and the visible obstacles. Without SCENARIO it runs\n"
-    "the bundled T-junction with a parked truck (samples/scenarios/umbra_t_junction.xml).\n"
+    "Replays a CommonRoad scenario (or a Lanelet2 map) with the grid engine: per step\n"
+    "the visible area, the occluded area (tracked) and the visible obstacles. Without\n"
+    "SCENARIO it runs the bundled T-junction with a parked truck\n"
+    "(samples/scenarios/umbra_t_junction.xml).\n"
     "\n"
     "options:\n"
     "  --ego route|FILE.csv   ego motion: along the planning problem's route at its\n"

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "inputs.hpp"
 #include "options.hpp"
 #include "umbra/error.hpp"
 #include "umbra/road_network.hpp"
@@ -37,20 +38,6 @@ std::string join_counts(const std::map<std::string, int>& m) {
   std::string s;
   for (const auto& [k, v] : m) s += (s.empty() ? "" : ", ") + k + " " + std::to_string(v);
   return s.empty() ? "none" : s;
-}
-
-// "49.0,8.4" -> (49.0, 8.4); UsageError otherwise.
-std::pair<double, double> parse_origin(const std::string& s) {
-  const auto comma = s.find(',');
-  double lat = 0.0, lon = 0.0;
-  auto ok = [](std::string_view t, double& v) {
-    auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-    return !t.empty() && ec == std::errc() && p == t.data() + t.size();
-  };
-  if (comma == std::string::npos || !ok(std::string_view(s).substr(0, comma), lat) ||
-      !ok(std::string_view(s).substr(comma + 1), lon) || std::abs(lat) > 90.0 || std::abs(lon) > 180.0)
-    throw UsageError("--origin takes LAT,LON in degrees, got '" + s + "'; see umbra validate --help");
-  return {lat, lon};
 }
 
 void print_links(const Scenario& sc, std::size_t occluder_segments) {
@@ -107,21 +94,17 @@ void print_scenario(const std::string& file, const ScenarioFile& in, const RoadN
 
 int cmd_validate(const Args& args) {
   std::vector<std::string> files;
-  std::string origin, projection = "auto";
-  ScenarioFileOptions opt;
+  MapOptions map;
   const auto stop = parse_or_exit(
       [&] {
         OptionSet set("validate");
-        set.app().add_option("--origin", origin);
-        set.app().add_option("--projection", projection)->check(CLI::IsMember({"auto", "local", "utm"}));
+        map.add_to(set.app());
         set.app().add_option("FILE", files)->required();
         set.parse(args);
-        if (!origin.empty()) opt.lanelet2.origin_latlon_deg = parse_origin(origin);
       },
       kHelp);
   if (stop) return *stop;
-  using P = Lanelet2Options::Projection;
-  opt.lanelet2.projection = projection == "utm" ? P::Utm : projection == "local" ? P::Local : P::Auto;
+  const ScenarioFileOptions opt = map.file_options();
   int rc = 0;
   for (const std::string& file : files) {
     try {

@@ -6,7 +6,6 @@
 #include <sstream>
 
 #include "options.hpp"
-#include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
 #include "umbra/obstacle_csv.hpp"
 #include "umbra/octomap.hpp"
@@ -35,6 +34,13 @@ CLI::Validator number_list(const std::string& option, const std::string& form, s
         return numbers(s, lo, hi) ? "" : option + " takes " + form + " (numbers), got '" + s + "'";
       },
       form);
+}
+
+// "49.0,8.4" -> (49.0, 8.4) in range; nullopt otherwise.
+std::optional<std::pair<double, double>> lat_lon(const std::string& s) {
+  const auto v = numbers(s, 2, 2);
+  if (!v || std::abs((*v)[0]) > 90.0 || std::abs((*v)[1]) > 180.0) return std::nullopt;
+  return std::make_pair((*v)[0], (*v)[1]);
 }
 
 Id next_free_id(const Scenario& sc) {
@@ -122,7 +128,26 @@ void apply_start_goal(Scenario& sc, const InputOptions& in) {
 
 }  // namespace
 
+void MapOptions::add_to(CLI::App& app) {
+  app.add_option("--origin", origin)
+      ->check(CLI::Validator(
+          [](const std::string& s) -> std::string {
+            return lat_lon(s) ? "" : "--origin takes LAT,LON in degrees, got '" + s + "'";
+          },
+          "LAT,LON"));
+  app.add_option("--projection", projection)->check(CLI::IsMember({"auto", "local", "utm"}));
+}
+
+ScenarioFileOptions MapOptions::file_options() const {
+  ScenarioFileOptions opt;
+  if (!origin.empty()) opt.lanelet2.origin_latlon_deg = lat_lon(origin);
+  using P = Lanelet2Options::Projection;
+  opt.lanelet2.projection = projection == "utm" ? P::Utm : projection == "local" ? P::Local : P::Auto;
+  return opt;
+}
+
 void InputOptions::add_to(CLI::App& app) {
+  map.add_to(app);
   app.add_option("--obstacles", obstacles);
   app.add_option("--ego-obstacle", ego_obstacle)->check(whole_number(-(1LL << 53), 1LL << 53));
   app.add_option("--occluder-map", occluder_map);
@@ -131,7 +156,11 @@ void InputOptions::add_to(CLI::App& app) {
 }
 
 const char* InputOptions::help() {
-  return "  --obstacles FILE.csv   more obstacles: an object list over time\n"
+  return "  --origin LAT,LON       Lanelet2 maps in lat/lon: the projection's origin (degrees;\n"
+         "                         default the first node)\n"
+         "  --projection P         auto (local_x/local_y tags when every lanelet node has\n"
+         "                         them, else local), local (transverse Mercator) or utm\n"
+         "  --obstacles FILE.csv   more obstacles: an object list over time\n"
          "                         (step,id,type,x,y,orientation,length,width,velocity)\n"
          "  --ego-obstacle ID      the scenario's obstacle ID is the ego: it leaves the\n"
          "                         obstacles (occludes nothing, cannot be hit); run and\n"
@@ -150,7 +179,9 @@ std::string with_input_help(const char* help) {
 
 Inputs load_inputs(const std::string& file, const InputOptions& in, const EngineConfig& cfg) {
   Inputs r;
-  r.scenario = read_commonroad_file(file);
+  ScenarioFile f = read_scenario_file(file, in.map.file_options());
+  r.scenario = std::move(f.scenario);
+  r.static_segments = std::move(f.occluder_segments);
   Scenario& sc = r.scenario;
   if (!in.obstacles.empty()) add_obstacles(sc, read_obstacle_csv(in.obstacles, sc.warnings), in.obstacles);
   if (in.ego_obstacle) r.ego_path = take_ego_obstacle(sc, *in.ego_obstacle);

@@ -5,7 +5,7 @@
 //   InputOptions in;  in.add_to(app);                      // before parsing
 //   Inputs inputs = load_inputs(file, in, cfg);             // after
 //
-// Order of application: read the file; add --obstacles; take the ego out of
+// Order of application: read the file (CommonRoad or Lanelet2); add --obstacles; take the ego out of
 // the obstacles (--ego-obstacle); set --start / --goal; collect the static
 // occluder segments.
 #pragma once
@@ -20,10 +20,22 @@
 #include "umbra/config.hpp"
 #include "umbra/ego_path.hpp"
 #include "umbra/scenario.hpp"
+#include "umbra/scenario_file.hpp"
 
 namespace umbra::cli {
 
+// --origin LAT,LON and --projection auto|local|utm: how a Lanelet2 map in
+// latitude/longitude is projected (docs/inputs.md, "Coordinates").
+struct MapOptions {
+  std::string origin;
+  std::string projection = "auto";
+  void add_to(CLI::App& app);
+  // After parsing (the options' validators have checked them).
+  ScenarioFileOptions file_options() const;
+};
+
 struct InputOptions {
+  MapOptions map;
   std::string obstacles;           // --obstacles FILE.csv
   std::optional<Id> ego_obstacle;  // --ego-obstacle ID
   std::string occluder_map;        // --occluder-map FILE.bt (OctoMap)
