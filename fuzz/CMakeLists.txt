@@ -22,3 +22,6 @@ umbra_fuzz_target(fuzz_export fuzz_export.cpp ${PROJECT_SOURCE_DIR}/samples/umbr
                   ${PROJECT_SOURCE_DIR}/samples/umbra/output_file.cpp)
 target_include_directories(fuzz_export PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
 target_link_libraries(fuzz_export PRIVATE nlohmann_json::nlohmann_json)
+# Static occluders: occupancy grids (map_server YAML + PGM) and PCD point clouds.
+umbra_fuzz_target(fuzz_pgm fuzz_pgm.cpp)
+umbra_fuzz_target(fuzz_pcd fuzz_pcd.cpp)

@@ -37,4 +37,6 @@ run ego_csv "$src/fuzz/seeds/ego_csv"
 run obstacle_csv "$src/fuzz/seeds/obstacle_csv"
 run config "$src/fuzz/seeds/config"
 run engine_step
+run pgm "$src/fuzz/seeds/pgm"
+run pcd "$src/fuzz/seeds/pcd"
 exit $status

@@ -18,6 +18,7 @@ pybind11_add_module(umbra_python
   bind_config.cpp
   bind_engine.cpp
   bind_replay.cpp
+  bind_static.cpp
 )
 set(UMBRA_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/umbra)
 set_target_properties(umbra_python PROPERTIES OUTPUT_NAME _umbra

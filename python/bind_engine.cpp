@@ -179,6 +179,30 @@ void bind_engine(py::module_& m) {
           },
           py::arg("points"), py::arg("lanes") = std::vector<int>{},
           "Reference path as an N x 2 array, and its lane indices")
+      .def(
+          "set_static_segments",
+          [](PyEngine& e, const Array& segments) { e.eng->set_static_segments(segments_of(segments)); },
+          py::arg("segments"),
+          "Static occluders: an (N, 2, 2) array of world segments [[x0, y0], [x1, y1]] (or a list of them), e.g. "
+          "from occupancy_grid_file_segments or point_cloud_file_segments; replaces those given before, keeps the "
+          "occupancy grid's. Allocates: call when the map changes, not per step")
+      .def(
+          "set_occupancy_grid",
+          [](PyEngine& e, const py::array_t<std::int8_t, py::array::c_style | py::array::forcecast>& cells,
+             double resolution, const py::sequence& origin, double yaw, int threshold) {
+            const GridCells g = grid_cells_of(cells);
+            e.eng->set_occupancy_grid(g.cells, g.width, g.height, resolution, vec2_of(origin, "origin"), yaw,
+                                      threshold);
+          },
+          py::arg("cells"), py::arg("resolution"), py::arg("origin") = py::make_tuple(0.0, 0.0), py::arg("yaw") = 0.0,
+          py::arg("threshold") = 65,
+          "A live occupancy grid: int8 rows x columns in nav_msgs/OccupancyGrid order (row 0 the BOTTOM; 0..100, -1 "
+          "unknown, counted free; occupied when >= threshold), resolution (m), origin (x, y) of its lower-left "
+          "corner, yaw (rad). Its boundary replaces the previous grid's; set_static_segments' stay. O(cells), "
+          "allocates: at a map update's rate, not per step")
+      .def_property_readonly(
+          "static_segment_count", [](const PyEngine& e) { return e.eng->static_segment_count(); },
+          "Static occluder segments in force (set_static_segments + the occupancy grid's)")
       .def("step", &engine_step, py::arg("ego"), py::arg("obstacles") = py::none(), py::arg("step") = py::none(),
            "One step: ego [x, y, orientation, velocity]; obstacles an N x 5 array [x, y, heading, length, width] "
            "(N x 6 with velocity) or a list of dicts (x, y, heading, length, width; optional velocity, slot, id, "

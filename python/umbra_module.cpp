@@ -30,4 +30,5 @@ PYBIND11_MODULE(_umbra, m) {
   bind_config(m);
   bind_engine(m);
   bind_replay(m);
+  bind_static(m);
 }

@@ -23,6 +23,7 @@ add_executable(umbra_tests
   test_kernel_visibility.cpp
   test_kernel_reach.cpp
   test_html_report.cpp
+  test_static_occluders.cpp
 )
 target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
 target_link_libraries(umbra_tests PRIVATE umbra_report)  # test_html_report.cpp

@@ -1,4 +1,4 @@
-# engine/io: readers and writers of files: CommonRoad XML, YAML configuration, OctoMap, ego CSV, obstacle CSV.
+# engine/io: readers and writers of files: CommonRoad XML, YAML configuration, OctoMap, occupancy grids (map_server YAML + PGM), PCD point clouds, ego CSV, obstacle CSV.
 target_sources(umbra_io PRIVATE
   src/commonroad_reader.cpp
   src/commonroad_writer.cpp
@@ -7,6 +7,8 @@ target_sources(umbra_io PRIVATE
   src/obstacle_csv.cpp
   src/ego_csv.cpp
   src/octomap.cpp
+  src/occupancy_grid.cpp
+  src/point_cloud.cpp
 )
 target_include_directories(umbra_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -26,8 +26,14 @@ from ._umbra import (
     SafetyConfig,
     Scenario,
     __version__,
+    occupancy_grid_file_segments,
+    occupancy_grid_segments,
     plan_route,
+    point_cloud_file_segments,
+    point_cloud_segments,
     read_commonroad,
+    read_occupancy_grid,
+    read_point_cloud,
 )
 
 __all__ = [
@@ -39,6 +45,12 @@ __all__ = [
     "Route",
     "SafetyConfig",
     "Scenario",
+    "occupancy_grid_file_segments",
+    "occupancy_grid_segments",
     "plan_route",
+    "point_cloud_file_segments",
+    "point_cloud_segments",
     "read_commonroad",
+    "read_occupancy_grid",
+    "read_point_cloud",
 ]

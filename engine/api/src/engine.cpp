@@ -53,6 +53,26 @@ void Engine::set_reference(const CurvilinearFrame& path, const std::vector<int>&
   safety_.set_reference(path, route_lanes);
 }
 
+void Engine::set_static_segments(std::vector<std::array<Vec2, 2>> segments) {
+  static_ = std::move(segments);
+  push_static_segments();
+}
+
+void Engine::set_occupancy_grid(std::span<const std::int8_t> cells, int width, int height, double resolution_m,
+                                Vec2 origin, double yaw_rad, int occupied_threshold) {
+  grid_static_ = occupancy_grid_segments(cells, width, height, resolution_m, origin, yaw_rad, occupied_threshold);
+  push_static_segments();
+}
+
+// The model holds one list: both sources, the caller's first.
+void Engine::push_static_segments() {
+  std::vector<std::array<Vec2, 2>> all;
+  all.reserve(static_.size() + grid_static_.size());
+  all.insert(all.end(), static_.begin(), static_.end());
+  all.insert(all.end(), grid_static_.begin(), grid_static_.end());
+  grid_.set_static_segments(all);
+}
+
 const StepResult& Engine::step(int step, const EgoState& ego, std::span<const Observation> obstacles) {
   if (obstacles.size() > obs_.size())
     throw std::length_error("step: " + std::to_string(obstacles.size()) +

@@ -5,6 +5,7 @@
 
 #include <octomap/OcTree.h>
 
+#include "octree_band.hpp"
 #include "umbra/error.hpp"
 
 namespace umbra {
@@ -17,14 +18,10 @@ std::vector<std::array<Vec2, 2>> octomap_segments(const std::string& path, doubl
   }
   if (!tree.readBinary(path)) throw InputError(path, 0, "not a readable OctoMap binary (.bt) file");
   std::vector<std::array<Vec2, 2>> segs;
-  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
-    if (!tree.isNodeOccupied(*it)) continue;
-    const double h = it.getSize() / 2.0;
-    if (std::abs(it.getZ() - sensor_height_m) > band_m + h) continue;
-    const double x = it.getX(), y = it.getY();
+  io_detail::for_each_band_leaf(tree, sensor_height_m, band_m, [&](double x, double y, double h) {
     const Vec2 q[4] = {{x - h, y - h}, {x + h, y - h}, {x + h, y + h}, {x - h, y + h}};
     for (int k = 0; k < 4; ++k) segs.push_back({q[k], q[(k + 1) % 4]});
-  }
+  });
   return segs;
 }
 

@@ -11,10 +11,13 @@
 // configuration: EngineConfig::max_cells / max_columns (cells), max_obstacles
 // (occluder edges), SafetyConfig::max_pedestrians + max_vehicles + max_tracked
 // (agents), max_predictions_per_agent, horizon_s / dt_s (prediction steps)
-// and max_trajectories (the batch). GridOcclusion and SafetyModule stay
-// available for callers that need more (other shapes, static occluders).
+// and max_trajectories (the batch). Static occluders (maps, point clouds,
+// a live occupancy grid) are set between steps (set_static_segments,
+// set_occupancy_grid). GridOcclusion and SafetyModule stay available for
+// callers that need more (other shapes).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -22,6 +25,7 @@
 
 #include "umbra/config.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/occupancy_segments.hpp"
 #include "umbra/outlines.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/route.hpp"
@@ -51,6 +55,27 @@ class Engine {
   void set_reference(const CurvilinearFrame& path, const std::vector<int>& route_lanes);
   // The same from a planned route (plan_route()).
   void set_reference(const Route& route) { set_reference(route.reference, route.lanes); }
+
+  // Static occluders, world frame (octomap_segments(),
+  // occupancy_grid_file_segments(), point_cloud_file_segments(), or your
+  // own): replace those given here before; the live occupancy grid's
+  // segments stay. They cast shadows from the next step on. Allocates
+  // O(segments): call at start-up or when the map changes, not per step.
+  // Each step then costs O(segments x angular bins each spans) more.
+  void set_static_segments(std::vector<std::array<Vec2, 2>> segments);
+  // A live occupancy grid (nav_msgs/OccupancyGrid layout and threshold:
+  // occupancy_grid_segments(), umbra/occupancy_segments.hpp): its occupied
+  // boundary replaces the previous grid's, the segments of
+  // set_static_segments() stay. Between steps only. Allocates (a byte a
+  // cell of scratch and the segments) and costs O(width x height): fine at
+  // a map update's rate (a few hertz for a 1000 x 1000 grid), not in the
+  // hot loop at the step rate (docs/benchmarks.md). Throws
+  // std::invalid_argument for a grid occupancy_grid_segments() rejects; the
+  // engine is unchanged then.
+  void set_occupancy_grid(std::span<const std::int8_t> cells, int width, int height, double resolution_m, Vec2 origin,
+                          double yaw_rad = 0, int occupied_threshold = 65);
+  // Static occluder segments in force: set_static_segments() + the grid's.
+  std::size_t static_segment_count() const { return static_.size() + grid_static_.size(); }
 
   // One step at time index `step` (the tracking cadence counts steps; use
   // consecutive indices at dt_s). Each obstacle is a box: slot, id, type,
@@ -98,6 +123,8 @@ class Engine {
   Outlines occ_, targets_;
   std::vector<Observation> obs_;
   std::size_t obs_count_ = 0;
+  std::vector<std::array<Vec2, 2>> static_, grid_static_;  // set_static_segments, set_occupancy_grid
+  void push_static_segments();
   StepResult result_;
 };
 
