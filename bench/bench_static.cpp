@@ -1,11 +1,13 @@
 // Static occluders: an occupancy grid converted to boundary segments (cells
 // per second; Engine::set_occupancy_grid costs this per map update) and a
-// point cloud voxelised and converted (points per second).
+// point cloud voxelised and converted (points per second); a step's cost
+// with a map's segments.
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
 #include <vector>
 
+#include "umbra/engine.hpp"
 #include "umbra/occupancy_segments.hpp"
 #include "umbra/point_cloud.hpp"
 
@@ -56,23 +58,26 @@ void BM_OccupancyGridSegments(benchmark::State& st) {
   st.counters["segments"] = static_cast<double>(segs);
 }
 
-// Points of a street scene in 100 m x 100 m: facades (vertical planes along
-// x and y every 20 m) sampled from 0 to 6 m high, half of the points on the
-// ground (z about 0, below the band: read and dropped), 10 % clutter.
+// Points of a street scene in 100 m x 100 m, as a mapping drive sees it:
+// half of the points on the ground (z below 2 cm, under the band: read and
+// dropped), 40 % on four facades 15 cm deep (x = 10, 90 and y = 10, 90) from
+// 0 to 6 m high, 10 % on 100 poles and bushes (50 cm squares, 0 to 3 m).
 std::vector<double> street_cloud(std::size_t n) {
   std::vector<double> xyz;
   xyz.reserve(3 * n);
   Lcg rng;
   for (std::size_t k = 0; k < n; ++k) {
-    const double a = rng.next(), b = rng.next(), r = rng.next();
+    const double a = rng.next(), b = rng.next(), r = rng.next(), c = rng.next();
     if (r < 0.5) {
-      xyz.insert(xyz.end(), {100 * a, 100 * b, 0.02 * rng.next()});
+      xyz.insert(xyz.end(), {100 * a, 100 * b, 0.02 * c});
     } else if (r < 0.9) {
-      const double along = 100 * a, across = 20.0 * static_cast<int>(5 * rng.next()) + 0.3 * rng.next();
-      const bool along_x = rng.next() < 0.5;
-      xyz.insert(xyz.end(), {along_x ? along : across, along_x ? across : along, 6 * b});
+      const int wall = static_cast<int>(4 * c);
+      const double across = (wall % 2 ? 90.0 : 10.0) + 0.15 * rng.next(), along = 100 * a;
+      xyz.insert(xyz.end(), {wall < 2 ? across : along, wall < 2 ? along : across, 6 * b});
     } else {
-      xyz.insert(xyz.end(), {100 * a, 100 * b, 3 * rng.next()});
+      const int pole = static_cast<int>(100 * c);
+      const double px = 15 + 7 * (pole % 10), py = 15 + 7 * (pole / 10);
+      xyz.insert(xyz.end(), {px + 0.5 * a, py + 0.5 * b, 3 * rng.next()});
     }
   }
   return xyz;
@@ -91,7 +96,32 @@ void BM_PointCloudSegments(benchmark::State& st) {
   st.counters["segments"] = static_cast<double>(segs);
 }
 
+// Engine::step on a straight road (100 m x 8 m, 3,200 cells) without (0) and
+// with (1) the segments of the 1000 x 1000 map-like grid at 0.1 m laid over
+// it (100 m x 100 m): what the static occluders cost every step.
+void BM_EngineStepWithGridSegments(benchmark::State& st) {
+  Lanelet l;
+  l.id = 1;
+  l.left_bound = {Vec2(0, 4), Vec2(100, 4)};
+  l.right_bound = {Vec2(0, -4), Vec2(100, -4)};
+  l.types = {LaneletType::Urban};
+  const RoadNetwork net = road_network_from_lanelets({l});
+  EngineConfig cfg;
+  cfg.threads = 1;
+  Engine eng(net, cfg, 0.1, 4);
+  if (st.range(0)) {
+    const std::vector<std::int8_t> g = map_like_grid(1000);
+    eng.set_occupancy_grid(g, 1000, 1000, 0.1, {0, -50}, 0, 65);
+  }
+  EgoState ego;
+  ego.position = Vec2(50, 0);
+  int t = 0;
+  for (auto _ : st) benchmark::DoNotOptimize(eng.step(t++, ego, {}).visible_area_m2);
+  st.counters["segments"] = static_cast<double>(eng.static_segment_count());
+}
+
 }  // namespace
 
+BENCHMARK(BM_EngineStepWithGridSegments)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OccupancyGridSegments)->Arg(1000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PointCloudSegments)->Arg(100000)->Unit(benchmark::kMillisecond);
