@@ -7,14 +7,14 @@
 # target, and the total; exits non-zero if any target found a crash.
 #   cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DUMBRA_FUZZ=ON \
 #         -DUMBRA_BUILD_TESTS=OFF -DUMBRA_BUILD_BENCH=OFF
-#   cmake --build build-fuzz -j2 --target fuzz_commonroad fuzz_ego_csv fuzz_config fuzz_engine_step fuzz_export
+#   cmake --build build-fuzz -j2 --target fuzz_commonroad fuzz_ego_csv fuzz_config fuzz_engine_step fuzz_export fuzz_pgm fuzz_pcd
 #   bash fuzz/campaign.sh build-fuzz 600
 set -uo pipefail
 src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=$(cd "$1" && pwd); secs=$2; shared=${3:-$src/../shared}
 UMBRA_FUZZ_ONLY="commonroad config engine_step" bash "$src/fuzz/run.sh" "$build" "$secs" "$shared" > "$build/campaign-a.txt" &
 a=$!
-UMBRA_FUZZ_ONLY="export ego_csv" bash "$src/fuzz/run.sh" "$build" "$secs" "$shared" > "$build/campaign-b.txt" &
+UMBRA_FUZZ_ONLY="export ego_csv pgm pcd" bash "$src/fuzz/run.sh" "$build" "$secs" "$shared" > "$build/campaign-b.txt" &
 b=$!
 wait $a; ra=$?; wait $b; rb=$?
 cat "$build/campaign-a.txt" "$build/campaign-b.txt"

@@ -18,6 +18,7 @@ namespace {
 // What the YAML says, before the image is read.
 struct MapYaml {
   std::string image;
+  int image_line = 0;
   double resolution_m = 0;
   Vec2 origin{0, 0};
   double yaw_rad = 0;
@@ -80,6 +81,7 @@ MapYaml parse_map_yaml(const std::string& text, const std::string& file) {
   const YAML::Node image = root["image"], res = root["resolution"];
   if (!image) throw InputError(file, line_of(root), "missing 'image' (the PGM file)");
   m.image = yaml_value<std::string>(image, file, "image");
+  m.image_line = line_of(image);
   if (m.image.empty()) throw InputError(file, line_of(image), "'image' is empty");
   if (!res) throw InputError(file, line_of(root), "missing 'resolution' (metres a cell)");
   m.resolution_m = finite_value(res, file, "resolution");
@@ -258,7 +260,15 @@ OccupancyGridMap read_occupancy_grid(const std::string& yaml_path) {
   std::filesystem::path img = m.image;
   if (img.is_relative()) img = std::filesystem::path(yaml_path).parent_path() / img;
   const std::string image_path = img.string();
-  const std::string bytes = io_detail::read_bounded_file(image_path, kMaxOccupancyImageBytes, "occupancy grid image");
+  std::string bytes;
+  try {
+    bytes = io_detail::read_bounded_file(image_path, kMaxOccupancyImageBytes, "occupancy grid image");
+  } catch (const InputError& e) {
+    // Say which YAML named it: the image's path is often the surprise.
+    throw InputError(image_path, 0,
+                     std::string(e.what()).substr(image_path.size() + 2) + " (the image named at " + yaml_path + ":" +
+                         std::to_string(m.image_line) + ")");
+  }
   return to_map(m, parse_pgm(bytes, image_path), image_path);
 }
 
