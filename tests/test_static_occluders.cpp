@@ -193,6 +193,15 @@ TEST(OccupancyGridFile, NegateThresholdsAndSixteenBits) {
   t.write("s.pgm", "P2 1 1 100 50\n");  // p = 0.5
   const std::string y5 = t.write("s.yaml", "image: s.pgm\nresolution: 1\norigin: [0,0,0]\nmode: scale\n");
   EXPECT_EQ(read_occupancy_grid(y5).cells[0], std::lround(99 * (0.5 - 0.196) / (0.65 - 0.196)));
+  // raw: the pixel is the occupancy in percent (above 100: unknown), never
+  // negated; occupied above occupied_thresh * 100. An absolute image path.
+  const std::string raw = t.write("r.pgm", "P2 3 1 255 64 66 200\n");
+  const std::string y6 =
+      t.write("r.yaml", "image: " + raw + "\nresolution: 1\norigin: [0,0,0]\nmode: raw\nnegate: 1\n");
+  const OccupancyGridMap r = read_occupancy_grid(y6);
+  EXPECT_EQ(r.cells, (std::vector<std::int8_t>{64, 66, -1}));
+  EXPECT_EQ(r.occupied_threshold, 66);
+  EXPECT_EQ(occupancy_grid_file_segments(y6).size(), 4u);  // the middle cell only
 }
 
 // What the reader rejects, each with the file named in the message.
