@@ -1,4 +1,4 @@
-# engine/io: readers and writers of files: CommonRoad XML, Lanelet2 maps (PROJ), YAML configuration, OctoMap, ego CSV, obstacle CSV.
+# engine/io: readers and writers of files: CommonRoad XML, Lanelet2 maps (PROJ), YAML configuration, OctoMap, occupancy grids (map_server YAML + PGM), PCD point clouds, ego CSV, obstacle CSV.
 target_sources(umbra_io PRIVATE
   src/commonroad_reader.cpp
   src/commonroad_writer.cpp
@@ -12,6 +12,8 @@ target_sources(umbra_io PRIVATE
   src/lanelet2_tags.cpp
   src/lanelet2_topology.cpp
   src/octomap.cpp
+  src/occupancy_grid.cpp
+  src/point_cloud.cpp
   src/scenario_file.cpp
   src/xml_input.cpp
 )

@@ -27,9 +27,15 @@ from ._umbra import (
     Scenario,
     SensorMount,
     __version__,
+    occupancy_grid_file_segments,
+    occupancy_grid_segments,
     plan_route,
+    point_cloud_file_segments,
+    point_cloud_segments,
     read_commonroad,
     read_lanelet2,
+    read_occupancy_grid,
+    read_point_cloud,
 )
 
 __all__ = [
@@ -42,7 +48,13 @@ __all__ = [
     "SafetyConfig",
     "Scenario",
     "SensorMount",
+    "occupancy_grid_file_segments",
+    "occupancy_grid_segments",
     "plan_route",
+    "point_cloud_file_segments",
+    "point_cloud_segments",
     "read_commonroad",
     "read_lanelet2",
+    "read_occupancy_grid",
+    "read_point_cloud",
 ]
