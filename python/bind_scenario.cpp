@@ -14,6 +14,7 @@
 #include "umbra/error.hpp"
 #include "umbra/geometry.hpp"
 #include "umbra/lanelet2.hpp"
+#include "umbra/obstacle_csv.hpp"
 #include "umbra/replay.hpp"
 
 namespace umbra {
@@ -86,6 +87,17 @@ void bind_scenario(py::module_& m) {
       .def("initial_state", &initial_state,
            "The first planning problem's initial state as a tuple (x, y, orientation, velocity); raises InputError "
            "without a planning problem")
+      .def(
+          "with_obstacles",
+          [](const Scenario& s, const std::string& csv_path) {
+            auto out = std::make_shared<Scenario>(s);
+            add_obstacles(*out, read_obstacle_csv(csv_path, out->warnings), csv_path);
+            return out;
+          },
+          py::arg("csv_path"),
+          "A copy with the obstacles of an object-list CSV added (step,id,type,x,y,orientation,length,width,velocity; "
+          "docs/inputs.md, 'Object lists'); raises InputError 'FILE:LINE: what' for an unusable file or an id the "
+          "scenario already uses")
       .def("obstacles_at", &obstacles_at, py::arg("step"),
            "Obstacles with a pose at time step `step` as dicts for Engine.step (slot = obstacle index; the first "
            "shape primitive as a box, shape offsets applied; keys of Engine.observations())");

@@ -36,6 +36,49 @@ id=$(grep -o '<dynamicObstacle id="[0-9]*"' "$src/samples/scenarios/umbra_t_junc
 printf 'step,id,type,x,y,orientation,length,width,velocity\n0,%s,car,0,0,0,4,2,0\n' "$id" > "$tmp/clash.csv"
 check 2 "clash.csv:2: obstacle id $id is already used" "$umbra" run --steps 1 --obstacles "$tmp/clash.csv"
 check 2 "cannot open obstacle CSV" "$umbra" drive --steps 1 --obstacles "$tmp/none.csv"
+# An object list far from everything (usable with any map).
+printf 'step,id,type,x,y,orientation,length,width,velocity\n0,1,car,1e6,1e6,0,4.5,1.8,0\n' > "$tmp/far_car.csv"
+
+# Static occluders from an occupancy grid and a point cloud: a wall 10 m ahead
+# of the bundled ego across its lane hides road (less visible area than plain).
+$py - "$tmp" <<'PY'
+import sys
+d = sys.argv[1]
+w, h, res, ox, oy = 20, 20, 0.5, -40.0, -6.0
+rows = []
+for r in range(h):          # row 0 is the top (largest y)
+    y = oy + (h - 1 - r + 0.5) * res
+    wall = int((-35 - ox) / res)  # the column at x = -35
+    rows.append(bytes(0 if c == wall and -4 <= y <= 0.5 else 254 for c in range(w)))
+open(f"{d}/wall.pgm", "wb").write(b"P5\n# a wall\n%d %d\n255\n" % (w, h) + b"".join(rows))
+open(f"{d}/wall.yaml", "w").write(f"image: wall.pgm\nresolution: {res}\norigin: [{ox}, {oy}, 0.0]\n"
+                                  "occupied_thresh: 0.65\nfree_thresh: 0.196\nnegate: 0\n")
+pts = [(-35.0, -4 + 0.1 * i, 0.5 + 0.2 * k) for i in range(46) for k in range(11)]
+open(f"{d}/wall.pcd", "w").write("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+    f"WIDTH {len(pts)}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {len(pts)}\nDATA ascii\n"
+    + "".join(f"{x} {y} {z}\n" for x, y, z in pts))
+open(f"{d}/bad.pgm", "wb").write(b"P5\n20 20\n255\n" + bytes(10))
+open(f"{d}/bad.yaml", "w").write("image: bad.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n")
+PY
+for kind in occupancy-grid:wall.yaml point-cloud:wall.pcd; do
+  check 0 "steps" "$umbra" run --steps 1 --"${kind%%:*}" "$tmp/${kind#*:}" --out "$tmp/${kind%%:*}"
+  a2=$(column visible_area_m2 "$tmp/${kind%%:*}/steps.csv" 1)
+  awk -v a="$a0" -v b="$a2" 'BEGIN { exit !(b < a - 5) }' || { echo "FAIL: --${kind%%:*} wall hides nothing ($a0 -> $a2)"; fail=1; }
+done
+check 2 "bad.pgm" "$umbra" run --steps 1 --occupancy-grid "$tmp/bad.yaml"
+check 2 "none.pcd" "$umbra" drive --steps 1 --point-cloud "$tmp/none.pcd"
+
+# Lanelet2 maps with --start and --goal: run follows the route to its end,
+# drive reaches the goal (a start and goal on one lanelet, picked from the file).
+for map in autoware_test_map mapping_example; do
+  f=$shared/maps/lanelet2/$map.osm
+  if [ ! -f "$f" ]; then [ "$required" = 1 ] && { echo "FAIL: $f missing"; fail=1; }; continue; fi
+  read -r sx sy h gx gy <<<"$($py "$src/tests/lanelet2_start_goal.py" "$f")"
+  check 0 "steps" "$umbra" run "$f" --start "$sx,$sy,$h,5" --goal "$gx,$gy" --obstacles "$tmp/far_car.csv" --out "$tmp/$map-run"
+  n=$(($(wc -l < "$tmp/$map-run/steps.csv") - 1))
+  [ "$n" -gt 10 ] || { echo "FAIL: run on $map stopped after $n steps"; fail=1; }
+  check 0 "goal reached" "$umbra" drive "$f" --start "$sx,$sy,$h,5" --goal "$gx,$gy,3" --steps 100
+done
 
 # --start and --goal: on a copy of the bundled scenario without its planning
 # problem, drive needs both; with them it reaches the goal 25 m ahead.

@@ -8,7 +8,9 @@
 #include "options.hpp"
 #include "umbra/error.hpp"
 #include "umbra/obstacle_csv.hpp"
+#include "umbra/occupancy_grid.hpp"
 #include "umbra/octomap.hpp"
+#include "umbra/point_cloud.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -151,6 +153,8 @@ void InputOptions::add_to(CLI::App& app) {
   app.add_option("--obstacles", obstacles);
   app.add_option("--ego-obstacle", ego_obstacle)->check(whole_number(-(1LL << 53), 1LL << 53));
   app.add_option("--occluder-map", occluder_map);
+  app.add_option("--occupancy-grid", occupancy_grid);
+  app.add_option("--point-cloud", point_cloud);
   app.add_option("--start", start)->check(number_list("--start", "x,y,heading,velocity", 4, 4));
   app.add_option("--goal", goal)->check(number_list("--goal", "x,y[,radius]", 2, 3));
 }
@@ -166,6 +170,11 @@ const char* InputOptions::help() {
          "                         obstacles (occludes nothing, cannot be hit); run and\n"
          "                         compare follow its trajectory\n"
          "  --occluder-map FILE.bt static occluders from an OctoMap\n"
+         "  --occupancy-grid FILE.yaml\n"
+         "                         static occluders from an occupancy grid (ROS map_server\n"
+         "                         YAML and its PGM image)\n"
+         "  --point-cloud FILE.pcd static occluders from a point cloud (points within\n"
+         "                         occluder_band_m of sensor_height_m)\n"
          "  --start X,Y,HEADING,V  the ego's start (m, rad, m/s; replaces the file's)\n"
          "  --goal X,Y[,RADIUS]    the goal: a disc (m; default radius 2)\n";
 }
@@ -186,9 +195,16 @@ Inputs load_inputs(const std::string& file, const InputOptions& in, const Engine
   if (!in.obstacles.empty()) add_obstacles(sc, read_obstacle_csv(in.obstacles, sc.warnings), in.obstacles);
   if (in.ego_obstacle) r.ego_path = take_ego_obstacle(sc, *in.ego_obstacle);
   apply_start_goal(sc, in);
-  if (!in.occluder_map.empty()) {
-    auto seg = octomap_segments(in.occluder_map, cfg.sensor_height_m, cfg.occluder_band_m);
+  auto add = [&](const std::vector<std::array<Vec2, 2>>& seg) {
     r.static_segments.insert(r.static_segments.end(), seg.begin(), seg.end());
+  };
+  if (!in.occluder_map.empty()) add(octomap_segments(in.occluder_map, cfg.sensor_height_m, cfg.occluder_band_m));
+  if (!in.occupancy_grid.empty()) add(occupancy_grid_file_segments(in.occupancy_grid));
+  if (!in.point_cloud.empty()) {
+    PointCloudOptions pc;
+    pc.sensor_height_m = cfg.sensor_height_m;
+    pc.band_m = cfg.occluder_band_m;
+    add(point_cloud_file_segments(in.point_cloud, pc));
   }
   return r;
 }

@@ -39,6 +39,8 @@ struct InputOptions {
   std::string obstacles;           // --obstacles FILE.csv
   std::optional<Id> ego_obstacle;  // --ego-obstacle ID
   std::string occluder_map;        // --occluder-map FILE.bt (OctoMap)
+  std::string occupancy_grid;      // --occupancy-grid FILE.yaml (map_server YAML + PGM)
+  std::string point_cloud;         // --point-cloud FILE.pcd
   std::string start;               // --start x,y,heading,velocity
   std::string goal;                // --goal x,y[,radius]
   void add_to(CLI::App& app);
@@ -51,7 +53,8 @@ std::string with_input_help(const char* help);
 
 struct Inputs {
   Scenario scenario;
-  // World-frame segments of every static occluder given (OctoMap, ...).
+  // World-frame segments of every static occluder given: the map's own
+  // (Lanelet2 buildings, walls), the OctoMap, the occupancy grid, the point cloud.
   std::vector<std::array<Vec2, 2>> static_segments;
   // The ego's recorded motion, with --ego-obstacle (its states, every step
   // from its first to its last).

@@ -11,6 +11,9 @@ namespace {
 // The ego drives at least this fast along the route, so a run with a
 // standing initial state still moves.
 constexpr double kMinRouteSpeedMps = 1.0;
+// A scenario without a duration (a map: nothing moves, no goal time) is
+// driven to the route's end, at most this many steps (1,000 s at 0.1 s).
+constexpr int kMaxRouteSteps = 10'000;
 }  // namespace
 
 EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net) {
@@ -23,7 +26,7 @@ EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net) {
   const double v =
       std::max(kMinRouteSpeedMps, pp.initial_state.velocity_mps ? pp.initial_state.velocity_mps->mid() : 0.0);
   const int t0 = pp.initial_state.time_step ? static_cast<int>(pp.initial_state.time_step->lo) : 0;
-  const int n = std::max(1, sc.last_step() - t0 + 1);
+  const int n = sc.last_step() > t0 ? sc.last_step() - t0 + 1 : kMaxRouteSteps;
   EgoPath e;
   e.route = r.reference.vertices();
   for (int k = 0; k < n; ++k) {

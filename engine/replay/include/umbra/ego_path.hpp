@@ -20,7 +20,9 @@ struct EgoPath {
 };
 
 // Along the first planning problem's route at its initial speed (>= 1 m/s),
-// for the scenario's duration or until the route ends. Throws InputError.
+// for the scenario's duration or until the route ends (a scenario without a
+// duration, such as a map: until the route ends, at most 10,000 steps).
+// Throws InputError.
 EgoPath ego_along_route(const Scenario& sc, const RoadNetwork& net);
 
 // Rows k .. k+steps-1 of the ego path (the last state repeated past its end)
