@@ -68,16 +68,20 @@ done
 check 2 "bad.pgm" "$umbra" run --steps 1 --occupancy-grid "$tmp/bad.yaml"
 check 2 "none.pcd" "$umbra" drive --steps 1 --point-cloud "$tmp/none.pcd"
 
-# Lanelet2 maps with --start and --goal: run follows the route to its end,
+# Lanelet2 maps with --start and --goal: run follows the route (to its end
+# without --steps),
 # drive reaches the goal (a start and goal on one lanelet, picked from the file).
 for map in autoware_test_map mapping_example; do
   f=$shared/maps/lanelet2/$map.osm
   if [ ! -f "$f" ]; then [ "$required" = 1 ] && { echo "FAIL: $f missing"; fail=1; }; continue; fi
   read -r sx sy h gx gy <<<"$($py "$src/tests/lanelet2_start_goal.py" "$f")"
-  check 0 "steps" "$umbra" run "$f" --start "$sx,$sy,$h,5" --goal "$gx,$gy" --obstacles "$tmp/far_car.csv" --out "$tmp/$map-run"
+  # 0.5 m cells and at most 40 steps: mapping_example has 371 lanelets, and
+  # the sanitizer trees run this too.
+  check 0 "steps" "$umbra" run "$f" --start "$sx,$sy,$h,5" --goal "$gx,$gy" --obstacles "$tmp/far_car.csv" \
+    --resolution 0.5 --steps 40 --out "$tmp/$map-run"
   n=$(($(wc -l < "$tmp/$map-run/steps.csv") - 1))
   [ "$n" -gt 10 ] || { echo "FAIL: run on $map stopped after $n steps"; fail=1; }
-  check 0 "goal reached" "$umbra" drive "$f" --start "$sx,$sy,$h,5" --goal "$gx,$gy,3" --steps 100
+  check 0 "goal reached" "$umbra" drive "$f" --start "$sx,$sy,$h,5" --goal "$gx,$gy,3" --resolution 0.5 --steps 40
 done
 
 # --start and --goal: on a copy of the bundled scenario without its planning

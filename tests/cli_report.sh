@@ -45,7 +45,9 @@ mode_input() {
   for d in trunc short nan order nojson badjson array header rows; do
     mkdir -p "$tmp/$d" && cp "$tmp/T/steps.csv" "$tmp/T/summary.json" "$tmp/$d/"
   done
-  head -c 2000 "$tmp/T/steps.csv" > "$tmp/trunc/steps.csv"   # cut inside a line: no line end
+  # Cut inside a line (no line end): ten whole lines and 20 bytes of the next
+  # (a cut at a fixed byte could fall on a line end, as the step times vary).
+  { head -n 10 "$tmp/T/steps.csv"; sed -n 11p "$tmp/T/steps.csv" | head -c 20; } > "$tmp/trunc/steps.csv"
   awk -F, -v OFS=, 'NR == 6 { NF = 12 } { print }' "$tmp/T/steps.csv" > "$tmp/short/steps.csv"
   awk -F, -v OFS=, 'NR == 8 { $3 = "abc" } { print }' "$tmp/T/steps.csv" > "$tmp/nan/steps.csv"
   awk 'NR == 4 { held = $0; next } NR == 5 { print; print held; next } { print }' "$tmp/T/steps.csv" > "$tmp/order/steps.csv"
