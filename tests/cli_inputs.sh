@@ -82,6 +82,11 @@ for map in autoware_test_map mapping_example; do
   n=$(($(wc -l < "$tmp/$map-run/steps.csv") - 1))
   [ "$n" -gt 10 ] || { echo "FAIL: run on $map stopped after $n steps"; fail=1; }
   check 0 "goal reached" "$umbra" drive "$f" --start "$sx,$sy,$h,5" --goal "$gx,$gy,3" --resolution 0.5 --steps 40
+  # --ego FILE.csv on the map: 20 steps from the start towards the goal.
+  awk -v x="$sx" -v y="$sy" -v gx="$gx" -v gy="$gy" -v h="$h" 'BEGIN { print "step,x,y,orientation,velocity";
+    for (k = 0; k < 20; k++) printf "%d,%.4f,%.4f,%s,5\n", k, x + (gx - x) * k / 20, y + (gy - y) * k / 20, h }' \
+    > "$tmp/$map-ego.csv"
+  check 0 "20 steps" "$umbra" run "$f" --ego "$tmp/$map-ego.csv" --obstacles "$tmp/far_car.csv" --resolution 0.5
 done
 
 # --start and --goal: on a copy of the bundled scenario without its planning
@@ -111,6 +116,18 @@ p = o.find("initialState/position/point")
 print(o.get("id"), p.findtext("x"), p.findtext("y"))
 PY
 )"
+  # The same path given as --ego FILE.csv puts the sensor inside the obstacle
+  # (the warning names it); with --ego-obstacle it is no obstacle any more.
+  $py - "$wolfsburg" "$oid" > "$tmp/self.csv" <<'PY'
+import sys, xml.etree.ElementTree as ET
+o = next(d for d in ET.parse(sys.argv[1]).getroot().iter("dynamicObstacle") if d.get("id") == sys.argv[2])
+print("step,x,y,orientation,velocity")
+for s in [o.find("initialState")] + list(o.find("trajectory")):
+    p = s.find("position/point")
+    print(f"{s.findtext('time/exact')},{p.findtext('x')},{p.findtext('y')},{s.findtext('orientation/exact')},"
+          f"{s.findtext('velocity/exact')}")
+PY
+  check 0 "is inside obstacle $oid" "$umbra" run "$wolfsburg" --ego "$tmp/self.csv" --steps 20
   check 0 "steps" "$umbra" run "$wolfsburg" --ego-obstacle "$oid" --steps 20 --out "$tmp/self"
   ex=$(column ego_x "$tmp/self/steps.csv" 1); ey=$(column ego_y "$tmp/self/steps.csv" 1)
   awk -v a="$ex" -v b="$ey" -v x="$ox" -v y="$oy" 'BEGIN { exit !((a-x)^2 + (b-y)^2 < 1e-4) }' \
