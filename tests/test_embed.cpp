@@ -16,7 +16,7 @@
 #include "umbra/replay.hpp"
 #include "umbra/route.hpp"
 
-extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
+#include "alloc_count.hpp"
 
 namespace umbra {
 namespace {

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include "alloc_count.hpp"
 #include "test_util.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
@@ -21,7 +22,7 @@
 // Counting allocator: every operator new in this test binary passes here.
 // (GCC cannot see that these new/delete pairs match.)
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-std::atomic<long> g_allocations{0};  // also read by test_safety.cpp
+std::atomic<long> g_allocations{0};  // declared in alloc_count.hpp
 // C allocations count too (the zero-allocation tests): malloc, calloc and
 // realloc forward to glibc's own. Not under the sanitizers, whose runtimes
 // own these symbols; there only operator new is counted.
@@ -83,6 +84,37 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace umbra::test {
+
+void expect_grid_steps_allocate_nothing(const EngineConfig& config) {
+  const std::string f = test::evaluation_scenarios().at(1);
+  Scenario sc = read_commonroad_file(f);
+  RoadNetwork net(sc);
+  for (int threads : {1, 2}) {
+    EngineConfig cfg = config;
+    cfg.threads = threads;
+    GridOcclusion eng(net, cfg, sc.dt_s);
+    eng.set_obstacle_capacity(sc.obstacles.size());
+    Outlines occ, targets;
+    reserve_for(sc, occ);
+    reserve_for(sc, targets);
+    const Vec2 ego = net.lane(0).frame.point(1.0);
+    for (int t = 0; t < 5; ++t) {
+      scenario_occluders(sc, t, eng.origin(), false, occ, targets);
+      eng.step(t, {ego, 0, 5}, occ, targets);
+    }
+    const long before = g_allocations.load();
+    for (int t = 5; t < 60; ++t) {
+      scenario_occluders(sc, t, eng.origin(), false, occ, targets);
+      eng.step(t, {ego + Vec2(0.5 * t, 0), 0.01 * t, 5}, occ, targets);
+      (void)eng.point_visible(ego);
+    }
+    EXPECT_EQ(g_allocations.load() - before, 0) << threads << " thread(s)";
+  }
+}
+
+}  // namespace umbra::test
 
 namespace umbra {
 namespace {
@@ -362,29 +394,7 @@ TEST(GridOcclusion, SameResultForAnyThreadCount) {
 
 TEST(GridOcclusion, StepAllocatesNothingInSteadyState) {
   UMBRA_REQUIRE_SHARED();
-  const std::string f = test::evaluation_scenarios().at(1);
-  Scenario sc = read_commonroad_file(f);
-  RoadNetwork net(sc);
-  for (int threads : {1, 2}) {
-    EngineConfig cfg;
-    cfg.threads = threads;
-    GridOcclusion eng(net, cfg, sc.dt_s);
-    eng.set_obstacle_capacity(sc.obstacles.size());
-    Outlines occ, targets;
-    reserve_for(sc, occ);
-    reserve_for(sc, targets);
-    const Vec2 ego = net.lane(0).frame.point(1.0);
-    for (int t = 0; t < 5; ++t) {
-      scenario_occluders(sc, t, eng.origin(), false, occ, targets);
-      eng.step(t, {ego, 0, 5}, occ, targets);
-    }
-    const long before = g_allocations.load();
-    for (int t = 5; t < 60; ++t) {
-      scenario_occluders(sc, t, eng.origin(), false, occ, targets);
-      eng.step(t, {ego + Vec2(0.5 * t, 0), 0, 5}, occ, targets);
-    }
-    EXPECT_EQ(g_allocations.load() - before, 0) << threads << " thread(s)";
-  }
+  test::expect_grid_steps_allocate_nothing(EngineConfig{});
 }
 
 TEST(GridOcclusion, UpdateEveryKPropagatesOnlyOnUpdateSteps) {

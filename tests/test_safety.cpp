@@ -21,7 +21,7 @@
 #include "umbra/route.hpp"
 #include "umbra/safety.hpp"
 
-extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
+#include "alloc_count.hpp"
 
 namespace umbra {
 namespace {

@@ -20,7 +20,7 @@
 #include "umbra/replay.hpp"
 #include "umbra/route.hpp"
 
-extern std::atomic<long> g_allocations;  // tests/test_grid_occlusion.cpp
+#include "alloc_count.hpp"
 
 namespace umbra {
 namespace {
@@ -373,30 +373,7 @@ TEST(SensorsPolygon, AgreesWithGridWithTwoSensors) {
 
 TEST(SensorsGrid, StepAllocatesNothingInSteadyStateWithTwoSensors) {
   UMBRA_REQUIRE_SHARED();
-  const std::string f = test::evaluation_scenarios().at(1);
-  Scenario sc = read_commonroad_file(f);
-  RoadNetwork net(sc);
-  for (int threads : {1, 2}) {
-    EngineConfig cfg = two_sensor_config();
-    cfg.threads = threads;
-    GridOcclusion eng(net, cfg, sc.dt_s);
-    eng.set_obstacle_capacity(sc.obstacles.size());
-    Outlines occ, targets;
-    reserve_for(sc, occ);
-    reserve_for(sc, targets);
-    const Vec2 ego = net.lane(0).frame.point(1.0);
-    for (int t = 0; t < 5; ++t) {
-      scenario_occluders(sc, t, eng.origin(), false, occ, targets);
-      eng.step(t, {ego, 0, 5}, occ, targets);
-    }
-    const long before = g_allocations.load();
-    for (int t = 5; t < 60; ++t) {
-      scenario_occluders(sc, t, eng.origin(), false, occ, targets);
-      eng.step(t, {ego + Vec2(0.5 * t, 0), 0.01 * t, 5}, occ, targets);
-      (void)eng.point_visible(ego);
-    }
-    EXPECT_EQ(g_allocations.load() - before, 0) << threads << " thread(s)";
-  }
+  test::expect_grid_steps_allocate_nothing(two_sensor_config());
 }
 
 }  // namespace
