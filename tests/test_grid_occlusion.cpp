@@ -11,6 +11,7 @@
 #include <octomap/OcTree.h>
 
 #include "alloc_count.hpp"
+#include "model_rig.hpp"
 #include "test_util.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
@@ -129,27 +130,8 @@ EngineConfig along_s_config() {
   return cfg;
 }
 
-struct Rig {
-  Scenario sc;
-  std::unique_ptr<RoadNetwork> net;
-  std::unique_ptr<GridOcclusion> eng;
-  Outlines occ, targets;
-  Rig(const std::string& xml, EngineConfig cfg) : sc(read_commonroad_string(xml, "test.xml")) {
-    net = std::make_unique<RoadNetwork>(sc);
-    eng = std::make_unique<GridOcclusion>(*net, cfg, sc.dt_s);
-    eng->set_obstacle_capacity(sc.obstacles.size());
-    reserve_for(sc, occ);
-    reserve_for(sc, targets);
-  }
-  StepResult step(int t, Vec2 ego, bool with_obstacles = true) {
-    if (with_obstacles) {
-      scenario_occluders(sc, t, eng->origin(), false, occ, targets);
-    } else {
-      occ.clear();
-      targets.clear();
-    }
-    return eng->step(t, EgoState{ego, 0.0, 0.0}, occ, targets);
-  }
+struct Rig : test::ModelRig<GridOcclusion> {
+  using ModelRig::ModelRig;
   // Largest and smallest s of occluded cells on lane `lane`.
   std::pair<double, double> occluded_extent(int lane) const {
     const LaneGrid& g = eng->grids()[static_cast<std::size_t>(lane)];

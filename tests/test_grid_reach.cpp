@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "model_rig.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/replay.hpp"
@@ -53,27 +54,8 @@ std::string scenario_xml(const std::vector<Rect>& lanes, const std::vector<std::
   return x + "</commonRoad>\n";
 }
 
-struct Rig {
-  Scenario sc;
-  std::unique_ptr<RoadNetwork> net;
-  std::unique_ptr<GridOcclusion> eng;
-  Outlines occ, targets;
-  Rig(const std::string& xml, const EngineConfig& cfg) : sc(read_commonroad_string(xml, "test.xml")) {
-    net = std::make_unique<RoadNetwork>(sc);
-    eng = std::make_unique<GridOcclusion>(*net, cfg, sc.dt_s);
-    eng->set_obstacle_capacity(sc.obstacles.size());
-    reserve_for(sc, occ);
-    reserve_for(sc, targets);
-  }
-  StepResult step(int t, Vec2 ego, bool obstacles = true) {
-    if (obstacles) {
-      scenario_occluders(sc, t, eng->origin(), false, occ, targets);
-    } else {
-      occ.clear();
-      targets.clear();
-    }
-    return eng->step(t, EgoState{ego, 0.0, 0.0}, occ, targets);
-  }
+struct Rig : test::ModelRig<GridOcclusion> {
+  using ModelRig::ModelRig;
   // The cell of lane i holding world point (x, y) of an axis-aligned lanelet.
   std::pair<int, int> cell(const Rect& l, std::size_t i, double x, double y) const {
     const LaneGrid& g = eng->grids()[i];

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "model_rig.hpp"
 #include "test_util.hpp"
 #include "umbra/commonroad.hpp"
 #include "umbra/config.hpp"
@@ -125,25 +126,8 @@ TEST(SensorsConfig, PoseMountsOnTheEgo) {
   EXPECT_EQ(c.heading_rad, ego.orientation_rad);
 }
 
-// A model on a hand-made scenario, stepped with the ego at a pose.
 template <class Model>
-struct Rig {
-  Scenario sc;
-  std::unique_ptr<RoadNetwork> net;
-  std::unique_ptr<Model> eng;
-  Outlines occ, targets;
-  Rig(const std::string& xml, const EngineConfig& cfg) : sc(read_commonroad_string(xml, "test.xml")) {
-    net = std::make_unique<RoadNetwork>(sc);
-    eng = std::make_unique<Model>(*net, cfg, sc.dt_s);
-    eng->set_obstacle_capacity(sc.obstacles.size());
-    reserve_for(sc, occ);
-    reserve_for(sc, targets);
-  }
-  StepResult step(int t, const EgoState& ego) {
-    scenario_occluders(sc, t, eng->origin(), false, occ, targets);
-    return eng->step(t, ego, occ, targets);
-  }
-};
+using Rig = test::ModelRig<Model>;
 
 // A 4 m lane along x with a wall across it at x in [-8, -6]. The front
 // sensor (mount x = 1) sees x >= -6, the rear one (mount x = -12, looking
