@@ -390,25 +390,8 @@ class Reader {
   }
 
   ObstacleType obstacle_type(pugi::xml_node t) {
-    static const std::map<std::string, ObstacleType> k = {{"unknown", ObstacleType::Unknown},
-                                                          {"car", ObstacleType::Car},
-                                                          {"truck", ObstacleType::Truck},
-                                                          {"bus", ObstacleType::Bus},
-                                                          {"bicycle", ObstacleType::Bicycle},
-                                                          {"pedestrian", ObstacleType::Pedestrian},
-                                                          {"priorityvehicle", ObstacleType::PriorityVehicle},
-                                                          {"parkedvehicle", ObstacleType::ParkedVehicle},
-                                                          {"constructionzone", ObstacleType::ConstructionZone},
-                                                          {"train", ObstacleType::Train},
-                                                          {"roadboundary", ObstacleType::RoadBoundary},
-                                                          {"motorcycle", ObstacleType::Motorcycle},
-                                                          {"taxi", ObstacleType::Taxi},
-                                                          {"building", ObstacleType::Building},
-                                                          {"pillar", ObstacleType::Pillar},
-                                                          {"medianstrip", ObstacleType::MedianStrip}};
     std::string v = lower(std::string(trim(t.text().get())));
-    auto it = k.find(v);
-    if (it != k.end()) return it->second;
+    if (const std::optional<ObstacleType> type = obstacle_type_from_string(v)) return *type;
     warn(t, "unknown obstacle type \"" + v + "\" read as unknown");
     return ObstacleType::Unknown;
   }
