@@ -11,8 +11,12 @@ function(umbra_fuzz_target name)
     UMBRA_DEFAULT_SCENARIO="${PROJECT_SOURCE_DIR}/samples/scenarios/umbra_t_junction.xml")
 endfunction()
 umbra_fuzz_target(fuzz_commonroad fuzz_commonroad.cpp)
+# The Lanelet2 map reader (engine/io) and the network, grid and steps after it.
+umbra_fuzz_target(fuzz_lanelet2 fuzz_lanelet2.cpp)
 # The ego CSV reader (engine/io).
 umbra_fuzz_target(fuzz_ego_csv fuzz_ego_csv.cpp)
+# The object-list reader (engine/io, --obstacles).
+umbra_fuzz_target(fuzz_obstacle_csv fuzz_obstacle_csv.cpp)
 umbra_fuzz_target(fuzz_config fuzz_config.cpp)
 umbra_fuzz_target(fuzz_engine_step fuzz_engine_step.cpp)
 # What umbra writes (CommonRoad export, JSON), read back.
@@ -20,3 +24,6 @@ umbra_fuzz_target(fuzz_export fuzz_export.cpp ${PROJECT_SOURCE_DIR}/samples/umbr
                   ${PROJECT_SOURCE_DIR}/samples/umbra/output_file.cpp)
 target_include_directories(fuzz_export PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
 target_link_libraries(fuzz_export PRIVATE nlohmann_json::nlohmann_json)
+# Static occluders: occupancy grids (map_server YAML + PGM) and PCD point clouds.
+umbra_fuzz_target(fuzz_pgm fuzz_pgm.cpp)
+umbra_fuzz_target(fuzz_pcd fuzz_pcd.cpp)

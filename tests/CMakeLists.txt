@@ -3,6 +3,9 @@ include(GoogleTest)
 add_executable(umbra_tests
   test_main.cpp
   test_reader.cpp
+  test_obstacle_csv.cpp
+  test_geometry.cpp
+  test_lanelet2.cpp
   test_exports.cpp
   test_bad_input.cpp
   test_frames.cpp
@@ -23,6 +26,8 @@ add_executable(umbra_tests
   test_kernel_visibility.cpp
   test_kernel_reach.cpp
   test_html_report.cpp
+  test_sensors.cpp
+  test_static_occluders.cpp
 )
 target_include_directories(umbra_tests PRIVATE ${PROJECT_SOURCE_DIR}/samples/umbra)
 target_link_libraries(umbra_tests PRIVATE umbra_report)  # test_html_report.cpp
@@ -98,3 +103,7 @@ endif()
 # limit (pmccabe), every source formatted (.clang-format).
 add_test(NAME function_length COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_function_length.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})
+# The inputs besides the scenario file: object lists, --ego-obstacle, --start/--goal.
+add_test(NAME cli_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_inputs.sh $<TARGET_FILE:umbra>
+         ${PROJECT_SOURCE_DIR} ${UMBRA_SHARED_DIR} $<BOOL:${UMBRA_REQUIRE_SHARED_DATA}>)
+set_tests_properties(cli_inputs PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")

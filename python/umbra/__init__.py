@@ -25,9 +25,17 @@ from ._umbra import (
     Route,
     SafetyConfig,
     Scenario,
+    SensorMount,
     __version__,
+    occupancy_grid_file_segments,
+    occupancy_grid_segments,
     plan_route,
+    point_cloud_file_segments,
+    point_cloud_segments,
     read_commonroad,
+    read_lanelet2,
+    read_occupancy_grid,
+    read_point_cloud,
 )
 
 __all__ = [
@@ -39,6 +47,14 @@ __all__ = [
     "Route",
     "SafetyConfig",
     "Scenario",
+    "SensorMount",
+    "occupancy_grid_file_segments",
+    "occupancy_grid_segments",
     "plan_route",
+    "point_cloud_file_segments",
+    "point_cloud_segments",
     "read_commonroad",
+    "read_lanelet2",
+    "read_occupancy_grid",
+    "read_point_cloud",
 ]
