@@ -144,7 +144,10 @@ void bind_network(py::module_& m) {
 void bind_route(py::module_& m) {
   py::class_<Route>(m, "Route", "A planned route: lane indices and the smooth reference path")
       .def_readonly("lanes", &Route::lanes, "Lane indices from start to goal (successors or lane changes)")
-      .def_readonly("reaches_goal", &Route::reaches_goal, "False when the route has no goal (an open route)")
+      .def_readonly("reaches_goal", &Route::reaches_goal,
+                    "False when the route has no goal (an open route) or no route reaches it (see warning)")
+      .def_readonly("warning", &Route::warning,
+                    "'FILE:LINE: ...' when no route reaches the goal and the straightest chain is driven instead")
       .def_property_readonly(
           "length", [](const Route& r) { return r.reference.length(); }, "Length of the reference path (m)")
       .def_property_readonly(

@@ -138,8 +138,10 @@ def test_route_between_parallel_lanes_changes_lane(tmp_path):
     # Without neighbours there is no way to lane 4.
     no_adj = umbra.RoadNetwork.from_lanelets(lanelet_dicts(neighbours=False))
     assert no_adj.lane_links(no_adj.index_of(1))["left"] is None
-    with pytest.raises(umbra.InputError, match="no route"):
-        umbra.plan_route(no_adj, (5.0, -1.75, 0.0), goal=goal_point(4))
+    # No route reaches the goal: the straightest chain instead, with a warning.
+    fallback = umbra.plan_route(no_adj, (5.0, -1.75, 0.0), goal=goal_point(4))
+    assert not fallback.reaches_goal and "no route" in fallback.warning
+    assert ids(no_adj, fallback) == [1, 3]
     # Without a goal: the straightest successor chain.
     open_route = umbra.plan_route(net, (5.0, -1.75, 0.0))
     assert ids(net, open_route) == [1, 3] and not open_route.reaches_goal
@@ -147,11 +149,12 @@ def test_route_between_parallel_lanes_changes_lane(tmp_path):
 
 def test_opposite_neighbour_is_not_a_lane_change(tmp_path):
     sc = read(tmp_path, 5)
-    with pytest.raises(umbra.InputError, match="no route"):
-        umbra.plan_route(umbra.RoadNetwork(sc), sc)
+    from_file = umbra.plan_route(umbra.RoadNetwork(sc), sc)
+    assert not from_file.reaches_goal and "no route" in from_file.warning
     net = umbra.RoadNetwork.from_lanelets(lanelet_dicts())
-    with pytest.raises(umbra.InputError, match="plan_route: no route"):
-        umbra.plan_route(net, (5.0, -1.75, 0.0), goal=goal_point(5))
+    route = umbra.plan_route(net, (5.0, -1.75, 0.0), goal=goal_point(5))
+    assert not route.reaches_goal and route.warning.startswith("plan_route")
+    assert 5 not in ids(net, route)
 
 
 def test_bad_neighbours_and_types():

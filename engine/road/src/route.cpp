@@ -54,11 +54,12 @@ std::vector<int> start_lanes(const RoadNetwork& net, const State& s) {
   return cand;
 }
 
-std::vector<Vec2> goal_points(const State& g) {
+// The goal's position and its shapes' centres; with `corners`, the shapes'
+// corners too (a goal region may only touch a lanelet).
+std::vector<Vec2> goal_points(const State& g, bool corners) {
   std::vector<Vec2> pts;
   if (g.position) pts.push_back(*g.position);
   for (const ShapePrimitive& p : g.position_shapes) {
-    // The centre and the corners: a goal region may only touch a lanelet.
     if (p.kind == ShapePrimitive::Kind::Polygon) {
       Vec2 m = Vec2::Zero();
       for (const Vec2& q : p.points) m += q;
@@ -66,7 +67,7 @@ std::vector<Vec2> goal_points(const State& g) {
     } else {
       pts.push_back(p.center);
     }
-    if (p.kind != ShapePrimitive::Kind::Circle)
+    if (corners && p.kind != ShapePrimitive::Kind::Circle)
       for (const Vec2& q : primitive_outline(p)) pts.push_back(q);
   }
   return pts;
@@ -199,14 +200,14 @@ std::vector<int> shortest_route(const RoadNetwork& net, int start, const std::ve
 }
 
 // The goal lanes: those the goal states name and the drivable ones holding
-// a point of their shapes or positions.
-std::vector<bool> goal_lanes(const RoadNetwork& net, const PlanningProblem& pp, bool& any_goal) {
+// their positions or shapes' centres (with `corners`, any corner too).
+std::vector<bool> goal_lanes(const RoadNetwork& net, const PlanningProblem& pp, bool corners, bool& any_goal) {
   std::vector<bool> goal(net.size(), false);
   any_goal = false;
   for (const State& g : pp.goal_states) {
     for (Id id : g.position_lanelets)
       if (auto i = net.index_of(id)) goal[static_cast<std::size_t>(*i)] = any_goal = true;
-    for (const Vec2& p : goal_points(g))
+    for (const Vec2& p : goal_points(g, corners))
       for (int i : net.lanes_at(p))
         if (drivable(net.lane(i))) goal[static_cast<std::size_t>(i)] = any_goal = true;
   }
@@ -222,11 +223,18 @@ Route plan_route(const RoadNetwork& net, const PlanningProblem& pp, const std::s
   if (starts.empty())
     throw InputError(file, pp.initial_state.line,
                      "initial state of planning problem " + std::to_string(pp.id) + " lies on no lanelet");
+  // The lanes holding the goal's centre first, so the route runs into the
+  // region; those it only touches with a corner when no route reaches those.
   bool any_goal = false;
-  const std::vector<bool> goal = goal_lanes(net, pp, any_goal);
   Route r;
-  for (std::size_t i = 0; any_goal && i < starts.size() && r.lanes.empty(); ++i)
-    r.lanes = shortest_route(net, starts[i], goal);
+  for (bool corners : {false, true}) {
+    bool any = false;
+    const std::vector<bool> goal = goal_lanes(net, pp, corners, any);
+    any_goal = any_goal || any;
+    for (std::size_t i = 0; any && i < starts.size() && r.lanes.empty(); ++i)
+      r.lanes = shortest_route(net, starts[i], goal);
+    if (!r.lanes.empty()) break;
+  }
   r.reaches_goal = !r.lanes.empty();
   if (!r.reaches_goal) {
     if (any_goal)
