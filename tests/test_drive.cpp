@@ -18,9 +18,12 @@
 namespace umbra {
 namespace {
 
-DriveResult drive_cyclist(DriveMode mode) {
+// follow_lanes: how both modes predict the visible cyclist (lanes, or the
+// constant-velocity straight line of the paper's comparison).
+DriveResult drive_cyclist(DriveMode mode, bool follow_lanes = false) {
   DriveOptions o;
   o.mode = mode;
+  o.prediction.follow_lanes = follow_lanes;
   o.steps = 45;  // the cyclist appears at step 15 and crosses the ego's path by step 35
   o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
   return drive(read_commonroad_file(test::tjunction()), o);
@@ -32,6 +35,8 @@ double min_acceleration(const DriveResult& r) {
   return a;
 }
 
+// With straight-line predictions, as in the paper's comparison: the baseline
+// sees the cyclist late and only as crossing straight on.
 TEST(Drive, HiddenCyclistOursSlowsEarlyAndDoesNotCollideBaselineDoesWorse) {
   UMBRA_REQUIRE_SHARED();
   const DriveResult ours = drive_cyclist(DriveMode::Ours);
@@ -55,6 +60,27 @@ TEST(Drive, HiddenCyclistOursSlowsEarlyAndDoesNotCollideBaselineDoesWorse) {
       EXPECT_LE(s.max_risk, 0.10 + 1e-12);
     }
   }
+}
+
+// With lane-following predictions (the default) the baseline, once it sees
+// the cyclist, foresees its path along the lanelet and avoids it as well;
+// ours still slows before the cyclist is visible and never collides.
+TEST(Drive, HiddenCyclistWithLanePredictionsOursSlowsBeforeItIsVisible) {
+  UMBRA_REQUIRE_SHARED();
+  const DriveResult ours = drive_cyclist(DriveMode::Ours, true);
+  const DriveResult base = drive_cyclist(DriveMode::Baseline, true);
+  EXPECT_FALSE(ours.collision);
+  EXPECT_FALSE(base.collision);
+  ASSERT_GE(ours.agent_visible_step[0], 0);
+  const int vis = ours.agent_visible_step[0];
+  double v_ours = -1, v_base = -1;
+  for (const auto& s : ours.steps)
+    if (s.step == vis) v_ours = s.velocity_mps;
+  for (const auto& s : base.steps)
+    if (s.step == vis) v_base = s.velocity_mps;
+  ASSERT_GE(v_ours, 0);
+  ASSERT_GE(v_base, 0);
+  EXPECT_LT(v_ours, v_base - 0.5);
 }
 
 TEST(Drive, AddedAgentFollowsItsLanelet) {

@@ -228,12 +228,18 @@ TEST(DriveOutcome, EarlyEgoHoldsInTheGoalRegionUntilItsTimeOpens) {
   EXPECT_NEAR(g.s_out_m - s_start, 90.0, 0.6);
   EXPECT_EQ(g.first_step, 150);
   // Before the window: a stop mid-region; from its first step: none.
-  const PlannerStop early = goal_stop(g, s_start, 0, sc.dt_s);
+  // The floor enters the region as it opens: at 10 m/s, 71 m in 15 s need
+  // no more than the average; standing, twice the average at the end.
+  const double entry = g.s_in_m + kGoalEntryMarginM - s_start;
+  const PlannerStop early = goal_stop(g, s_start, 10.0, 0, sc.dt_s);
   EXPECT_TRUE(early.active);
   EXPECT_NEAR(early.s_stop_m, 0.5 * (g.s_in_m + g.s_out_m), 1e-9);
-  EXPECT_NEAR(early.floor_mps, (early.s_stop_m - s_start) / 15.0, 1e-9);  // arrive as it opens
-  EXPECT_FALSE(goal_stop(g, s_start, 150, sc.dt_s).active);
-  EXPECT_FALSE(goal_stop(g, g.s_out_m + 1, 10, sc.dt_s).active);
+  EXPECT_NEAR(early.floor_mps, entry / 15.0, 1e-9);
+  EXPECT_NEAR(goal_stop(g, s_start, 0.0, 0, sc.dt_s).floor_mps, 2 * entry / 15.0, 1e-9);
+  // Late (1 s left for the whole approach): well above any desired speed.
+  EXPECT_NEAR(goal_stop(g, s_start, 10.0, 140, sc.dt_s).floor_mps, 2 * entry - 10.0, 1e-9);
+  EXPECT_FALSE(goal_stop(g, s_start, 10.0, 150, sc.dt_s).active);
+  EXPECT_FALSE(goal_stop(g, g.s_out_m + 1, 10.0, 10, sc.dt_s).active);
 
   DriveOptions o;
   o.mode = DriveMode::Baseline;

@@ -2,6 +2,7 @@
 target_sources(umbra_core PRIVATE
   src/closed_loop.cpp
   src/planner.cpp
+  src/prediction.cpp
 )
 target_include_directories(umbra_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -45,6 +45,9 @@ const char* kDriveHelp =
     "%s"  // InputOptions::help
     "  --steps N              at most N steps\n"
     "  --replan-every K       replanning interval in steps (default 1)\n"
+    "  --prediction P         how visible road users are predicted: lanes (default: along\n"
+    "                         their lanelet and each successor branch) or straight\n"
+    "                         (constant velocity, the paper's comparison)\n"
     "  --desired-speed V      desired speed (m/s; default: the goal's velocity interval,\n"
     "                         else the lanelet's speed limit, else 50 km/h)\n"
     "  --resolution M         cell size (m, default 0.25)\n"
@@ -64,6 +67,7 @@ const char* kDriveHelp =
 
 const char* kReproduceHelp =
     "usage: umbra reproduce [SCENARIO] [--out DIR] [--steps N] [--profile P] [--config FILE] [--add-agent SPEC]\n"
+    "                       [--prediction P]\n"
     "\n"
     "The paper's T-junction experiments (default scenario: the shared\n"
     "OcclusionAwareMotionPlanning/T-Junction-left-turn.xml when present, else the bundled\n"
@@ -73,7 +77,8 @@ const char* kReproduceHelp =
     "Writes DIR/modes.csv, DIR/rmax.csv, DIR/modes_k3.csv, DIR/rmax_k3.csv, the plots\n"
     "DIR/modes_velocity.png, DIR/modes_risk.png, DIR/rmax_velocity.png, DIR/rmax_risk.png\n"
     "(and _k3) over s, and each run's steps.csv and summary.json under DIR/<run>/.\n"
-    "--profile P (paper, the default, or strict) and --config FILE as for drive.\n"
+    "--profile P (paper, the default, or strict) and --config FILE as for drive;\n"
+    "--prediction P as for drive, here by default straight (the paper's comparison).\n"
     "--add-agent SPEC replaces the hidden cyclist (default: the paper's on its T-junction;\n"
     "on the bundled scenario bicycle,-1.75,14,5.5,35,-1.5708: hidden by its truck, riding\n"
     "south on the side road into the ego's left turn).\n";
@@ -84,6 +89,12 @@ struct Cli : OutputOptions {
   InputOptions in;
   std::string solution;
 };
+
+// --prediction lanes|straight into `p`.
+void add_prediction_option(CLI::App& app, LanePredictionConfig& p) {
+  app.add_option_function<std::string>("--prediction", [&p](const std::string& v) { p.follow_lanes = v == "lanes"; })
+      ->check(CLI::IsMember({"lanes", "straight"}));
+}
 
 Cli parse(const Args& args) {
   Cli c;
@@ -99,6 +110,7 @@ Cli parse(const Args& args) {
   app.add_option("--steps", c.d.steps)->check(whole_number(0, kMaxSteps));
   app.add_option("--replan-every", c.d.replan_every)->check(whole_number(1, kMaxSteps));
   app.add_option("--desired-speed", c.d.planner.desired_speed_mps)->check(positive_number());
+  add_prediction_option(app, c.d.prediction);
   app.add_option("--resolution", c.d.cfg.resolution_m)->check(positive_number());
   app.add_option("--threads", c.d.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));
   app.add_option("--cadence", c.d.cfg.cadence_steps)->check(whole_number(1, kMaxCadenceSteps));
@@ -301,8 +313,8 @@ void plots_over_s(const std::vector<Run>& runs, const std::string& out, const st
 
 // The modes and the R_max sweep at one cadence, each with the paper's hidden
 // cyclist, from configuration `base`.
-void reproduction_runs(int steps, const EngineConfig& base, const AddedAgent& cyclist, std::vector<Run>& modes,
-                       std::vector<Run>& sweep) {
+void reproduction_runs(int steps, const EngineConfig& base, const LanePredictionConfig& pred, const AddedAgent& cyclist,
+                       std::vector<Run>& modes, std::vector<Run>& sweep) {
   for (DriveMode m : {DriveMode::Ours, DriveMode::Baseline, DriveMode::Omniscient, DriveMode::FrenetixOcclusion,
                       DriveMode::NoTrack}) {
     Run run;
@@ -311,6 +323,7 @@ void reproduction_runs(int steps, const EngineConfig& base, const AddedAgent& cy
     run.d.steps = steps;
     run.d.agents = {cyclist};
     run.d.cfg = base;
+    run.d.prediction = pred;
     modes.push_back(run);
   }
   for (double r : {0.05, 0.10, 0.20, std::numeric_limits<double>::infinity()}) {
@@ -321,6 +334,7 @@ void reproduction_runs(int steps, const EngineConfig& base, const AddedAgent& cy
     run.d.steps = steps;
     run.d.agents = {cyclist};
     run.d.cfg = base;
+    run.d.prediction = pred;
     run.d.cfg.safety.r_max = r;
     sweep.push_back(run);
   }
@@ -328,11 +342,11 @@ void reproduction_runs(int steps, const EngineConfig& base, const AddedAgent& cy
 
 // The reproduction at one cadence: tables, each run's folder and the plots,
 // under `out` (file names end in `suffix`).
-void reproduce_at(const std::string& scenario, int steps, EngineConfig base, const AddedAgent& cyclist, int cadence,
-                  const std::string& out, const std::string& suffix) {
+void reproduce_at(const std::string& scenario, int steps, EngineConfig base, const LanePredictionConfig& pred,
+                  const AddedAgent& cyclist, int cadence, const std::string& out, const std::string& suffix) {
   base.cadence_steps = cadence;
   std::vector<Run> modes, sweep;
-  reproduction_runs(steps, base, cyclist, modes, sweep);
+  reproduction_runs(steps, base, pred, cyclist, modes, sweep);
   for (Run& r : modes) r.name += suffix;
   for (Run& r : sweep) r.name += suffix;
   run_table(scenario, modes, out, "modes" + suffix + ".csv");
@@ -388,6 +402,8 @@ int cmd_reproduce(const Args& args) {
   std::string scenario, out = "out/reproduce", cyclist;
   int steps = -1;
   EngineConfig base;
+  LanePredictionConfig pred;
+  pred.follow_lanes = false;  // the paper's comparison: straight lines
   const auto stop = parse_or_exit(
       [&] {
         OptionSet set("reproduce");
@@ -397,6 +413,7 @@ int cmd_reproduce(const Args& args) {
         app.add_option("--out", out);
         app.add_option("--steps", steps)->check(whole_number(0, kMaxSteps));
         app.add_option("--add-agent", cyclist);
+        add_prediction_option(app, pred);
         set.parse(args);
       },
       kReproduceHelp);
@@ -413,8 +430,8 @@ int cmd_reproduce(const Args& args) {
   std::filesystem::create_directories(out);
   // Every step (the default, 0.1 s) and every 3rd step (the published code).
   try {
-    reproduce_at(scenario, steps, base, agent, 1, out, "");
-    reproduce_at(scenario, steps, base, agent, 3, out, "_k3");
+    reproduce_at(scenario, steps, base, pred, agent, 1, out, "");
+    reproduce_at(scenario, steps, base, pred, agent, 3, out, "_k3");
   } catch (const AgentPlacementError& e) {
     print_error(std::string(e.what()) + " (give the hidden road user with --add-agent)");
     return 1;

@@ -218,12 +218,14 @@ GoalApproach goal_approach(const PlanningProblem& pp, const RoadNetwork& net, co
   return out;
 }
 
-PlannerStop goal_stop(const GoalApproach& g, double s_m, int step, double dt_s) {
+PlannerStop goal_stop(const GoalApproach& g, double s_m, double v_mps, int step, double dt_s) {
   PlannerStop stop;
   if (!g.valid || step >= g.first_step || s_m > g.s_out_m) return stop;
   stop.active = true;
   stop.s_stop_m = g.s_in_m + kGoalHoldFraction * (g.s_out_m - g.s_in_m);
-  stop.floor_mps = std::max(0.0, stop.s_stop_m - s_m) / ((g.first_step - step) * dt_s);
+  const double entry_m = std::min(stop.s_stop_m, g.s_in_m + kGoalEntryMarginM);
+  const double left_m = std::max(0.0, entry_m - s_m), left_s = (g.first_step - step) * dt_s;
+  stop.floor_mps = std::max(left_m / left_s, 2 * left_m / left_s - v_mps);
   if (g.velocity_mps) stop.floor_mps = std::max(stop.floor_mps, g.velocity_mps->lo);
   return stop;
 }
@@ -243,6 +245,10 @@ Scenario with_added_agents(Scenario sc, const RoadNetwork& net, const std::vecto
 
 namespace {
 
+// Below this speed (m/s) a road user is predicted standing or creeping in a
+// straight line: its heading says little about the lane it will take.
+constexpr double kLaneFollowMinMps = 0.5;
+
 // The closed loop's state across cycles; run() is the cycle of the header.
 class ClosedLoop {
  public:
@@ -254,6 +260,7 @@ class ClosedLoop {
   int step_count() const;
   DriveStep ego_step(int t) const;
   void forecast(int t);
+  void predict_known(int t, std::size_t i, const Obstacle::Pose& pose, ObstacleForecast f);
   void note_added_agents(int t);
   void add_vanished_forecast(int t, std::size_t i);
   int collides(int t, const Vec2& pos);
@@ -283,6 +290,7 @@ class ClosedLoop {
   double heading_ = 0;
   int t0_ = 0;
   std::vector<ObstacleForecast> forecasts_;
+  std::array<LaneBranch, kMaxPredictionBranches> branches_{};
   std::vector<Observation> truth_;  // every obstacle's true pose at the current step
   std::vector<int> last_seen_;      // per obstacle: the last step it was visible (-1: never)
   std::vector<Observation> last_obs_;
@@ -391,8 +399,8 @@ DriveStep ClosedLoop::ego_step(int t) const {
   return ds;
 }
 
-// What the planner knows: visible obstacles at constant velocity;
-// omniscient: all, with their true future.
+// What the planner knows: visible obstacles along their lanes
+// (predict_known), omniscient: all, with their true future.
 void ClosedLoop::forecast(int t) {
   const std::span<const Observation> obs = replay_.observations();
   forecasts_.clear();
@@ -414,22 +422,42 @@ void ClosedLoop::forecast(int t) {
     f.length_m = obs[i].length_m;
     f.width_m = obs[i].width_m;
     f.speed_mps = ob.role == ObstacleRole::Dynamic ? std::fabs(pose->velocity_mps) : 0.0;
-    const Vec2 offset = obs[i].position - pose->position;  // centre of a polygon's box
-    for (int j = 0; j < planner_.steps(); ++j) {
-      if (o_.mode == DriveMode::Omniscient) {
-        const auto pj = ob.pose_at(t + j);
-        const auto& use = pj ? *pj : *pose;
-        f.centre.push_back(use.position + offset);
-        f.heading_rad.push_back(use.orientation_rad);
-      } else {
-        const double dist = (ob.role == ObstacleRole::Dynamic ? pose->velocity_mps : 0.0) * j * sc_.dt_s;
-        f.centre.push_back(obs[i].position +
-                           dist * Vec2(std::cos(pose->orientation_rad), std::sin(pose->orientation_rad)));
-        f.heading_rad.push_back(pose->orientation_rad);
-      }
-    }
-    forecasts_.push_back(std::move(f));
+    predict_known(t, i, *pose, std::move(f));
   }
+}
+
+// A known obstacle's forecast(s): its true future (omniscient), one per
+// lane branch for a road user moving along a lanelet (lane_branches), else
+// a straight line at constant velocity.
+void ClosedLoop::predict_known(int t, std::size_t i, const Obstacle::Pose& pose, ObstacleForecast f) {
+  const Obstacle& ob = sc_.obstacles[i];
+  const Observation& seen = replay_.observations()[i];
+  const Vec2 offset = seen.position - pose.position;  // centre of a polygon's box
+  const int steps = planner_.steps();
+  const double v = ob.role == ObstacleRole::Dynamic ? pose.velocity_mps : 0.0;
+  int branches = 0;
+  if (o_.mode != DriveMode::Omniscient && v > kLaneFollowMinMps && ob.type != ObstacleType::Pedestrian)
+    branches =
+        lane_branches(net_, pose.position, pose.orientation_rad, v * (steps - 1) * sc_.dt_s, o_.prediction, branches_);
+  for (int b = 0; b < branches; ++b) {
+    ObstacleForecast fb = f;
+    predict_along_branch(net_, branches_[static_cast<std::size_t>(b)], v, sc_.dt_s, steps, offset, fb);
+    forecasts_.push_back(std::move(fb));
+  }
+  if (branches > 0) return;
+  for (int j = 0; j < steps; ++j) {
+    if (o_.mode == DriveMode::Omniscient) {
+      const auto pj = ob.pose_at(t + j);
+      const auto& use = pj ? *pj : pose;
+      f.centre.push_back(use.position + offset);
+      f.heading_rad.push_back(use.orientation_rad);
+    } else {
+      const double dist = v * j * sc_.dt_s;
+      f.centre.push_back(seen.position + dist * Vec2(std::cos(pose.orientation_rad), std::sin(pose.orientation_rad)));
+      f.heading_rad.push_back(pose.orientation_rad);
+    }
+  }
+  forecasts_.push_back(std::move(f));
 }
 
 // An obstacle out of sight (ours, notrack): its last constant-velocity
@@ -551,7 +579,7 @@ void ClosedLoop::brake_along_path() {
 // along the path. Returns the batch the chosen trajectory came from (null
 // for the brake along the path), `pick` its index there.
 const TrajectoryBatch* ClosedLoop::plan(DriveStep& ds, int& pick) {
-  planner_.set_stop(goal_stop(approach_, fs_.s, ds.step, sc_.dt_s));
+  planner_.set_stop(goal_stop(approach_, fs_.s, fs_.s_d, ds.step, sc_.dt_s));
   planner_.plan(fs_, forecasts_);
   const TrajectoryBatch& fb = planner_.feasible();
   ds.candidates = fb.count + planner_.rejected().count;

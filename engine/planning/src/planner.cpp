@@ -243,7 +243,9 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
   double v_des = cfg_.desired_speed_mps;
   if (stop_.active) {
     const double left = std::max(0.0, stop_.s_stop_m - cf_[at(c, steps_ - 1)].s);
-    v_des = std::min(v_des, std::max(stop_.floor_mps, std::sqrt(2 * stop_.decel_mps2 * left)));
+    // Brake toward the stop, but never below the average speed that still
+    // arrives in time: when late, that floor lies above the desired speed.
+    v_des = std::max(stop_.floor_mps, std::min(v_des, std::sqrt(2 * stop_.decel_mps2 * left)));
   }
   const double dv = cv_end_[cc] - v_des;
   const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;

@@ -18,6 +18,7 @@
 #include "umbra/config.hpp"
 #include "umbra/grid_occlusion.hpp"
 #include "umbra/planner.hpp"
+#include "umbra/prediction.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/safety.hpp"
 #include "umbra/scenario.hpp"
@@ -54,6 +55,8 @@ struct DriveOptions {
   std::vector<AddedAgent> agents;
   EngineConfig cfg;  // engine and safety (r_max in cfg.safety)
   PlannerConfig planner;
+  // How visible road users are predicted (lanes, or straight lines).
+  LanePredictionConfig prediction;
   // Static occluders (world frame: an OctoMap, an occupancy grid, a map's
   // buildings), as OcclusionModel::set_static_segments takes them.
   std::vector<std::array<Vec2, 2>> static_segments;
@@ -168,11 +171,18 @@ inline constexpr double kGoalHoldFraction = 0.5;
 // at arc length s_m: CommonRoad's goal asks to be in the region at a step
 // inside the interval, so an ego before the interval opens aims at the hold
 // point (mid-region), and stops and waits there when early (PlannerStop).
-// Its speed floor is what reaches the hold point as the interval opens
-// (distance / time left), at least the goal's lower velocity bound (standing
+// Its speed floor is the end speed from which a steady speed change still
+// enters the region (kGoalEntryMarginM past its start) as the interval opens
+// (2 D / T - v, at least D / T; a floor from the hold point would run late
+// by half the region), at least the goal's lower velocity bound (standing
 // would miss a goal with a velocity interval). Inactive once the interval has
 // opened, past the region, or without a valid approach.
-PlannerStop goal_stop(const GoalApproach& g, double s_m, int step, double dt_s);
+PlannerStop goal_stop(const GoalApproach& g, double s_m, double v_mps, int step, double dt_s);
+
+// How far into the goal region (along the path) a late ego aims to be when
+// the time interval opens: the centre must lie inside, with some slack for
+// the plan's tracking error.
+inline constexpr double kGoalEntryMarginM = 1.0;
 
 // The scenario with the added agents appended as dynamic obstacles. Throws
 // AgentPlacementError for an agent that stands on no lanelet (in its

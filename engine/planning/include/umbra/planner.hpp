@@ -71,10 +71,11 @@ struct PlannerConfig {
 
 // A point on the reference path to stop at (a goal region reached before its
 // time interval opens). While active, each candidate's desired end speed is
-// min(desired_speed_mps, max(floor_mps, sqrt(2 decel_mps2 D))), D >= 0 the
+// max(floor_mps, min(desired_speed_mps, sqrt(2 decel_mps2 D))), D >= 0 the
 // distance from the candidate's end (at the horizon) to s_stop_m: the speed
 // from which it still stops there at decel_mps2, so the candidates that slow
-// down in time are the cheap ones.
+// down in time are the cheap ones; floor_mps, the average speed that reaches
+// the stop when the interval opens, wins when the ego is late.
 struct PlannerStop {
   bool active = false;
   double s_stop_m = 0;
