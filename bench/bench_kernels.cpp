@@ -79,14 +79,52 @@ BENCHMARK(BM_DilateForward)->Arg(4)->Arg(12)->Arg(40);
 
 // The disc model's sweep over one lane (16 columns of 0.25 m, urban speed,
 // 0.1 s): per row the 7 stencil rows, the lateral passes and the floor, on
-// rows where every cell is mixed (the worst case: no row is skipped).
+// rows where every cell is mixed (the worst case: no row is skipped). The
+// engine's path: one fused call per row (kernels::reach_row).
+constexpr int kSweepRows = 4000, kSweepCols = 16;
+constexpr float kSweepCostSPerM = 3.6f / 20.0f / 0.973f, kSweepDtS = 0.1f, kSweepCellM = 0.25f;
+constexpr float kSweepFloorS = 0.1f;  // budgets this far below 0 are dropped
+constexpr int kSweepSources = 7;
+constexpr int kSweepStencil[kSweepSources][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
 void BM_ReachSweep(benchmark::State& st) {
-  const int rows = 4000, cols = 16;
-  const float cost = 3.6f / 20.0f / 0.973f, dt = 0.1f, h = 0.25f;
+  const int rows = kSweepRows, cols = kSweepCols;
+  std::vector<float> v(static_cast<std::size_t>(rows) * cols), scratch(2 * cols);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> U(-0.3f, 0.0f);
+  int offset[kSweepSources];
+  float cost[2 * kSweepSources];
+  for (int s = 0; s < kSweepSources; ++s) {
+    offset[s] = kSweepStencil[s][1];
+    cost[2 * s] = kSweepCellM * std::hypot(static_cast<float>(kSweepStencil[s][0]), static_cast<float>(offset[s])) *
+                  kSweepCostSPerM;
+    cost[2 * s + 1] = 0.0f;
+  }
+  for (auto _ : st) {
+    st.PauseTiming();
+    for (float& b : v) b = U(rng);
+    st.ResumeTiming();
+    for (int r = 0; r < rows; ++r) {
+      const float* src[kSweepSources];
+      for (int s = 0; s < kSweepSources; ++s)
+        src[s] =
+            r < kSweepStencil[s][0] ? nullptr : v.data() + static_cast<std::size_t>(r - kSweepStencil[s][0]) * cols;
+      const umbra::kernels::ReachSources in{src, offset, cost, kSweepSources, kSweepCellM * kSweepCostSPerM};
+      umbra::kernels::reach_row(v.data() + static_cast<std::size_t>(r) * cols, in, cols, kSweepDtS, -kSweepFloorS,
+                                kSweepDtS, scratch.data());
+    }
+    benchmark::DoNotOptimize(v.data());
+  }
+  st.SetItemsProcessed(st.iterations() * rows * cols);
+}
+BENCHMARK(BM_ReachSweep);
+
+// The same sweep by the plain calls (a dozen per row), for the ratio.
+void BM_ReachSweepPlain(benchmark::State& st) {
+  const int rows = kSweepRows, cols = kSweepCols;
+  const float cost = kSweepCostSPerM, dt = kSweepDtS, h = kSweepCellM;
   std::vector<float> v(static_cast<std::size_t>(rows) * cols), scratch(cols);
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> U(-0.3f, 0.0f);
-  constexpr int stencil[][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
   for (auto _ : st) {
     st.PauseTiming();
     for (float& b : v) b = U(rng);
@@ -94,19 +132,19 @@ void BM_ReachSweep(benchmark::State& st) {
     for (int r = 0; r < rows; ++r) {
       float* row = v.data() + static_cast<std::size_t>(r) * cols;
       for (int c = 0; c < cols; ++c) row[c] += dt;
-      for (const auto& s : stencil) {
+      for (const auto& s : kSweepStencil) {
         if (r < s[0]) continue;
         const float len = h * std::hypot(static_cast<float>(s[0]), static_cast<float>(s[1]));
         umbra::kernels::reach_from_row(v.data() + static_cast<std::size_t>(r - s[0]) * cols, row, cols, s[1],
                                        len * cost, 0.0f);
       }
       umbra::kernels::reach_along_row(row, cols, h * cost, scratch.data());
-      umbra::kernels::reach_floor(row, cols, -0.1f, dt);
+      umbra::kernels::reach_floor(row, cols, -kSweepFloorS, dt);
     }
     benchmark::DoNotOptimize(v.data());
   }
   st.SetItemsProcessed(st.iterations() * rows * cols);
 }
-BENCHMARK(BM_ReachSweep);
+BENCHMARK(BM_ReachSweepPlain);
 
 }  // namespace

@@ -1,6 +1,8 @@
 // kernels/reach.hpp against brute force: stencil rows, lateral passes, join
 // pairs, the floor and the end-of-step row.
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -96,6 +98,76 @@ TEST(KernelReach, FinishCapsDropsSeenCellsAndMarksNearlyReachedOnes) {
   std::vector<float> all(cols, 0.5f);
   std::uint64_t none_seen[2] = {0, 0};
   EXPECT_EQ(reach_finish_row(all.data(), valid, none_seen, cols, 0.1f, occ), RowKind::full);
+}
+
+// The fused row (reach_row) against the plain calls in their order, bit for
+// bit, on random rows of many widths (the scalar and the overlapping-vector
+// ranges), with missing stencil rows, zero and infinite costs, and both a
+// positive and no add.
+TEST(KernelReach, FusedRowIsTheSameBitsAsThePlainCalls) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> U(0.0f, 0.2f);
+  constexpr int kSources = 7;
+  const int offsets[kSources] = {-2, -1, 0, 1, 2, -1, 1};
+  for (int cols : {1, 2, 3, 5, 7, 8, 9, 10, 11, 15, 16, 17, 23, 24, 31, 40, 64, 70}) {
+    for (int trial = 0; trial < 200; ++trial) {
+      std::vector<std::vector<float>> src;
+      const float* rows[kSources];
+      float cost[2 * kSources];
+      for (int s = 0; s < kSources; ++s) {
+        src.push_back(random_row(rng, cols));
+        rows[s] = trial % 5 == s ? nullptr : src.back().data();
+        cost[2 * s] = trial % 17 == 3 ? 0.0f : U(rng);
+        cost[2 * s + 1] = trial % 3 == 0 ? 0.0f : 0.01f * U(rng);
+      }
+      if (trial % 29 == 5) cost[0] = std::numeric_limits<float>::infinity();
+      const float lateral = trial % 13 == 0 ? 0.0f : U(rng), add = trial % 4 == 0 ? 0.0f : 0.1f;
+      const float floor = -0.4f, top = 0.1f;
+      std::vector<float> plain = random_row(rng, cols), fused = plain, scratch(2 * static_cast<std::size_t>(cols));
+      if (add > 0)
+        for (float& x : plain) x += add;
+      bool rose = false;
+      for (int s = 0; s < kSources; ++s)
+        if (rows[s] != nullptr)
+          rose |= reach_from_row(rows[s], plain.data(), cols, offsets[s], cost[2 * s], cost[2 * s + 1]);
+      rose |= reach_along_row(plain.data(), cols, lateral, scratch.data());
+      const RowKind kind = reach_floor(plain.data(), cols, floor, top);
+      const ReachSources in{rows, offsets, cost, kSources, lateral};
+      const ReachRow out = reach_row(fused.data(), in, cols, add, floor, top, scratch.data());
+      EXPECT_EQ(out.rose, rose) << "cols " << cols << " trial " << trial;
+      EXPECT_EQ(out.kind, kind) << "cols " << cols << " trial " << trial;
+      EXPECT_EQ(std::memcmp(plain.data(), fused.data(), plain.size() * sizeof(float)), 0)
+          << "cols " << cols << " trial " << trial;
+    }
+  }
+}
+
+// reach_finish_row (by whole vectors) against the rule cell by cell.
+TEST(KernelReach, FinishRowIsTheCellRuleOnRandomRows) {
+  std::mt19937_64 rng(11);
+  std::mt19937 frng(12);
+  for (int cols : {1, 5, 8, 9, 16, 17, 63, 64, 65, 70, 130}) {
+    for (int trial = 0; trial < 100; ++trial) {
+      const int words = (cols + 63) / 64;
+      std::vector<float> v = random_row(frng, cols);
+      if (trial % 3 == 0) v[0] = -0.0f;
+      std::vector<std::uint64_t> valid(words), visible(words), occ(words, ~0ull), expect_occ(words, 0);
+      for (int w = 0; w < words; ++w) valid[w] = rng(), visible[w] = trial % 4 == 0 ? 0 : rng() & rng();
+      std::vector<float> expect = v;
+      bool any = false, all_top = true;
+      for (int c = 0; c < cols; ++c) {
+        const bool seen = (visible[c / 64] >> (c % 64)) & 1u, ok = (valid[c / 64] >> (c % 64)) & 1u;
+        expect[c] = seen ? kNoReach : std::min(expect[c], 0.0f);
+        if (expect[c] >= -0.1f && ok) expect_occ[c / 64] |= 1ull << (c % 64);
+        any |= expect[c] != kNoReach;
+        all_top &= expect[c] >= 0.0f;
+      }
+      const RowKind kind = all_top ? RowKind::full : any ? RowKind::mixed : RowKind::none;
+      EXPECT_EQ(reach_finish_row(v.data(), valid.data(), visible.data(), cols, 0.1f, occ.data()), kind);
+      EXPECT_EQ(std::memcmp(v.data(), expect.data(), v.size() * sizeof(float)), 0) << cols << " " << trial;
+      EXPECT_EQ(occ, expect_occ) << cols << " " << trial;
+    }
+  }
 }
 
 }  // namespace

@@ -34,6 +34,20 @@ inline float hmin(v8f v) {
   return m;
 }
 constexpr v8f kIota = {0, 1, 2, 3, 4, 5, 6, 7};
+// Lane masks of bitsets: lane k is bit c + k (c a multiple of kW).
+using v8i = std::int32_t __attribute__((vector_size(32)));
+constexpr v8i kLaneBit = {1, 2, 4, 8, 16, 32, 64, 128};
+constexpr std::uint64_t kByte = 0xff;
+inline v8i lane_bits(const std::uint64_t* b, int c) {
+  const auto byte = static_cast<std::int32_t>((b[c / 64] >> (c % 64)) & kByte);
+  return (byte + v8i{}) & kLaneBit;
+}
+inline std::uint32_t pack_byte(v8i mask) {
+  const v8i bits = mask & kLaneBit;
+  std::uint32_t out = 0;
+  for (int k = 0; k < kW; ++k) out |= static_cast<std::uint32_t>(bits[k]);
+  return out;
+}
 
 // dst[c] = max(dst[c], src[c + offset] - cost(c)) for c in [lo, hi), cost(c)
 // = cost0 + cost1 * c; returns the largest rise (0 when none).
@@ -53,6 +67,46 @@ float max_into(float* __restrict dst, const float* __restrict src, int offset, i
     if (cand > dst[c]) r = std::max(r, cand - dst[c]), dst[c] = cand;
   }
   return r;
+}
+
+// The fused row's passes (reach_row): each is dst[c] = vmax(dst[c], src[c +
+// offset] - cost(c)) over [lo, hi), the same expression as max_into, without
+// tracking the rise and without a branch per column. A range of at least kW
+// columns ends with one vector that overlaps the last full one: the pass is
+// idempotent (src is not dst, and max of a value already taken changes
+// nothing), so the overlap gives the same bits as the scalar tail would.
+inline float cost_at(float cost0, float cost1, int c) { return cost0 + cost1 * static_cast<float>(c); }
+inline void take_vector(float* __restrict dst, const float* __restrict src, int offset, int c, float cost0,
+                        float cost1) {
+  const v8f cand = load(src + c + offset) - (cost0 + cost1 * (kIota + static_cast<float>(c)));
+  store(dst + c, vmax(load(dst + c), cand));
+}
+inline void take(float* __restrict dst, const float* __restrict src, int offset, int lo, int hi, float cost0,
+                 float cost1) {
+  if (hi - lo < kW) {
+    for (int c = lo; c < hi; ++c) {
+      const float cand = src[c + offset] - cost_at(cost0, cost1, c);
+      dst[c] = cand > dst[c] ? cand : dst[c];
+    }
+    return;
+  }
+  int c = lo;
+  for (; c + kW <= hi; c += kW) take_vector(dst, src, offset, c, cost0, cost1);
+  if (c < hi) take_vector(dst, src, offset, hi - kW, cost0, cost1);
+}
+// reach_floor's pass (idempotent as well: a dropped value stays dropped).
+inline void floor_vector(float* v, int c, float floor_s, v8f& hi, v8f& lo) {
+  v8f x = load(v + c);
+  x = x < floor_s ? kNoReach + v8f{} : x;
+  store(v + c, x);
+  hi = vmax(hi, x);
+  lo = x < lo ? x : lo;
+}
+// Whether any of v rose above was (cols each): every pass only raises.
+bool any_above(const float* v, const float* was, int cols) {
+  bool up = false;
+  for (int c = 0; c < cols; ++c) up |= v[c] > was[c];
+  return up;
 }
 }  // namespace
 
@@ -105,19 +159,69 @@ RowKind reach_floor(float* v, int cols, float floor_s, float top) {
   return l >= top ? RowKind::full : h != kNoReach ? RowKind::mixed : RowKind::none;
 }
 
+RowKind reach_floor_fused(float* v, int cols, float floor_s, float top) {
+  if (cols < kW) return reach_floor(v, cols, floor_s, top);
+  v8f hi = kNoReach + v8f{}, lo = std::numeric_limits<float>::infinity() + v8f{};
+  int c = 0;
+  for (; c + kW <= cols; c += kW) floor_vector(v, c, floor_s, hi, lo);
+  if (c < cols) floor_vector(v, cols - kW, floor_s, hi, lo);
+  const float h = hmax(hi), l = hmin(lo);
+  return l >= top ? RowKind::full : h != kNoReach ? RowKind::mixed : RowKind::none;
+}
+
+// Method: the chamfer sweep of reach_from_row (per stencil row) and the
+// lateral doubling of reach_along_row, in one call per row and without a
+// branch per column (see take). Phases: (1) add, (2) stencil rows, (3)
+// lateral doubling, (4) floor and kind, then the rise against phase 1.
+ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float add_s, float floor_s, float top,
+                   float* __restrict scratch) {
+  float *was = scratch, *copy = scratch + cols;
+  if (add_s > 0)  // (1); adding 0 would turn -0 into +0
+    for (int c = 0; c < cols; ++c) v[c] += add_s;
+  std::copy(v, v + cols, was);
+  for (int s = 0; s < in.count; ++s) {  // (2)
+    if (in.row[s] == nullptr) continue;
+    const int offset = in.offset[s];
+    take(v, in.row[s], offset, std::max(0, -offset), std::min(cols, cols - offset), in.cost[2 * s], in.cost[2 * s + 1]);
+  }
+  for (int shift = 1; shift < cols; shift *= 2) {  // (3)
+    const float cost = in.lateral_s * static_cast<float>(shift);
+    std::copy(v, v + cols, copy);
+    take(v, copy, -shift, shift, cols, cost, 0.0f);
+    take(v, copy, shift, 0, cols - shift, cost, 0.0f);
+  }
+  const bool rose = any_above(v, was, cols);
+  return {rose, reach_floor_fused(v, cols, floor_s, top)};  // (4)
+}
+
+// Method: per 8 columns the bits of `visible` and `valid` as lane masks (8
+// bits of one word, since c is a multiple of 8), the cell rule of the scalar
+// tail as vector selects, and the occluded bits packed back into a byte.
 RowKind reach_finish_row(float* v, const std::uint64_t* valid, const std::uint64_t* visible, int cols, float mark_s,
                          std::uint64_t* occluded) {
-  bool any = false, all_top = true;
   const int words = (cols + 63) / 64;
   std::fill(occluded, occluded + words, 0);
-  for (int c = 0; c < cols; ++c) {
-    v[c] = bit(visible, c) ? kNoReach : std::min(v[c], 0.0f);
-    const bool reached = v[c] >= 0.0f;
-    if (v[c] >= -mark_s && bit(valid, c)) occluded[c / 64] |= std::uint64_t{1} << (c % 64);
-    any |= v[c] != kNoReach;
-    all_top &= reached;
+  v8i any = {}, all_top = ~v8i{};
+  int c = 0;
+  for (; c + kW <= cols; c += kW) {
+    const v8f x = load(v + c);
+    const v8f capped = 0.0f < x ? v8f{} : x;  // std::min(x, 0.0f), bit for bit
+    const v8f n = lane_bits(visible, c) != 0 ? kNoReach + v8f{} : capped;
+    store(v + c, n);
+    const v8i occ = (n >= -mark_s) & (lane_bits(valid, c) != 0);
+    occluded[c / 64] |= static_cast<std::uint64_t>(pack_byte(occ)) << (c % 64);
+    any |= n != kNoReach;
+    all_top &= n >= 0.0f;
   }
-  return all_top ? RowKind::full : any ? RowKind::mixed : RowKind::none;
+  bool any_s = false, all_s = true;
+  for (int k = 0; k < kW; ++k) any_s |= any[k] != 0, all_s &= all_top[k] != 0;
+  for (; c < cols; ++c) {  // tail
+    v[c] = bit(visible, c) ? kNoReach : std::min(v[c], 0.0f);
+    if (v[c] >= -mark_s && bit(valid, c)) occluded[c / 64] |= std::uint64_t{1} << (c % 64);
+    any_s |= v[c] != kNoReach;
+    all_s &= v[c] >= 0.0f;
+  }
+  return all_s ? RowKind::full : any_s ? RowKind::mixed : RowKind::none;
 }
 
 }  // namespace umbra::kernels

@@ -27,6 +27,7 @@ constexpr double kMarkCells = 0.5 * 1.4142135623730951;
 // Stencil of a sweep: (rows back, column offset) of each source.
 constexpr int kStencil[][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
 constexpr int kStencilSize = 7;
+constexpr int kStencilOffset[kStencilSize] = {-2, -1, 0, 1, 2, -1, 1};  // kStencil's column offsets
 // Per row and sweep direction: (cost0, cost1) per stencil step, then the
 // lateral step's cost (see row_stencil_).
 constexpr int kRowCoefficients = 2 * kStencilSize + 1;
@@ -280,20 +281,17 @@ bool GridOcclusion::reach_sweep_row(std::size_t i, int r, int dir, float add_s) 
   const ReachLane& rl = reach_lanes_[i];
   const float* k = stencil_at(i, r, dir);
   float* row = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
-  if (add_s > 0)
-    for (int c = 0; c < g.cols; ++c) row[c] += add_s;
-  bool rose = false;
+  const float* src[kStencilSize];
   for (int s = 0; s < kStencilSize; ++s) {
     const int sr = r - kStencil[s][0] * dir;
-    if (sr < 0 || sr >= g.rows) continue;
-    rose |= kernels::reach_from_row(reach_.data() + g.cell0 + static_cast<std::size_t>(sr) * g.cols, row, g.cols,
-                                    kStencil[s][1], k[2 * s], k[2 * s + 1]);
+    src[s] = sr < 0 || sr >= g.rows ? nullptr : reach_.data() + g.cell0 + static_cast<std::size_t>(sr) * g.cols;
   }
+  const kernels::ReachSources in{src, kStencilOffset, k, kStencilSize, k[2 * kStencilSize]};
   // The lane's inbox is free during sweeps (taken in before they run).
-  rose |= kernels::reach_along_row(row, g.cols, k[2 * kStencilSize], inbox_.data() + rl.inbox0);
-  kind_[row0_[i] + static_cast<std::size_t>(r)] =
-      static_cast<std::uint8_t>(kernels::reach_floor(row, g.cols, -rl.floor_s, top_s_));
-  return rose;
+  const kernels::ReachRow out =
+      kernels::reach_row(row, in, g.cols, add_s, -rl.floor_s, top_s_, inbox_.data() + rl.inbox0);
+  kind_[row0_[i] + static_cast<std::size_t>(r)] = static_cast<std::uint8_t>(out.kind);
+  return out.rose;
 }
 
 // Budgets across joins: (a) each lane gathers, over its incoming links, what

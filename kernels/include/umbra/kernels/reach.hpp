@@ -54,6 +54,30 @@ enum class RowKind : std::uint8_t { none, full, mixed };
 // against `top`.
 RowKind reach_floor(float* v, int cols, float floor_s, float top);
 
+// reach_floor's result, by whole vectors (the same bits and kind).
+RowKind reach_floor_fused(float* v, int cols, float floor_s, float top);
+
+// The sources of one sweep row: per stencil step its row (nullptr: outside
+// the lane), column offset and affine cost (cost[2 s] + cost[2 s + 1] * c),
+// then the lateral step's cost (s per column).
+struct ReachSources {
+  const float* const* row;
+  const int* offset;
+  const float* cost;
+  int count;
+  float lateral_s;
+};
+struct ReachRow {
+  bool rose;  // a budget rose beyond what adding add_s gave it
+  RowKind kind;
+};
+
+// One row of a sweep in one call: v += add_s, then reach_from_row from each
+// source in order, reach_along_row, reach_floor; the same bits as those
+// calls in that order. scratch: 2 * cols floats.
+ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float add_s, float floor_s, float top,
+                   float* __restrict scratch);
+
 // End of a step for one row: cells seen now (bit c of `visible`) lose their
 // budget, the others keep at most 0 (reached); bit c of `occluded` is set
 // where the cell is valid and its budget at least -mark_s (the reach comes
