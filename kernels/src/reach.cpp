@@ -71,10 +71,9 @@ float max_into(float* __restrict dst, const float* __restrict src, int offset, i
 
 // The fused row's passes (reach_row): each is dst[c] = vmax(dst[c], src[c +
 // offset] - cost(c)) over [lo, hi), the same expression as max_into, without
-// tracking the rise and without a branch per column. A range of at least kW
-// columns ends with one vector that overlaps the last full one: the pass is
-// idempotent (src is not dst, and max of a value already taken changes
-// nothing), so the overlap gives the same bits as the scalar tail would.
+// tracking the rise and without a branch per column. The tail is scalar, not
+// an overlapping vector: a vector load across the vector just stored misses
+// store-to-load forwarding (measured slower on BM_ReachSweep).
 inline float cost_at(float cost0, float cost1, int c) { return cost0 + cost1 * static_cast<float>(c); }
 inline void take_vector(float* __restrict dst, const float* __restrict src, int offset, int c, float cost0,
                         float cost1) {
@@ -92,7 +91,10 @@ inline void take(float* __restrict dst, const float* __restrict src, int offset,
   }
   int c = lo;
   for (; c + kW <= hi; c += kW) take_vector(dst, src, offset, c, cost0, cost1);
-  if (c < hi) take_vector(dst, src, offset, hi - kW, cost0, cost1);
+  for (; c < hi; ++c) {
+    const float cand = src[c + offset] - cost_at(cost0, cost1, c);
+    dst[c] = cand > dst[c] ? cand : dst[c];
+  }
 }
 // reach_floor's pass (idempotent as well: a dropped value stays dropped).
 inline void floor_vector(float* v, int c, float floor_s, v8f& hi, v8f& lo) {
@@ -101,6 +103,17 @@ inline void floor_vector(float* v, int c, float floor_s, v8f& hi, v8f& lo) {
   store(v + c, x);
   hi = vmax(hi, x);
   lo = x < lo ? x : lo;
+}
+// out = v (cols each) without a library call per row: a copy is idempotent,
+// so the last vector may overlap the one before it.
+inline void copy_row(const float* __restrict v, float* __restrict out, int cols) {
+  if (cols < kW) {
+    for (int c = 0; c < cols; ++c) out[c] = v[c];
+    return;
+  }
+  int c = 0;
+  for (; c + kW <= cols; c += kW) store(out + c, load(v + c));
+  if (c < cols) store(out + cols - kW, load(v + cols - kW));
 }
 // Whether any of v rose above was (cols each): every pass only raises.
 bool any_above(const float* v, const float* was, int cols) {
@@ -178,7 +191,7 @@ ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float 
   float *was = scratch, *copy = scratch + cols;
   if (add_s > 0)  // (1); adding 0 would turn -0 into +0
     for (int c = 0; c < cols; ++c) v[c] += add_s;
-  std::copy(v, v + cols, was);
+  copy_row(v, was, cols);
   for (int s = 0; s < in.count; ++s) {  // (2)
     if (in.row[s] == nullptr) continue;
     const int offset = in.offset[s];
@@ -186,7 +199,7 @@ ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float 
   }
   for (int shift = 1; shift < cols; shift *= 2) {  // (3)
     const float cost = in.lateral_s * static_cast<float>(shift);
-    std::copy(v, v + cols, copy);
+    copy_row(v, copy, cols);
     take(v, copy, -shift, shift, cols, cost, 0.0f);
     take(v, copy, shift, 0, cols - shift, cost, 0.0f);
   }
