@@ -19,6 +19,7 @@ pybind11_add_module(umbra_python
   bind_engine.cpp
   bind_replay.cpp
   bind_static.cpp
+  bind_evaluate.cpp
 )
 set(UMBRA_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/umbra)
 set_target_properties(umbra_python PROPERTIES OUTPUT_NAME _umbra
@@ -30,7 +31,7 @@ target_link_libraries(umbra_python PRIVATE umbra_core umbra_io umbra_options)
 target_compile_definitions(umbra_python PRIVATE UMBRA_VERSION="${PROJECT_VERSION}")
 # The package's pure-Python files, copied beside the extension whenever they
 # change (building umbra_python copies them too).
-set(UMBRA_PYTHON_FILES __init__.py commonroad_io.py _umbra.pyi py.typed)
+set(UMBRA_PYTHON_FILES __init__.py commonroad_io.py sweep.py _umbra.pyi py.typed)
 set(_umbra_python_copies)
 foreach(f IN LISTS UMBRA_PYTHON_FILES)
   add_custom_command(OUTPUT ${UMBRA_PYTHON_PACKAGE_DIR}/${f}

@@ -23,6 +23,7 @@ void bind_config(pybind11::module_& m);    // SafetyConfig, EngineConfig (bind_c
 void bind_engine(pybind11::module_& m);    // Engine (bind_engine.cpp)
 void bind_replay(pybind11::module_& m);    // Replay (bind_replay.cpp)
 void bind_static(pybind11::module_& m);    // occupancy grids, point clouds (bind_static.cpp)
+void bind_evaluate(pybind11::module_& m);  // evaluate_scenario, evaluation_files (bind_evaluate.cpp)
 
 // For Engine (bind_static.cpp): static segments from an (N, 2, 2) array (or
 // a list of ((x0, y0), (x1, y1))); an int8 grid's cells, width and height,

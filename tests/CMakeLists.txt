@@ -54,6 +54,11 @@ set_tests_properties(cli_smoke PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 add_test(NAME cli_evaluate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_evaluate.sh $<TARGET_FILE:umbra>
          ${UMBRA_SHARED_DIR})
 set_tests_properties(cli_evaluate PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
+# umbra evaluate and drive under faults: bad files in a set, an unusable --out,
+# a full disk (file size limit), drive's steps.csv across thread counts.
+add_test(NAME cli_evaluate_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_evaluate_faults.sh $<TARGET_FILE:umbra>
+         ${UMBRA_SHARED_DIR})
+set_tests_properties(cli_evaluate_faults PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
 # Fault tests of the program: exit codes and messages for unusable input.
 add_test(NAME cli_faults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_faults.sh $<TARGET_FILE:umbra>
          ${PROJECT_SOURCE_DIR})

@@ -6,6 +6,7 @@ target_sources(umbra_io PRIVATE
   src/csv_table.cpp
   src/obstacle_csv.cpp
   src/ego_csv.cpp
+  src/evaluate_file.cpp
   src/lanelet2_osm.cpp
   src/lanelet2_projection.cpp
   src/lanelet2_reader.cpp

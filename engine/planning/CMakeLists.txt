@@ -1,6 +1,7 @@
 # engine/planning: the Frenet planner and the closed loop around the occlusion module.
 target_sources(umbra_core PRIVATE
   src/closed_loop.cpp
+  src/evaluate.cpp
   src/planner.cpp
 )
 target_include_directories(umbra_core PUBLIC

@@ -14,6 +14,9 @@ prediction dicts.
     eng.set_reference(umbra.plan_route(net, sc))
     r = eng.step([-45, -1.75, 0, 7], sc.obstacles_at(0), step=0)
 
+``umbra.sweep`` runs ``umbra evaluate``'s jobs (``umbra.evaluate_scenario``)
+on dask.distributed: ``python3 -m umbra.sweep DIR... [--scheduler ADDR]``.
+
 Documentation: docs/python.md (install, the adapter, stubs) and docs/api.md.
 """
 from ._umbra import (
@@ -27,6 +30,10 @@ from ._umbra import (
     Scenario,
     SensorMount,
     __version__,
+    evaluate_scenario,
+    evaluation_csv_header,
+    evaluation_csv_row,
+    evaluation_files,
     occupancy_grid_file_segments,
     occupancy_grid_segments,
     plan_route,
@@ -48,6 +55,10 @@ __all__ = [
     "SafetyConfig",
     "Scenario",
     "SensorMount",
+    "evaluate_scenario",
+    "evaluation_csv_header",
+    "evaluation_csv_row",
+    "evaluation_files",
     "occupancy_grid_file_segments",
     "occupancy_grid_segments",
     "plan_route",

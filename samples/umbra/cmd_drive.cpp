@@ -217,7 +217,7 @@ void write_drive_frame(const std::string& out, const DriveView& v) {
 DriveResult run_one(const Scenario& sc, const DriveOptions& d, const std::string& out, bool frames) {
   std::function<void(const DriveView&)> on_step;
   if (frames) {
-    std::filesystem::create_directories(std::filesystem::path(out) / "frames");
+    make_output_dir(std::filesystem::path(out) / "frames");  // a clear error (exit 2), not a filesystem_error
     on_step = [&](const DriveView& v) { write_drive_frame(out, v); };
   }
   return drive(sc, d, on_step);
@@ -410,7 +410,7 @@ int cmd_reproduce(const Args& args) {
   if (const auto stop2 = parse_or_exit(
           [&] { agent = parse_added_agent(cyclist.empty() ? default_cyclist(scenario) : cyclist); }, kReproduceHelp))
     return *stop2;
-  std::filesystem::create_directories(out);
+  make_output_dir(out);
   // Every step (the default, 0.1 s) and every 3rd step (the published code).
   try {
     reproduce_at(scenario, steps, base, agent, 1, out, "");
