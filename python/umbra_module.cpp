@@ -31,5 +31,5 @@ PYBIND11_MODULE(_umbra, m) {
   bind_engine(m);
   bind_replay(m);
   bind_static(m);
-  // BIND_EVALUATE_PENDING
+  bind_evaluate(m);
 }

@@ -52,7 +52,7 @@ check_bad() {
 }
 check_bad c_truncated.xml "c_truncated.xml:[0-9][0-9]*: "
 check_bad d_garbage.xml "d_garbage.xml:[0-9][0-9]*: "
-check_bad e_huge.xml "e_huge.xml:0: file is more than 268435456 bytes, beyond the limit"
+check_bad e_huge.xml "e_huge.xml: file is more than 268435456 bytes, beyond the limit"
 check_bad f_unclosed.xml "f_unclosed.xml:[0-9][0-9]*: "
 # 6 files x 2 modes.
 [ "$(tail -n +2 "$tmp/mixed/evaluate.csv" | wc -l)" = 12 ] || { echo "FAIL: rows"; cat "$tmp/mixed/evaluate.csv"; fail=1; }
@@ -66,10 +66,12 @@ PY
 # steps.csv under $tmp/o (nor temporary files left beside them).
 no_output() {
   local want=$1; shift
-  "$@" > "$tmp/o.txt" 2>&1; local rc=$?
+  # Through a pipe: under the file size limit the messages could not be
+  # written to a file either.
+  "$@" 2>&1 | cat > "$tmp/o.txt"; local rc=${PIPESTATUS[0]}
   [ $rc = 2 ] || { echo "FAIL (exit $rc, want 2): $*"; cat "$tmp/o.txt"; fail=1; }
   grep -q "^error: .*$want" "$tmp/o.txt" || { echo "FAIL (no 'error: ...$want'): $*"; cat "$tmp/o.txt"; fail=1; }
-  local left; left=$(find "$tmp/o" -type f 2>/dev/null)
+  local left; left=$(find "$tmp/o" -type f ! -name file.txt 2>/dev/null)
   [ -z "$left" ] || { echo "FAIL: files left: $left"; fail=1; }
 }
 # --out below a regular file: cannot be created, even by root.

@@ -9,11 +9,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <limits>
-#include <map>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "commands.hpp"
@@ -22,8 +19,8 @@
 #include "render.hpp"
 #include "report.hpp"
 #include "umbra/closed_loop.hpp"
-#include "umbra/commonroad.hpp"
 #include "umbra/error.hpp"
+#include "umbra/evaluate_file.hpp"
 
 namespace umbra::cli {
 namespace {
@@ -32,21 +29,34 @@ const char* kEvaluateHelp =
     "usage: umbra evaluate DIR_OR_FILE... [options]\n"
     "\n"
     "Drives every scenario with a planning problem (directories are searched\n"
-    "recursively for *.xml, in sorted order; files without a planning problem and\n"
-    "copies of a file already listed are skipped and listed) in each mode, one\n"
+    "recursively for *.xml, in sorted order; files without a planning problem "
+    "and\n"
+    "copies of a file already listed are skipped and listed) in each mode, "
+    "one\n"
     "scenario per worker. A file that cannot be read or driven is reported as\n"
-    "outcome `refused` with the reason; the others are still evaluated. Results do\n"
-    "not depend on --jobs.\n"
+    "outcome `refused` with the reason; the others are still evaluated. "
+    "Results do\n"
+    "not depend on --jobs. Files are compared in chunks and the reader "
+    "refuses\n"
+    "files beyond its size limit (256 MiB), so memory stays bounded.\n"
+    "Exit 0 when the table is written (refused files included), 2 when an "
+    "input\n"
+    "does not exist or an output cannot be written (nothing that looks "
+    "complete\n"
+    "is left: files are renamed into place when fully written).\n"
     "\n"
     "options:\n"
     "  --mode M               ours (default), notrack, baseline, omniscient,\n"
     "                         frenetix-occlusion; repeatable or a comma list\n"
     "  --profile P            paper (default) or strict\n"
-    "  --config FILE.yaml     every engine and safety parameter (see umbra config)\n"
-    "  --jobs N               scenarios at a time (default: all cores; each drive then\n"
+    "  --config FILE.yaml     every engine and safety parameter (see umbra "
+    "config)\n"
+    "  --jobs N               scenarios at a time (default: all cores; each "
+    "drive then\n"
     "                         uses one thread)\n"
     "  --steps N              at most N steps per drive\n"
-    "  --out DIR              output folder (default out/evaluate): evaluate.csv,\n"
+    "  --out DIR              output folder (default out/evaluate): "
+    "evaluate.csv,\n"
     "                         summary.json\n"
     "  --plots                also DIR/success_rate.png and DIR/latency.png\n"
     "  -h, --help             this help\n";
@@ -81,108 +91,24 @@ Cli parse(const Args& args) {
   return c;
 }
 
-// The files to evaluate: given files as they are, directories' *.xml
-// recursively, each directory's in sorted order. Throws InputError for an
-// input that does not exist.
-std::vector<std::string> collect_files(const std::vector<std::string>& inputs) {
-  namespace fs = std::filesystem;
-  std::vector<std::string> files;
-  for (const std::string& in : inputs) {
-    std::error_code ec;
-    if (fs::is_directory(in, ec)) {
-      std::vector<std::string> found;
-      for (fs::recursive_directory_iterator it(in, ec), end; !ec && it != end; it.increment(ec))
-        if (it->is_regular_file(ec) && it->path().extension() == ".xml") found.push_back(it->path().string());
-      if (ec) throw InputError(in, 0, "cannot list the directory: " + ec.message());
-      std::sort(found.begin(), found.end());
-      files.insert(files.end(), found.begin(), found.end());
-    } else if (fs::exists(in, ec)) {
-      files.push_back(in);
-    } else {
-      throw InputError(in, 0, "no such file or directory");
-    }
-  }
-  return files;
+// One scenario's job: the library's evaluation (umbra/evaluate.hpp) of its
+// file.
+using Job = ScenarioEvaluation;
+
+EvaluationOptions evaluation_options(const Cli& c, int threads) {
+  EvaluationOptions o;
+  o.modes = c.modes;
+  o.steps = c.steps;
+  o.cfg = c.cfg;
+  o.cfg.threads = threads;
+  return o;
 }
 
-// One drive's row of evaluate.csv.
-struct Row {
-  std::string scenario, mode, outcome, reason;
-  int steps = 0;
-  double min_velocity_mps = 0, time_to_goal_s = -1, us_p50 = 0, us_p99 = 0, us_max = 0;
-};
-
-// One scenario's job: its rows (one per mode), or why it was skipped.
-struct Job {
-  std::string file;
-  std::string skipped;  // non-empty: not evaluated, and why
-  std::vector<Row> rows;
-  std::vector<double> cycle_us;  // every planning cycle's time, all modes
-};
-
-// Files with the same bytes as one listed before are skipped (the shared
-// scenario folders hold copies).
-void skip_copies(std::vector<Job>& jobs) {
-  std::map<std::string, std::string> first;  // content -> file
-  for (Job& j : jobs) {
-    std::ifstream in(j.file, std::ios::binary);
-    if (!in) continue;  // unreadable: the job reports it
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const auto [it, fresh] = first.emplace(bytes, j.file);
-    if (!fresh) j.skipped = "same content as " + it->second;
-  }
-}
-
-Row drive_row(const Scenario& sc, const std::string& file, DriveMode m, const Cli& c, int threads,
-              std::vector<double>& cycle_us) {
-  Row row;
-  row.scenario = file;
-  row.mode = to_string(m);
-  DriveOptions d;
-  d.mode = m;
-  d.steps = c.steps;
-  d.cfg = c.cfg;
-  d.cfg.threads = threads;
-  try {
-    const DriveResult r = drive(sc, d);
-    row.outcome = to_string(r.outcome);
-    for (const std::string& w : r.warnings) row.reason += (row.reason.empty() ? "" : "; ") + w;
-    if (r.collision) {
-      row.reason += std::string(row.reason.empty() ? "" : "; ") + "obstacle " + std::to_string(r.collision_obstacle) +
-                    " at step " + std::to_string(r.collision_step);
-    }
-    row.steps = static_cast<int>(r.steps.size());
-    row.min_velocity_mps = r.min_velocity_mps;
-    row.time_to_goal_s = r.time_to_goal_s;
-    std::vector<double> us;
-    for (const DriveStep& s : r.steps)
-      if (s.module_ran) us.push_back(s.step_us);
-    row.us_p50 = percentile(us, 0.5);
-    row.us_p99 = percentile(us, 0.99);
-    row.us_max = us.empty() ? 0 : *std::max_element(us.begin(), us.end());
-    cycle_us.insert(cycle_us.end(), us.begin(), us.end());
-  } catch (const std::exception& e) {  // InputError, a misconfiguration, a length limit: refused
-    row.outcome = "refused";
-    row.reason = e.what();
-  }
-  return row;
-}
-
-// A job: read the file (skipped without a planning problem), then one drive per mode.
-void run_job(Job& j, const Cli& c, int threads) {
+// A job: read the file (skipped without a planning problem), then one drive per
+// mode.
+void run_job(Job& j, const EvaluationOptions& o) {
   if (!j.skipped.empty()) return;
-  Scenario sc;
-  try {
-    sc = read_commonroad_file(j.file);
-  } catch (const std::exception& e) {
-    for (DriveMode m : c.modes) j.rows.push_back(Row{j.file, to_string(m), "refused", e.what()});
-    return;
-  }
-  if (sc.planning_problems.empty()) {
-    j.skipped = "no planning problem";
-    return;
-  }
-  for (DriveMode m : c.modes) j.rows.push_back(drive_row(sc, j.file, m, c, threads, j.cycle_us));
+  j = evaluate_scenario_file(j.file, o);
 }
 
 // "[#####.....] done/total" on stderr, redrawn in place.
@@ -198,13 +124,13 @@ void draw_progress(std::size_t done, std::size_t total) {
 // The jobs on `workers` threads, each taking the next job index; every job
 // writes only its own slot, so the results do not depend on the order.
 void run_jobs(std::vector<Job>& jobs, const Cli& c, int workers) {
-  const int threads_per_drive = workers > 1 ? 1 : c.cfg.threads;
+  const EvaluationOptions o = evaluation_options(c, workers > 1 ? 1 : c.cfg.threads);
   const bool bar = isatty(STDERR_FILENO) != 0;
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex print;
   auto work = [&] {
     for (std::size_t i = next++; i < jobs.size(); i = next++) {
-      run_job(jobs[i], c, threads_per_drive);
+      run_job(jobs[i], o);
       const std::size_t n = ++done;
       if (bar) {
         const std::lock_guard<std::mutex> lock(print);
@@ -221,17 +147,23 @@ void run_jobs(std::vector<Job>& jobs, const Cli& c, int workers) {
 void write_csv(const std::filesystem::path& path, const std::vector<Job>& jobs) {
   OutputFile f(path);
   std::ofstream& csv = f.stream();
-  csv << "scenario,mode,outcome,reason,steps,min_velocity_mps,time_to_goal_s,planning_us_p50,planning_us_p99,"
-         "planning_us_max\n";
+  csv << evaluation_csv_header() << "\n";
   for (const Job& j : jobs)
-    for (const Row& r : j.rows) {
-      char nums[200];
-      std::snprintf(nums, sizeof nums, "%d,%.4f,%.2f,%.0f,%.0f,%.0f", r.steps, r.min_velocity_mps, r.time_to_goal_s,
-                    r.us_p50, r.us_p99, r.us_max);
-      csv << csv_field(r.scenario) << "," << r.mode << "," << r.outcome << "," << csv_field(r.reason) << "," << nums
-          << "\n";
-    }
+    for (const EvaluationRow& r : j.rows) csv << evaluation_csv_row(r) << "\n";
   f.commit();
+}
+
+// Each file refused (unreadable, broken, too large, not drivable) once, with
+// the reader's or the drive's reason: the file, the place and what is wrong.
+void print_refused(const std::vector<Job>& jobs) {
+  for (const Job& j : jobs) {
+    std::string last;
+    for (const EvaluationRow& r : j.rows)
+      if (r.outcome == "refused" && r.reason != last) {
+        std::printf("refused %s (%s): %s\n", j.file.c_str(), r.mode.c_str(), r.reason.c_str());
+        last = r.reason;
+      }
+  }
 }
 
 constexpr const char* kOutcomes[] = {"goal", "ego_fault", "struck", "timeout", "refused"};
@@ -246,7 +178,7 @@ Json summary(const Cli& c, const std::vector<Job>& jobs) {
     for (const char* o : kOutcomes) counts[o] = 0;
     int n = 0;
     for (const Job& job : jobs)
-      for (const Row& r : job.rows)
+      for (const EvaluationRow& r : job.rows)
         if (r.mode == to_string(m)) {
           counts[r.outcome] = counts[r.outcome].get<int>() + 1;
           ++n;
@@ -298,19 +230,21 @@ int cmd_evaluate(const Args& args) {
   Cli c;
   if (const auto stop = parse_or_exit([&] { c = parse(args); }, kEvaluateHelp)) return *stop;
   std::vector<Job> jobs;
-  for (const std::string& f : collect_files(c.inputs)) jobs.push_back(Job{f, {}, {}, {}});
-  skip_copies(jobs);
+  const std::vector<std::string> files = collect_scenario_files(c.inputs);
+  const std::vector<std::string> copies = skipped_copies(files);
+  for (std::size_t i = 0; i < files.size(); ++i) jobs.push_back(Job{files[i], copies[i], {}, {}});
+  namespace fs = std::filesystem;
+  make_output_dir(c.out);  // before the drives: an unusable --out fails at once
   const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int workers = std::clamp(c.jobs > 0 ? c.jobs : hw, 1, std::max(1, static_cast<int>(jobs.size())));
   run_jobs(jobs, c, workers);
-  namespace fs = std::filesystem;
-  make_output_dir(c.out);
   write_csv(fs::path(c.out) / "evaluate.csv", jobs);
   const Json sum = summary(c, jobs);
   write_json_file(fs::path(c.out) / "summary.json", sum);
   if (c.plots) write_plots(c.out, c, sum, jobs);
   for (const Job& j : jobs)
     if (!j.skipped.empty()) std::printf("skipped %s: %s\n", j.file.c_str(), j.skipped.c_str());
+  print_refused(jobs);
   for (DriveMode m : c.modes) {
     const Json& mj = sum["modes"][to_string(m)];
     std::printf("%s: %d scenarios", to_string(m), mj["scenarios"].get<int>());
