@@ -13,6 +13,7 @@
 
 #include "umbra/commonroad.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/lane_frame.hpp"
 #include "umbra/lanelet2.hpp"
 #include "umbra/route.hpp"
 #include "umbra/safety.hpp"
@@ -53,11 +54,34 @@ void BM_LoadNetwork(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(RoadNetwork(sc));
 }
 
+// The lane frames alone (the first part of BM_LoadNetwork): each lanelet's
+// bounds resampled into rungs.
+void BM_LoadLaneFrames(benchmark::State& st) {
+  const std::string f = scenario_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  const Scenario sc = read_commonroad_file(f);
+  for (auto _ : st)
+    for (const Lanelet& l : sc.lanelets) benchmark::DoNotOptimize(LaneFrame(l.left_bound, l.right_bound));
+}
+
 void BM_LoadGrid(benchmark::State& st) {
   const std::string f = scenario_file(static_cast<int>(st.range(0)));
   if (!have(st, f)) return;
   const Loaded l(f);
   for (auto _ : st) benchmark::DoNotOptimize(GridOcclusion(l.net, l.cfg, l.sc.dt_s));
+}
+
+// The whole load of `umbra run` before its first step: read, network, grid.
+void BM_LoadWhole(benchmark::State& st) {
+  const std::string f = scenario_file(static_cast<int>(st.range(0)));
+  if (!have(st, f)) return;
+  EngineConfig cfg;
+  cfg.threads = 1;
+  for (auto _ : st) {
+    const Scenario sc = read_commonroad_file(f);
+    const RoadNetwork net(sc);
+    benchmark::DoNotOptimize(GridOcclusion(net, cfg, sc.dt_s));
+  }
 }
 
 void BM_LoadSafetyReference(benchmark::State& st) {
@@ -103,8 +127,10 @@ void BM_LoadLanelet2Grid(benchmark::State& st) {
 
 // 0: the paper's T-junction; 1: DEU_Wolfsburg-5_1_T-3 (the largest evaluation scenario).
 BENCHMARK(BM_LoadRead)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadLaneFrames)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadNetwork)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadGrid)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LoadWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadSafetyReference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // 0: Lanelet2's mapping_example.osm (lat/lon, projected); 1: Autoware's test map (local_x/local_y).
 BENCHMARK(BM_LoadLanelet2Read)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

@@ -92,39 +92,102 @@ int GridOcclusion::reach_rounds(double dt_s) const {
   return static_cast<int>(std::min(hops, static_cast<double>(grids_.size()) + 1.0));
 }
 
+namespace {
+// Most directions into a cell: the 7 stencil steps and the 2 lateral ones.
+constexpr int kMaxDirections = kStencilSize + 2;
+// Slack of the gap key (1 - cos of a gap, dimensionless) below a row's
+// largest: cells within it get the exact atan2 test. The keys are within
+// a few 1e-16 of the exact gaps' (|d key / d gap| <= 1), so this keeps the
+// row's widest cell among them with a wide margin.
+constexpr double kGapKeySlack = 1e-9;
+
+double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+// The directions into cell (r, c) from its stencil sources, then from its
+// lateral neighbours (those on the grid), and the straight step `ref`.
+int cell_directions(const LaneGrid& g, const float* x, const float* y, int r, int c, Vec2& ref, Vec2* v) {
+  const std::size_t b = static_cast<std::size_t>(r) * g.cols + c;
+  auto dir_from = [&](int rr, int cc) {
+    const std::size_t a = static_cast<std::size_t>(rr) * g.cols + cc;
+    return Vec2(static_cast<double>(x[b]) - x[a], static_cast<double>(y[b]) - y[a]);
+  };
+  ref = dir_from(r - 1, c);
+  int n = 0;
+  auto add = [&](int rr, int cc) {
+    if (rr >= 0 && cc >= 0 && cc < g.cols) v[n++] = dir_from(rr, cc);
+  };
+  for (const auto& st : kStencil) add(r - st[0], c + st[1]);
+  add(r, c - 1);
+  add(r, c + 1);
+  return n;
+}
+
+// The widest gap (rad) between the directions sorted by angle from `ref`, in
+// [-pi, pi]: the stencil spans a half plane. One atan2 of (cross, dot) per
+// direction, no wrap needed.
+double exact_gap(const Vec2& ref, const Vec2* v, int n) {
+  double ang[kMaxDirections];
+  for (int k = 0; k < n; ++k) ang[k] = std::atan2(cross2(ref, v[k]), ref.dot(v[k]));
+  for (int k = 1; k < n; ++k)  // insertion sort: at most 9 angles
+    for (int m = k; m > 0 && ang[m] < ang[m - 1]; --m) std::swap(ang[m], ang[m - 1]);
+  double worst = 0;
+  for (int k = 1; k < n; ++k) worst = std::max(worst, ang[k] - ang[k - 1]);
+  return worst;
+}
+
+// exact_gap without atan2, as a key monotone in the gap: the directions
+// sorted by a pseudo-angle (same order, sign of zero included: copysign as
+// atan2), then per neighbouring pair 1 - cos. False (no key) when a direction
+// is zero or a pair is more than pi apart (or misordered by rounding): then
+// only the exact test decides.
+bool gap_key(const Vec2& ref, const Vec2* v, int n, double& key) {
+  double p[kMaxDirections];
+  int order[kMaxDirections];
+  for (int k = 0; k < n; ++k) {
+    const double cx = ref.dot(v[k]), cy = cross2(ref, v[k]), l1 = std::abs(cx) + std::abs(cy);
+    if (!(l1 > 0) || !std::isfinite(l1)) return false;
+    p[k] = std::copysign(1.0 - cx / l1, cy);
+    order[k] = k;
+  }
+  for (int k = 1; k < n; ++k)  // insertion sort: at most 9 directions
+    for (int m = k; m > 0 && p[order[m]] < p[order[m - 1]]; --m) std::swap(order[m], order[m - 1]);
+  key = 0;
+  for (int k = 1; k < n; ++k) {
+    const Vec2 &a = v[order[k - 1]], &b = v[order[k]];
+    if (cross2(a, b) < 0) return false;
+    key = std::max(key, 1.0 - a.dot(b) / (a.norm() * b.norm()));
+  }
+  return true;
+}
+}  // namespace
+
 // Row r's chamfer factor: cos(half the widest angle between neighbouring
 // stencil directions into its cells), so that no stencil path costs more than
 // the straight line (the bound of a chamfer decomposition into the two
 // directions around it). Edge columns are left out when the lane is five or
 // more cells wide: from there the bound meets the lane edge within a cell.
-// 1 for a row without lateral moves.
+// 1 for a row without lateral moves. The widest gap is atan2's (exact_gap),
+// but only for the cells whose gap key comes within kGapKeySlack of the
+// row's largest (or that have no key): the row's maximum is among them, so
+// the factor is bit for bit the one of the exact test on every cell.
 float GridOcclusion::chamfer_factor(const LaneGrid& g, int r) const {
   if (r < 1) return g.rows > 1 ? chamfer_factor(g, 1) : 1.0f;
-  double worst = 0;  // widest gap (rad)
   const float *x = cx_.data() + g.cell0, *y = cy_.data() + g.cell0;
   const int margin = g.cols >= 5 ? 2 : 0;
+  std::vector<double> keys(static_cast<std::size_t>(g.cols), std::numeric_limits<double>::infinity());
+  double top = -std::numeric_limits<double>::infinity();  // largest key of the row
+  Vec2 ref, v[kMaxDirections];
   for (int c = margin; c < g.cols - margin; ++c) {
-    const std::size_t b = static_cast<std::size_t>(r) * g.cols + c;
-    auto dir_from = [&](int rr, int cc) {
-      const std::size_t a = static_cast<std::size_t>(rr) * g.cols + cc;
-      return Vec2(static_cast<double>(x[b]) - x[a], static_cast<double>(y[b]) - y[a]);
-    };
-    // Relative to the straight step, in [-pi, pi]: the stencil spans a half
-    // plane. One atan2 of (cross, dot) per direction, no wrap needed.
-    const Vec2 ref = dir_from(r - 1, c);
-    double ang[9];
-    int n = 0;
-    auto add = [&](int rr, int cc) {
-      if (rr < 0 || cc < 0 || cc >= g.cols) return;
-      const Vec2 v = dir_from(rr, cc);
-      ang[n++] = std::atan2(ref.x() * v.y() - ref.y() * v.x(), ref.dot(v));
-    };
-    for (const auto& st : kStencil) add(r - st[0], c + st[1]);
-    add(r, c - 1);
-    add(r, c + 1);
-    for (int k = 1; k < n; ++k)  // insertion sort: at most 9 angles
-      for (int m = k; m > 0 && ang[m] < ang[m - 1]; --m) std::swap(ang[m], ang[m - 1]);
-    for (int k = 1; k < n; ++k) worst = std::max(worst, ang[k] - ang[k - 1]);
+    const int n = cell_directions(g, x, y, r, c, ref, v);
+    double key = 0;
+    if (gap_key(ref, v, n, key)) top = std::max(top, keys[static_cast<std::size_t>(c)] = key);
+  }
+  double worst = 0;  // widest gap (rad)
+  for (int c = margin; c < g.cols - margin; ++c) {
+    const double key = keys[static_cast<std::size_t>(c)];
+    if (key != std::numeric_limits<double>::infinity() && key < top - kGapKeySlack) continue;
+    const int n = cell_directions(g, x, y, r, c, ref, v);
+    worst = std::max(worst, exact_gap(ref, v, n));
   }
   return static_cast<float>(std::cos(0.5 * std::min(worst, M_PI * 0.999)));
 }
@@ -137,7 +200,8 @@ float* GridOcclusion::stencil_at(std::size_t lane, int r, int dir) {
 // per stencil step an affine lower bound a + b * c of its length over the
 // columns (the projection on the middle column's direction, lowered until it
 // lies under every column's length: by Cauchy-Schwarz no more than the
-// length), then the lateral step (the shortest between neighbours).
+// length), then the lateral step (the shortest between neighbours). The
+// backward block (dir -1) is written after the forward one (build_reach).
 void GridOcclusion::row_stencil(const LaneGrid& g, int r, int dir, float cost, float* out) const {
   const float *x = cx_.data() + g.cell0, *y = cy_.data() + g.cell0;
   auto at = [&](int rr, int cc) { return static_cast<std::size_t>(rr) * g.cols + cc; };
@@ -159,6 +223,10 @@ void GridOcclusion::row_stencil(const LaneGrid& g, int r, int dir, float cost, f
       a = std::max(0.0, std::min(p0, p1) - over), b = 0;  // degenerate rows
     out[2 * k] = static_cast<float>(a * cost);
     out[2 * k + 1] = static_cast<float>(b * cost);
+  }
+  if (dir < 0) {  // the lateral step does not depend on the direction: the forward block (just before) has it
+    out[2 * kStencilSize] = out[2 * kStencilSize - kRowCoefficients];
+    return;
   }
   double lat = std::numeric_limits<double>::infinity();
   for (int c = 1; c < g.cols; ++c)

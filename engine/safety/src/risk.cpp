@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -45,8 +46,13 @@ void TrajectoryBatch::resize(int n, int t) {
 }
 
 struct RiskAssessor::Scratch {
-  std::vector<double> tcos, tsin, tbox;  // trajectory heading cos/sin; bounding box per trajectory (grown by the reach)
-  std::vector<double> pbox;              // bounding box per prediction (grows to the largest count seen, then stays)
+  // Trajectory heading cos/sin (max_trajectories x kMaxRiskSteps): assess()
+  // writes every entry it reads first, so they are never zeroed and their
+  // pages stay untouched until used (8 MB at the default budget, most of a
+  // safety module's construction when zeroed).
+  std::unique_ptr<double[]> tcos, tsin;
+  std::vector<double> tbox;  // bounding box per trajectory (grown by the reach)
+  std::vector<double> pbox;  // bounding box per prediction (grows to the largest count seen, then stays)
   tbb::task_arena arena;
   explicit Scratch(int threads) : arena(threads > 0 ? threads : tbb::task_arena::automatic) {}
 };
@@ -56,8 +62,8 @@ RiskAssessor::RiskAssessor(const SafetyConfig& cfg, int threads)
   if (cfg.max_trajectories < 1) throw std::invalid_argument("max_trajectories must be at least 1");
   const std::size_t ts =
       static_cast<std::size_t>(cfg.max_trajectories) * static_cast<std::size_t>(kernels::kMaxRiskSteps);
-  scratch_->tcos.assign(ts, 0.0);
-  scratch_->tsin.assign(ts, 0.0);
+  scratch_->tcos = std::make_unique_for_overwrite<double[]>(ts);
+  scratch_->tsin = std::make_unique_for_overwrite<double[]>(ts);
   scratch_->tbox.assign(static_cast<std::size_t>(cfg.max_trajectories) * 4, 0.0);
   // Enough for the safety module's caps; more grows once.
   scratch_->pbox.assign(static_cast<std::size_t>(cfg.max_pedestrians + cfg.max_vehicles + cfg.max_tracked) *
@@ -95,8 +101,8 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
   for (int i = 0; i < batch.count; ++i)
     bounding_box(batch.x.data(), batch.y.data(), static_cast<std::size_t>(i) * batch.steps, batch.steps,
                  cfg_.max_distance_m, m.tbox.data() + 4 * static_cast<std::size_t>(i));
-  kernels::TrajectoryView tv{batch.count,   batch.steps,   batch.x.data(),           batch.y.data(),
-                             m.tcos.data(), m.tsin.data(), batch.velocity_mps.data()};
+  kernels::TrajectoryView tv{batch.count,  batch.steps,  batch.x.data(),           batch.y.data(),
+                             m.tcos.get(), m.tsin.get(), batch.velocity_mps.data()};
   kernels::PredictionView pv{pred.count,           pred.steps,         pred.x.data(),       pred.y.data(),
                              pred.cos_h.data(),    pred.sin_h.data(),  pred.v.data(),       pred.var_xx.data(),
                              pred.var_xy.data(),   pred.var_yy.data(), pred.mass_kg.data(), pred.is_protected.data(),

@@ -302,6 +302,7 @@ void SafetyModule::Impl::place_cells(const GridOcclusion& eng, const Curvilinear
   gpts = have_reference ? densify(reference.vertices(), kPathSampleM) : std::vector<Vec2>{};
   garc.assign(gpts.size(), 0.0);
   for (std::size_t i = 1; i < gpts.size(); ++i) garc[i] = garc[i - 1] + (gpts[i] - gpts[i - 1]).norm();
+  build_path_chunks();
   for (auto* v : {&cell_gs, &cell_gd, &cell_lo, &cell_hi})
     v->assign(eng.cell_count(), std::numeric_limits<float>::quiet_NaN());
   std::size_t max_words = 1, max_table = 1;

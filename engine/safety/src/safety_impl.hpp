@@ -142,22 +142,63 @@ struct SafetyModule::Impl {
   // (the phantom search tests them per spawn row).
   bool whole_fit = false, nearest_first = true;
 
+  // Per kPathChunk consecutive gpts vertices, their bounding box (lo, hi):
+  // near_path skips the chunks that hold neither p's nearest vertex nor one
+  // within r.
+  static constexpr std::size_t kPathChunk = 16;
+  std::vector<std::array<Vec2, 2>> gchunk;
+  void build_path_chunks() {
+    gchunk.clear();
+    for (std::size_t i = 0; i < gpts.size(); i += kPathChunk) {
+      std::array<Vec2, 2> b{gpts[i], gpts[i]};
+      for (std::size_t j = i; j < std::min(gpts.size(), i + kPathChunk); ++j) {
+        b[0] = b[0].cwiseMin(gpts[j]);
+        b[1] = b[1].cwiseMax(gpts[j]);
+      }
+      gchunk.push_back(b);
+    }
+  }
+  // Squared distance from p to chunk k's box: no vertex of it is nearer.
+  double chunk_dist2(std::size_t k, const Vec2& p) const {
+    const Vec2 d = (gchunk[k][0] - p).cwiseMax(p - gchunk[k][1]).cwiseMax(Vec2::Zero());
+    return d.squaredNorm();
+  }
+
   // Nearest vertex of the densified reference path to p (arc length,
-  // distance) and the arc-length hull of the vertices within r. O(vertices).
+  // distance) and the arc-length hull of the vertices within r; false (and
+  // the other outputs unset) when no vertex is within r. Any vertex's
+  // distance bounds the nearest one's (the nearest box's vertices give it),
+  // so the scan in vertex order (the first nearest vertex wins, as in a scan
+  // of all) skips the chunks whose box is farther than that and than r:
+  // O(vertices / kPathChunk + vertices near p). kChunkSlack keeps the skip
+  // test below float rounding (contracted or not).
   bool near_path(const Vec2& p, double r, double& s_near, double& dist, double& lo, double& hi) const {
+    constexpr double kChunkSlack = 1e-9;  // relative, on squared distances
+    const double r2 = r * r;
+    std::size_t nearest = 0;
+    double nearest_d2 = 1e300;
+    for (std::size_t k = 0; k < gchunk.size(); ++k)
+      if (const double d2 = chunk_dist2(k, p); d2 < nearest_d2) nearest_d2 = d2, nearest = k;
+    if (gchunk.empty() || nearest_d2 > r2 * (1 + kChunkSlack)) return false;
+    double u = 1e300;  // from the nearest box's vertices: no less than the nearest vertex's
+    for (std::size_t i = nearest * kPathChunk; i < std::min(gpts.size(), (nearest + 1) * kPathChunk); ++i)
+      u = std::min(u, (gpts[i] - p).squaredNorm());
+    const double bound = std::max(u, r2) * (1 + kChunkSlack);
     double best = 1e300;
     lo = 1e300;
     hi = -1e300;
-    const double r2 = r * r;
-    for (std::size_t i = 0; i < gpts.size(); ++i) {
-      const double d2 = (gpts[i] - p).squaredNorm();
-      if (d2 < best) {
-        best = d2;
-        s_near = garc[i];
-      }
-      if (d2 <= r2) {
-        lo = std::min(lo, garc[i]);
-        hi = std::max(hi, garc[i]);
+    for (std::size_t k = 0; k < gchunk.size(); ++k) {
+      if (chunk_dist2(k, p) > bound) continue;
+      for (std::size_t i = k * kPathChunk; i < std::min(gpts.size(), (k + 1) * kPathChunk); ++i) {
+        const double d2 = (gpts[i] - p).squaredNorm();
+        if (d2 < best) {
+          best = d2;
+          s_near = garc[i];
+        }
+        if (d2 <= r2) {
+          lo = std::min(lo, garc[i]);
+          hi = std::max(hi, garc[i]);
+        }
       }
     }
     dist = std::sqrt(best);
