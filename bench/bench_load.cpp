@@ -1,9 +1,10 @@
 // Loading a scenario, stage by stage, on the paper's T-junction and one
-// evaluation scenario: the CommonRoad reader (XML to Scenario), the road
-// network (lane frames, links, spatial index), the grid engine's
-// construction (cells, overlaps, reach stencils, depth buffer) and the
-// safety module's reference path (crossing paths, each cell's place along
-// it). A set evaluation is load-bound when these take longer than many steps.
+// evaluation scenario: the CommonRoad reader (XML to Scenario), the lane
+// frames alone, the road network (lane frames, links, spatial index), the
+// grid engine's construction (cells, overlaps, reach stencils, depth
+// buffer), all three together as `umbra run` pays them (BM_LoadWhole), and
+// the safety module's reference path (crossing paths, each cell's place
+// along it). A set evaluation is load-bound when these take longer than many steps.
 // The Lanelet2 maps: the reader (XML, projection, links) and the network
 // and grid built on what it gives.
 #include <benchmark/benchmark.h>
