@@ -4,15 +4,11 @@
 #include <cmath>
 
 #include "output_file.hpp"
+#include "umbra/evaluate.hpp"
 
 namespace umbra::cli {
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
-}
+double percentile(std::vector<double> v, double q) { return evaluation_percentile(std::move(v), q); }
 
 Json json_number(double v) {
   if (std::isnan(v)) return nullptr;
@@ -28,14 +24,6 @@ void write_json_file(const std::filesystem::path& path, const Json& j) {
   file.commit();
 }
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"') q += '"';
-    q += c;
-  }
-  return q + "\"";
-}
+std::string csv_field(const std::string& s) { return umbra::csv_field(s); }
 
 }  // namespace umbra::cli

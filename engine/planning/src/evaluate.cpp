@@ -19,18 +19,6 @@ namespace {
 constexpr DriveMode kModes[] = {DriveMode::Ours, DriveMode::NoTrack, DriveMode::Baseline, DriveMode::Omniscient,
                                 DriveMode::FrenetixOcclusion};
 
-// One CSV field (RFC 4180): quoted when it holds a comma, a quote or a line
-// break, with quotes doubled.
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"') q += '"';
-    q += c;
-  }
-  return q + "\"";
-}
-
 // Files are compared in chunks, never read whole: a set may hold a file of
 // any size (the reader refuses those beyond its limit, but only after this).
 constexpr std::size_t kChunkBytes = 1 << 16;
@@ -72,6 +60,16 @@ std::optional<DriveMode> drive_mode_from_string(const std::string& name) {
   for (DriveMode m : kModes)
     if (name == to_string(m)) return m;
   return std::nullopt;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
 }
 
 double evaluation_percentile(std::vector<double> v, double q) {

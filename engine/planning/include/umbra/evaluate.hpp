@@ -66,6 +66,10 @@ std::vector<std::string> skipped_copies(const std::vector<std::string>& files);
 // The q-quantile (nearest rank) of v; 0 for an empty v.
 double evaluation_percentile(std::vector<double> v, double q);
 
+// One CSV field (RFC 4180): quoted when it holds a comma, a quote or a line
+// break, with quotes doubled.
+std::string csv_field(const std::string& s);
+
 // evaluate.csv's header line and one row's line (RFC 4180 fields; both
 // without the line break).
 std::string evaluation_csv_header();
