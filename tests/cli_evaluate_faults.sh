@@ -19,7 +19,8 @@ mkdir -p "$tmp/set"
 ln -s "$A" "$tmp/set/a.xml"
 ln -s "$B" "$tmp/set/b.xml"
 # The good files alone, given as the paths the directory listing yields.
-"$umbra" evaluate "$tmp/set/a.xml" "$tmp/set/b.xml" --mode ours,baseline --steps $steps --jobs 2 \
+/usr/bin/time -f "%M" -o "$tmp/rss_good.txt" "$umbra" evaluate "$tmp/set/a.xml" "$tmp/set/b.xml" \
+  --mode ours,baseline --steps $steps --jobs 2 \
   --out "$tmp/good" > "$tmp/good.txt" 2>&1 || { echo "FAIL: good set"; cat "$tmp/good.txt"; fail=1; }
 # Bad files generated here: half of A (cut mid-element), binary garbage, a
 # file beyond the reader's 256 MiB limit (sparse: no disk used), a document
@@ -33,10 +34,15 @@ printf '<?xml version="1.0"?>\n<commonRoad>\n' > "$tmp/set/f_unclosed.xml"
 rc=$?
 [ $rc = 0 ] || { echo "FAIL: mixed set exit $rc (docs: 0 when the table is written)"; cat "$tmp/mixed.txt"; fail=1; }
 # Memory: the 1 GiB file is neither read whole (for the copy check) nor
-# parsed; the reader stops at its limit. 800 MB is well below the file.
+# parsed; the reader stops at its limit. The bad files may add at most
+# 512 MB to the good files' peak, half the huge file (relative, so that a
+# sanitizer build's shadow memory does not count against it).
 rss_kb=$(cat "$tmp/rss.txt" 2>/dev/null || echo 0)
-[ "$rss_kb" -gt 0 ] && [ "$rss_kb" -lt 800000 ] || { echo "FAIL: max RSS ${rss_kb} kB"; fail=1; }
-echo "max RSS of the mixed set: ${rss_kb} kB"
+good_kb=$(cat "$tmp/rss_good.txt" 2>/dev/null || echo 0)
+extra_limit_kb=512000
+[ "$rss_kb" -gt 0 ] && [ "$good_kb" -gt 0 ] && [ "$rss_kb" -lt $((good_kb + extra_limit_kb)) ] \
+  || { echo "FAIL: max RSS ${rss_kb} kB, good files alone ${good_kb} kB"; fail=1; }
+echo "max RSS of the mixed set: ${rss_kb} kB (good files alone: ${good_kb} kB)"
 # Every good row present and equal (the timing columns aside).
 for f in a b; do
   want=$(grep "^$tmp/set/$f.xml," "$tmp/good/evaluate.csv" | cut -d, -f1-7)

@@ -18,6 +18,11 @@ std::string read_file_bounded(const std::string& path, std::size_t max_bytes) {
   const auto st = std::filesystem::status(path, ec);
   if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
     throw InputError(path, 0, "not a regular file");
+  const std::string too_big = "file is more than " + std::to_string(max_bytes) + " bytes, beyond the limit";
+  // A file already beyond the limit is refused without reading it (the loop
+  // below still bounds one that grows while it is read).
+  if (const auto size = std::filesystem::file_size(path, ec); !ec && size > max_bytes)
+    throw InputError(path, 0, too_big);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, std::string("cannot open file: ") + std::strerror(errno));
   // Read to the end instead of trusting the size from one moment: a file that
@@ -27,8 +32,7 @@ std::string read_file_bounded(const std::string& path, std::size_t max_bytes) {
   char chunk[1 << 16];
   while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
     buf.append(chunk, static_cast<std::size_t>(in.gcount()));
-    if (buf.size() > max_bytes)
-      throw InputError(path, 0, "file is more than " + std::to_string(max_bytes) + " bytes, beyond the limit");
+    if (buf.size() > max_bytes) throw InputError(path, 0, too_big);
   }
   if (in.bad()) throw InputError(path, 0, "read error");
   return buf;
