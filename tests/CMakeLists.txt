@@ -2,6 +2,7 @@
 include(GoogleTest)
 add_executable(umbra_tests
   test_main.cpp
+  alloc_count.cpp
   test_reader.cpp
   test_obstacle_csv.cpp
   test_geometry.cpp
@@ -72,15 +73,24 @@ foreach(mode input page video)
            ${PROJECT_SOURCE_DIR} ${mode} $<BOOL:${UMBRA_REQUIRE_REPORT_TOOLS}>)
   set_tests_properties(cli_report_${mode} PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
 endforeach()
-# Soak (docs/reliability.md): the full run is 100,000 steps by hand; ctest
-# runs 5,000 steps of the same scenario. Skips (77) without the shared folder
-# (fails with UMBRA_REQUIRE_SHARED_DATA).
-add_executable(umbra_soak soak.cpp)
+# Soak (docs/reliability.md): the full engine run is 100,000 steps by hand;
+# ctest runs 5,000 steps of the same scenario, which skips (77) without the
+# shared folder (fails with UMBRA_REQUIRE_SHARED_DATA). The closed loop's
+# soak writes its own road: 10,000 planning cycles, 1,000 under the
+# sanitizers (whose slowdown would make the full run take most of CI's time).
+add_executable(umbra_soak soak.cpp alloc_count.cpp)
 target_link_libraries(umbra_soak PRIVATE umbra_core umbra_io umbra_options)
 target_compile_definitions(umbra_soak PRIVATE UMBRA_SHARED_REQUIRED=$<BOOL:${UMBRA_REQUIRE_SHARED_DATA}>)
 add_test(NAME soak_5000 COMMAND umbra_soak
          ${UMBRA_SHARED_DIR}/scenarios/extra/ZAM_Tjunction-1_97_P-48837.xml 5000)
 set_tests_properties(soak_5000 PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
+if(UMBRA_SANITIZE)
+  set(_umbra_soak_cycles 1000)
+else()
+  set(_umbra_soak_cycles 10000)
+endif()
+add_test(NAME soak_drive_${_umbra_soak_cycles} COMMAND umbra_soak --drive ${_umbra_soak_cycles})
+set_tests_properties(soak_drive_${_umbra_soak_cycles} PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 # Embedding (docs/api.md): the example loop runs and allocates nothing after
 # its first tick; the installed package builds it from a separate tree
 # (not in sanitizer or fuzz builds: the installed libraries' users would need

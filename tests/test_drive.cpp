@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "alloc_count.hpp"
 #include "test_util.hpp"
 #include "umbra/closed_loop.hpp"
 #include "umbra/commonroad.hpp"
@@ -81,6 +82,29 @@ TEST(Drive, HiddenCyclistWithLanePredictionsOursSlowsBeforeItIsVisible) {
   ASSERT_GE(v_ours, 0);
   ASSERT_GE(v_base, 0);
   EXPECT_LT(v_ours, v_base - 0.5);
+}
+
+// The planning cycle (engine step, safety update, forecasts, planner,
+// assessment, selection, following) allocates nothing once warmed up: what
+// a fixed-latency loop needs (docs/reliability.md, "Soak").
+TEST(Drive, PlanningCyclesAllocateNothingAfterWarmUp) {
+  UMBRA_REQUIRE_SHARED();
+  constexpr int kWarmUpCycles = 10, kCycles = 80;
+  DriveOptions o;
+  o.steps = kCycles;
+  o.cfg.threads = 1;
+  o.agents = {AddedAgent{ObstacleType::Bicycle, Vec2(16.2, 9.5), 5.5, 15, std::nullopt}};
+  std::vector<long> per_cycle;
+  per_cycle.reserve(kCycles);
+  long last = -1;
+  const DriveResult r = drive(read_commonroad_file(test::tjunction()), o, [&](const DriveView&) {
+    const long now = g_allocations.load();
+    if (last >= 0) per_cycle.push_back(now - last);
+    last = now;
+  });
+  ASSERT_GT(static_cast<int>(per_cycle.size()), kWarmUpCycles + 20) << "the drive ended early";
+  for (std::size_t k = kWarmUpCycles; k < per_cycle.size(); ++k) EXPECT_EQ(per_cycle[k], 0) << "cycle " << k + 1;
+  EXPECT_FALSE(r.collision);
 }
 
 TEST(Drive, AddedAgentFollowsItsLanelet) {

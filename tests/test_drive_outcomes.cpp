@@ -227,7 +227,10 @@ TEST(DriveOutcome, EarlyEgoHoldsInTheGoalRegionUntilItsTimeOpens) {
   EXPECT_NEAR(g.s_in_m - s_start, 70.0, 0.6);  // the region along the path, to the scan's 0.5 m
   EXPECT_NEAR(g.s_out_m - s_start, 90.0, 0.6);
   EXPECT_EQ(g.first_step, 150);
-  // Before the window: a stop mid-region; from its first step: none.
+  EXPECT_EQ(g.last_step, 200);
+  // Before the window: a stop mid-region, the floor toward its first step;
+  // inside the window (not yet in the region): the floor toward its last
+  // step; after it: none.
   // The floor enters the region as it opens: at 10 m/s, 71 m in 15 s need
   // no more than the average; standing, twice the average at the end.
   const double entry = g.s_in_m + kGoalEntryMarginM - s_start;
@@ -238,7 +241,11 @@ TEST(DriveOutcome, EarlyEgoHoldsInTheGoalRegionUntilItsTimeOpens) {
   EXPECT_NEAR(goal_stop(g, s_start, 0.0, 0, sc.dt_s).floor_mps, 2 * entry / 15.0, 1e-9);
   // Late (1 s left for the whole approach): well above any desired speed.
   EXPECT_NEAR(goal_stop(g, s_start, 10.0, 140, sc.dt_s).floor_mps, 2 * entry - 10.0, 1e-9);
-  EXPECT_FALSE(goal_stop(g, s_start, 10.0, 150, sc.dt_s).active);
+  const PlannerStop open = goal_stop(g, s_start, 10.0, 150, sc.dt_s);  // 5 s left
+  EXPECT_TRUE(open.active);
+  EXPECT_NEAR(open.floor_mps, std::max(entry / 5.0, 2 * entry / 5.0 - 10.0), 1e-9);
+  EXPECT_NEAR(goal_stop(g, s_start, 10.0, 199, sc.dt_s).floor_mps, 2 * entry / 0.1 - 10.0, 1e-6);
+  EXPECT_FALSE(goal_stop(g, s_start, 10.0, 200, sc.dt_s).active);
   EXPECT_FALSE(goal_stop(g, g.s_out_m + 1, 10.0, 10, sc.dt_s).active);
 
   DriveOptions o;

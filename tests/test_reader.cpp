@@ -180,5 +180,48 @@ TEST(Reader, SkippedTimeStepsAreInterpolatedAndWarnedWithTheirLine) {
   EXPECT_EQ(n, 34);
 }
 
+// A gap an obstacle could not cross at its kind's plausible speed (the
+// pedestrian-crowd files' 100 m jumps between steps 1 and 20): absent inside
+// it, present at both ends, warned with the speed; a plausible gap of the
+// same obstacle is still interpolated.
+TEST(Reader, ImplausibleGapMakesTheObstacleAbsentInsideIt) {
+  auto st = [](int t, double x) {
+    return "<state><position><point><x>" + std::to_string(x) +
+           "</x><y>0</y></point></position><orientation><exact>0</exact></orientation><time><exact>" +
+           std::to_string(t) + "</exact></time><velocity><exact>1</exact></velocity></state>\n";
+  };
+  // Steps 1 -> 20: 95 m in 1.9 s (50 m/s, a pedestrian cannot); 22 -> 25: 0.3 m in 0.3 s.
+  const std::string xml =
+      "<?xml version=\"1.0\"?>\n<commonRoad timeStepSize=\"0.1\" commonRoadVersion=\"2020a\">\n"
+      "<dynamicObstacle id=\"9\"><type>pedestrian</type><shape><circle><radius>0.3</radius></circle>"
+      "</shape><initialState><position><point><x>0</x><y>0</y></point></position><orientation><exact>0</exact>"
+      "</orientation><time><exact>0</exact></time><velocity><exact>1</exact></velocity></initialState>\n"
+      "<trajectory>\n" +
+      st(1, 0.1) + st(20, 95.1) + st(21, 95.2) + st(22, 95.3) + st(25, 95.6) +
+      "</trajectory></dynamicObstacle>\n</commonRoad>\n";
+  const Scenario sc = read_commonroad_string(xml, "jump.xml");
+  const Obstacle& o = sc.obstacles.at(0);
+  EXPECT_TRUE(o.pose_at(1));
+  for (int t = 2; t < 20; ++t) EXPECT_FALSE(o.pose_at(t)) << "step " << t;
+  EXPECT_TRUE(o.footprint_at(10).empty());
+  ASSERT_TRUE(o.pose_at(20));
+  EXPECT_NEAR(o.pose_at(20)->position.x(), 95.1, 1e-9);
+  ASSERT_TRUE(o.pose_at(24));  // the plausible gap: interpolated
+  EXPECT_NEAR(o.pose_at(24)->position.x(), 95.5, 1e-9);
+  std::vector<std::string> absent;
+  for (const auto& w : sc.warnings)
+    if (w.find("would move at") != std::string::npos) absent.push_back(w);
+  ASSERT_EQ(absent.size(), 1u);
+  EXPECT_NE(absent[0].find("jump.xml:6: obstacle 9 would move at 50 m/s across skipped time steps 2-19, more than a "
+                           "pedestrian can (7 m/s); it is absent inside 1 such gap"),
+            std::string::npos)
+      << absent[0];
+  UMBRA_REQUIRE_SHARED();
+  const Scenario crowd = read_commonroad_file(test::shared_scenarios() + "/extra/ZAM_Urban-3_34_P-48837.xml");
+  int n = 0;
+  for (const auto& w : crowd.warnings) n += w.find("would move at") != std::string::npos;
+  EXPECT_EQ(n, 34);  // every gap of that file is such a jump (docs/design.md)
+}
+
 }  // namespace
 }  // namespace umbra

@@ -36,6 +36,22 @@ std::string_view trim(std::string_view s) {
 
 using io_detail::LineIndex;
 
+// Skipped time steps across which an obstacle would have to move faster than
+// its kind can (docs/design.md, "Skipped time steps"): the shared
+// pedestrian-crowd files place pedestrians at steps 0 and 1 some 100 m from
+// where they walk from step 20 on, which interpolation turns into 50-160 m/s
+// pedestrians sweeping the road. Above these speeds the obstacle is absent
+// inside the gap. A fast runner, a racing cyclist, a vehicle at 250 km/h.
+constexpr double kPlausiblePedestrianMps = 7.0;
+constexpr double kPlausibleBicycleMps = 20.0;
+constexpr double kPlausibleVehicleMps = 70.0;
+
+double plausible_speed_mps(ObstacleType t) {
+  if (t == ObstacleType::Pedestrian) return kPlausiblePedestrianMps;
+  if (t == ObstacleType::Bicycle) return kPlausibleBicycleMps;
+  return kPlausibleVehicleMps;
+}
+
 class Reader {
  public:
   Reader(std::string name, const ReaderLimits& limits, const LineIndex& lines)
@@ -61,6 +77,7 @@ class Reader {
       if (!parse_double(a.value(), dt) || !std::isfinite(dt) || dt <= 0.0 || dt > 3600.0)
         fail(root, "timeStepSize \"" + std::string(a.value()) + "\" is not a positive time step in seconds");
       sc.dt_s = dt;
+      dt_s_ = dt;
     }
     for (pugi::xml_node n : root.children()) {
       if (n.type() != pugi::node_element) continue;
@@ -398,25 +415,16 @@ class Reader {
 
   // obstacle(), a dynamic obstacle's <trajectory>: states strictly after the
   // initial one; a repeated time step keeps its first state, a step back in
-  // time is an error, skipped steps are interpolated (warned once).
+  // time is an error, skipped steps are interpolated (warned once), unless
+  // crossing them would take more than the obstacle's plausible speed: then
+  // it is absent inside them (warned once).
   void read_trajectory(pugi::xml_node n, Obstacle& o) {
     double last = o.initial_state.time_step->lo;
     bool repeated_warned = false;
-    // Skipped time steps (commonroad-io wants consecutive ones): the states
-    // around a gap are interpolated (Obstacle::pose_at); said once per obstacle.
-    pugi::xml_node first_gap;
-    long long gap_from = 0, gap_to = 0, missing = 0;
+    Gaps gaps;
     if (pugi::xml_node tr = n.child("trajectory")) {
       for (pugi::xml_node st : tr.children("state")) {
         State s = state(st, false);
-        if (s.time_step->lo > last + 1) {
-          if (!first_gap) {
-            first_gap = st;
-            gap_from = static_cast<long long>(last) + 1;
-            gap_to = static_cast<long long>(s.time_step->lo) - 1;
-          }
-          missing += static_cast<long long>(s.time_step->lo - last) - 1;
-        }
         if (s.time_step->lo < last)
           fail(st, "trajectory time step " + std::to_string(static_cast<long long>(s.time_step->lo)) +
                        " goes back in time (after " + std::to_string(static_cast<long long>(last)) + ")");
@@ -429,14 +437,53 @@ class Reader {
           repeated_warned = true;
           continue;
         }
+        if (s.time_step->lo > last + 1)
+          note_gap(st, o.trajectory.empty() ? o.initial_state : o.trajectory.back(), s, o, gaps);
         last = s.time_step->lo;
         o.trajectory.push_back(std::move(s));
       }
     }
-    if (first_gap)
-      warn(first_gap, "obstacle " + std::to_string(o.id) + " skips time steps " + std::to_string(gap_from) + "-" +
-                          std::to_string(gap_to) + " (" + std::to_string(missing) +
-                          " missing in all); its states there are interpolated linearly");
+    warn_gaps(o, gaps);
+  }
+
+  // The skipped steps of one obstacle, for its two warnings.
+  struct Gaps {
+    pugi::xml_node first, first_absent;
+    long long from = 0, to = 0, missing = 0, absent_from = 0, absent_to = 0, absent = 0;
+    double absent_speed_mps = 0;
+  };
+
+  // A gap between states a and b (b at node st): counted, and judged by the
+  // speed crossing it would take.
+  void note_gap(pugi::xml_node st, const State& a, const State& b, Obstacle& o, Gaps& g) {
+    const auto ta = static_cast<long long>(a.time_step->lo), tb = static_cast<long long>(b.time_step->lo);
+    if (!g.first) g = Gaps{st, {}, ta + 1, tb - 1, 0, 0, 0, 0, 0};
+    g.missing += tb - ta - 1;
+    if (!a.position || !b.position) return;
+    const double speed = (*b.position - *a.position).norm() / (static_cast<double>(tb - ta) * dt_s_);
+    if (speed <= plausible_speed_mps(o.type)) return;
+    o.implausible_gap_ends.push_back(static_cast<int>(tb));
+    if (!g.first_absent) {
+      g.first_absent = st;
+      g.absent_from = ta + 1;
+      g.absent_to = tb - 1;
+      g.absent_speed_mps = speed;
+    }
+    ++g.absent;
+  }
+
+  void warn_gaps(const Obstacle& o, const Gaps& g) {
+    if (g.first)
+      warn(g.first, "obstacle " + std::to_string(o.id) + " skips time steps " + std::to_string(g.from) + "-" +
+                        std::to_string(g.to) + " (" + std::to_string(g.missing) +
+                        " missing in all); its states there are interpolated linearly");
+    if (g.first_absent)
+      warn(g.first_absent,
+           "obstacle " + std::to_string(o.id) + " would move at " +
+               std::to_string(static_cast<int>(std::lround(g.absent_speed_mps))) + " m/s across skipped time steps " +
+               std::to_string(g.absent_from) + "-" + std::to_string(g.absent_to) + ", more than a " +
+               to_string(o.type) + " can (" + std::to_string(static_cast<int>(plausible_speed_mps(o.type))) +
+               " m/s); it is absent inside " + std::to_string(g.absent) + (g.absent == 1 ? " such gap" : " such gaps"));
   }
 
   Obstacle obstacle(pugi::xml_node n, std::optional<ObstacleRole> role) {
@@ -564,6 +611,7 @@ class Reader {
   }
 
   std::string name_;
+  double dt_s_ = 0.1;  // the file's timeStepSize, for the speeds across skipped steps
   const ReaderLimits& limits_;
   const LineIndex& lines_;
   std::vector<std::string> warnings_;

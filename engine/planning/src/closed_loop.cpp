@@ -40,11 +40,25 @@ Dims dims_of(ObstacleType t) {
   }
 }
 
+// Whether shape primitive s holds p (its outline included), without
+// building the outline: checked every step.
+bool shape_contains(const ShapePrimitive& s, const Vec2& p) {
+  switch (s.kind) {
+    case ShapePrimitive::Kind::Circle: return (p - s.center).norm() <= s.radius_m;
+    case ShapePrimitive::Kind::Polygon: return point_in_polygon(s.points, p);
+    case ShapePrimitive::Kind::Rectangle: {
+      const Vec2 r = p - s.center;
+      const double c = std::cos(s.orientation_rad), sn = std::sin(s.orientation_rad);
+      return std::fabs(c * r.x() + sn * r.y()) <= 0.5 * s.length_m &&
+             std::fabs(-sn * r.x() + c * r.y()) <= 0.5 * s.width_m;
+    }
+  }
+  return false;
+}
+
 bool in_position(const State& g, const RoadNetwork& net, const Vec2& p) {
   for (const ShapePrimitive& s : g.position_shapes) {
-    if (s.kind == ShapePrimitive::Kind::Circle ? (p - s.center).norm() <= s.radius_m
-                                               : point_in_polygon(primitive_outline(s), p))
-      return true;
+    if (shape_contains(s, p)) return true;
   }
   for (Id id : g.position_lanelets)
     if (const auto i = net.index_of(id); i && net.lane(*i).contains(p)) return true;
@@ -212,6 +226,7 @@ GoalApproach goal_approach(const PlanningProblem& pp, const RoadNetwork& net, co
     if (!found) continue;
     out.valid = true;
     out.first_step = static_cast<int>(std::ceil(g.time_step->lo - 1e-9));
+    out.last_step = std::max(out.first_step, static_cast<int>(std::floor(std::min(g.time_step->hi, 1e9) + 1e-9)));
     out.velocity_mps = g.velocity_mps;
     return out;
   }
@@ -220,11 +235,12 @@ GoalApproach goal_approach(const PlanningProblem& pp, const RoadNetwork& net, co
 
 PlannerStop goal_stop(const GoalApproach& g, double s_m, double v_mps, int step, double dt_s) {
   PlannerStop stop;
-  if (!g.valid || step >= g.first_step || s_m > g.s_out_m) return stop;
+  if (!g.valid || step >= g.last_step || s_m > g.s_out_m) return stop;
   stop.active = true;
   stop.s_stop_m = g.s_in_m + kGoalHoldFraction * (g.s_out_m - g.s_in_m);
   const double entry_m = std::min(stop.s_stop_m, g.s_in_m + kGoalEntryMarginM);
-  const double left_m = std::max(0.0, entry_m - s_m), left_s = (g.first_step - step) * dt_s;
+  const int deadline = step < g.first_step ? g.first_step : g.last_step;
+  const double left_m = std::max(0.0, entry_m - s_m), left_s = (deadline - step) * dt_s;
   stop.floor_mps = std::max(left_m / left_s, 2 * left_m / left_s - v_mps);
   if (g.velocity_mps) stop.floor_mps = std::max(stop.floor_mps, g.velocity_mps->lo);
   return stop;
@@ -260,7 +276,10 @@ class ClosedLoop {
   int step_count() const;
   DriveStep ego_step(int t) const;
   void forecast(int t);
-  void predict_known(int t, std::size_t i, const Obstacle::Pose& pose, ObstacleForecast f);
+  void predict_known(int t, std::size_t i, const Obstacle::Pose& pose);
+  ObstacleForecast& new_forecast(std::size_t i, double length_m, double width_m, double speed_mps);
+  void grow_forecasts(std::size_t more);
+  std::span<const ObstacleForecast> forecasts() const { return {forecasts_.data(), n_forecasts_}; }
   void note_added_agents(int t);
   void add_vanished_forecast(int t, std::size_t i);
   int collides(int t, const Vec2& pos);
@@ -289,7 +308,9 @@ class ClosedLoop {
   FrenetState fs_;
   double heading_ = 0;
   int t0_ = 0;
-  std::vector<ObstacleForecast> forecasts_;
+  std::vector<ObstacleForecast> forecasts_;  // a pool: the first n_forecasts_ are this cycle's
+  std::size_t n_forecasts_ = 0;
+  RoadNetwork::LaneQuery lane_query_;
   std::array<LaneBranch, kMaxPredictionBranches> branches_{};
   std::vector<Observation> truth_;  // every obstacle's true pose at the current step
   std::vector<int> last_seen_;      // per obstacle: the last step it was visible (-1: never)
@@ -350,6 +371,14 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
   start_state();
   approach_ = goal_approach(pp_, net_, route_.reference);
   chosen_.resize(1, planner_.steps());
+  // Every obstacle's branches (or its one straight line), each with a
+  // horizon's room: the pool never grows while driving.
+  grow_forecasts(sc.obstacles.size() *
+                 static_cast<std::size_t>(std::clamp(o.prediction.max_branches, 1, kMaxPredictionBranches)));
+  res_.steps.reserve(static_cast<std::size_t>(step_count()));
+  // One risk per feasible candidate: at most every candidate.
+  risks_.reserve(static_cast<std::size_t>(std::max(planner_.candidates(), 1)));
+  lane_query_ = net_.make_lane_query();
   res_.agent_visible_step.assign(o.agents.size(), -1);
   last_seen_.assign(sc.obstacles.size(), -1);
   last_obs_.assign(sc.obstacles.size(), {});
@@ -403,7 +432,7 @@ DriveStep ClosedLoop::ego_step(int t) const {
 // (predict_known), omniscient: all, with their true future.
 void ClosedLoop::forecast(int t) {
   const std::span<const Observation> obs = replay_.observations();
-  forecasts_.clear();
+  n_forecasts_ = 0;
   for (std::size_t i = 0; i < sc_.obstacles.size(); ++i) {
     const Obstacle& ob = sc_.obstacles[i];
     const auto pose = ob.pose_at(t);
@@ -417,34 +446,51 @@ void ClosedLoop::forecast(int t) {
       add_vanished_forecast(t, i);
       continue;
     }
-    ObstacleForecast f;
-    f.obstacle = static_cast<int>(i);
-    f.length_m = obs[i].length_m;
-    f.width_m = obs[i].width_m;
-    f.speed_mps = ob.role == ObstacleRole::Dynamic ? std::fabs(pose->velocity_mps) : 0.0;
-    predict_known(t, i, *pose, std::move(f));
+    predict_known(t, i, *pose);
+  }
+}
+
+// The next forecast of the pool (sized at the start for every obstacle's
+// branches, each with a horizon's room: no allocation while driving).
+ObstacleForecast& ClosedLoop::new_forecast(std::size_t i, double length_m, double width_m, double speed_mps) {
+  if (n_forecasts_ == forecasts_.size()) grow_forecasts(1);
+  ObstacleForecast& f = forecasts_[n_forecasts_++];
+  f.obstacle = static_cast<int>(i);
+  f.length_m = length_m;
+  f.width_m = width_m;
+  f.speed_mps = speed_mps;
+  f.centre.clear();
+  f.heading_rad.clear();
+  return f;
+}
+
+void ClosedLoop::grow_forecasts(std::size_t more) {
+  for (std::size_t k = 0; k < more; ++k) {
+    ObstacleForecast& f = forecasts_.emplace_back();
+    f.centre.reserve(static_cast<std::size_t>(planner_.steps()));
+    f.heading_rad.reserve(static_cast<std::size_t>(planner_.steps()));
   }
 }
 
 // A known obstacle's forecast(s): its true future (omniscient), one per
 // lane branch for a road user moving along a lanelet (lane_branches), else
 // a straight line at constant velocity.
-void ClosedLoop::predict_known(int t, std::size_t i, const Obstacle::Pose& pose, ObstacleForecast f) {
+void ClosedLoop::predict_known(int t, std::size_t i, const Obstacle::Pose& pose) {
   const Obstacle& ob = sc_.obstacles[i];
   const Observation& seen = replay_.observations()[i];
+  const double speed = ob.role == ObstacleRole::Dynamic ? std::fabs(pose.velocity_mps) : 0.0;
   const Vec2 offset = seen.position - pose.position;  // centre of a polygon's box
   const int steps = planner_.steps();
   const double v = ob.role == ObstacleRole::Dynamic ? pose.velocity_mps : 0.0;
   int branches = 0;
   if (o_.mode != DriveMode::Omniscient && v > kLaneFollowMinMps && ob.type != ObstacleType::Pedestrian)
-    branches =
-        lane_branches(net_, pose.position, pose.orientation_rad, v * (steps - 1) * sc_.dt_s, o_.prediction, branches_);
-  for (int b = 0; b < branches; ++b) {
-    ObstacleForecast fb = f;
-    predict_along_branch(net_, branches_[static_cast<std::size_t>(b)], v, sc_.dt_s, steps, offset, fb);
-    forecasts_.push_back(std::move(fb));
-  }
+    branches = lane_branches(net_, pose.position, pose.orientation_rad, v * (steps - 1) * sc_.dt_s, o_.prediction,
+                             branches_, lane_query_);
+  for (int b = 0; b < branches; ++b)
+    predict_along_branch(net_, branches_[static_cast<std::size_t>(b)], v, sc_.dt_s, steps, offset,
+                         new_forecast(i, seen.length_m, seen.width_m, speed));
   if (branches > 0) return;
+  ObstacleForecast& f = new_forecast(i, seen.length_m, seen.width_m, speed);
   for (int j = 0; j < steps; ++j) {
     if (o_.mode == DriveMode::Omniscient) {
       const auto pj = ob.pose_at(t + j);
@@ -457,7 +503,6 @@ void ClosedLoop::predict_known(int t, std::size_t i, const Obstacle::Pose& pose,
       f.heading_rad.push_back(pose.orientation_rad);
     }
   }
-  forecasts_.push_back(std::move(f));
 }
 
 // An obstacle out of sight (ours, notrack): its last constant-velocity
@@ -469,17 +514,13 @@ void ClosedLoop::add_vanished_forecast(int t, std::size_t i) {
   if (unseen < 0 || unseen * sc_.dt_s > cfg_.safety.track_timeout_s + 1e-9) return;
   const Observation& last = last_obs_[i];
   if (last.length_m <= 0 || sc_.obstacles[i].role != ObstacleRole::Dynamic) return;
-  ObstacleForecast f;
-  f.obstacle = static_cast<int>(i);
-  f.length_m = last.length_m;
-  f.width_m = last.width_m;
-  f.speed_mps = std::fabs(last.velocity_mps);
+  if (unseen >= planner_.steps()) return;
+  ObstacleForecast& f = new_forecast(i, last.length_m, last.width_m, std::fabs(last.velocity_mps));
   const Vec2 dir(std::cos(last.orientation_rad), std::sin(last.orientation_rad));
   for (int j = unseen; j < planner_.steps(); ++j) {
     f.centre.push_back(last.position + last.velocity_mps * j * sc_.dt_s * dir);
     f.heading_rad.push_back(last.orientation_rad);
   }
-  if (!f.centre.empty()) forecasts_.push_back(std::move(f));
 }
 
 void ClosedLoop::note_added_agents(int t) {
@@ -580,7 +621,7 @@ void ClosedLoop::brake_along_path() {
 // for the brake along the path), `pick` its index there.
 const TrajectoryBatch* ClosedLoop::plan(DriveStep& ds, int& pick) {
   planner_.set_stop(goal_stop(approach_, fs_.s, fs_.s_d, ds.step, sc_.dt_s));
-  planner_.plan(fs_, forecasts_);
+  planner_.plan(fs_, forecasts());
   const TrajectoryBatch& fb = planner_.feasible();
   ds.candidates = fb.count + planner_.rejected().count;
   ds.feasible = fb.count;
@@ -676,7 +717,7 @@ DriveResult ClosedLoop::run(const std::function<void(const DriveView&)>& on_step
     res_.steps.push_back(ds);
     res_.min_velocity_mps = std::min(res_.min_velocity_mps, ds.velocity_mps);
     if (on_step)
-      on_step(DriveView{o_.mode, sc_, net_, eng_, safety_.get(), planner_, forecasts_, chosen_,
+      on_step(DriveView{o_.mode, sc_, net_, eng_, safety_.get(), planner_, forecasts(), chosen_,
                         replan && from == &planner_.feasible() ? pick : -1, res_.steps.back(),
                         route_.reference.vertices()});
     if (ds.collision) {

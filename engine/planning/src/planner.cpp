@@ -102,6 +102,7 @@ FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gam
   steps_ = static_cast<int>(std::lround(cfg.horizon_s / dt_s)) + 1;
   candidates_ = static_cast<int>(cfg.end_times_s.size() * cfg.lateral_offsets_m.size()) * cfg.speed_count;
   road_lanes_ = lanes_near_route(net_, route_lanes_);
+  road_query_ = net_.make_lane_query();
   const std::size_t n = static_cast<std::size_t>(candidates_), nt = n * static_cast<std::size_t>(steps_);
   cf_.resize(nt);
   for (auto* v : {&cx_, &cy_, &ch_, &cv_}) v->resize(nt);
@@ -227,7 +228,7 @@ bool FrenetPlanner::on_road(int c) const {
       }
     }
     if (found) continue;
-    for (int l : net_.lanes_at(p)) found = found || !net_.lane(l).walkable;
+    for (int l : net_.lanes_at(p, road_query_)) found = found || !net_.lane(l).walkable;
     if (!found) return false;
   }
   return true;
@@ -301,8 +302,11 @@ bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obst
 void FrenetPlanner::store_sorted() {
   const int T = steps_;
   std::iota(order_.begin(), order_.end(), 0);
-  std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) {
-    return ccost_[static_cast<std::size_t>(a)] < ccost_[static_cast<std::size_t>(b)];
+  // Ties keep the sampling order: the index breaks them (std::stable_sort's
+  // order without its temporary buffer, an allocation per cycle).
+  std::sort(order_.begin(), order_.end(), [&](int a, int b) {
+    const double ca = ccost_[static_cast<std::size_t>(a)], cb = ccost_[static_cast<std::size_t>(b)];
+    return ca < cb || (ca == cb && a < b);
   });
   int nf = 0;
   for (unsigned char ok : cok_) nf += ok ? 1 : 0;

@@ -59,13 +59,13 @@ void extend(BranchSearch& bs, LaneBranch& cur, double left_m) {
 }  // namespace
 
 int lane_branches(const RoadNetwork& net, const Vec2& p, double heading_rad, double distance_m,
-                  const LanePredictionConfig& cfg, std::span<LaneBranch> out) {
+                  const LanePredictionConfig& cfg, std::span<LaneBranch> out, RoadNetwork::LaneQuery& q) {
   const std::size_t room = std::min(out.size(), static_cast<std::size_t>(std::max(0, cfg.max_branches)));
   if (!cfg.follow_lanes || room == 0) return 0;
   int best = -1;
   double best_err = cfg.max_heading_error_rad;
   FrenetPoint at{};
-  for (int l : net.lanes_at(p)) {
+  for (int l : net.lanes_at(p, q)) {
     const Lane& ln = net.lane(l);
     if (ln.walkable) continue;
     const auto fp = ln.frame.project(p);

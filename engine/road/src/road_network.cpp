@@ -188,19 +188,32 @@ std::optional<int> RoadNetwork::index_of(Id id) const {
 }
 
 std::vector<int> RoadNetwork::lanes_at(const Vec2& p) const {
-  std::vector<int> out;
-  if (lanes_.empty()) return out;
-  std::vector<std::pair<std::size_t, double>> hits;
-  const double q[2] = {p.x(), p.y()};
+  LaneQuery q;
+  const std::span<const int> in = lanes_at(p, q);
+  return {in.begin(), in.end()};
+}
+
+RoadNetwork::LaneQuery RoadNetwork::make_lane_query() const {
+  LaneQuery q;
+  q.hits.reserve(index_->cloud.pts.size());
+  q.candidates.reserve(index_->cloud.pts.size());
+  q.lanes.reserve(lanes_.size());
+  return q;
+}
+
+std::span<const int> RoadNetwork::lanes_at(const Vec2& p, LaneQuery& q) const {
+  q.lanes.clear();
+  if (lanes_.empty()) return q.lanes;
+  const double at[2] = {p.x(), p.y()};
   const double r = index_->search_radius_m;
-  index_->tree->radiusSearch(q, r * r, hits, nanoflann::SearchParams(32, 0, false));
-  std::vector<int> cand;
-  for (const auto& h : hits) cand.push_back(index_->cloud.lane[h.first]);
-  std::sort(cand.begin(), cand.end());
-  cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
-  for (int c : cand)
-    if (lanes_[static_cast<std::size_t>(c)].contains(p)) out.push_back(c);
-  return out;
+  index_->tree->radiusSearch(at, r * r, q.hits, nanoflann::SearchParams(32, 0, false));
+  q.candidates.clear();
+  for (const auto& h : q.hits) q.candidates.push_back(index_->cloud.lane[h.first]);
+  std::sort(q.candidates.begin(), q.candidates.end());
+  q.candidates.erase(std::unique(q.candidates.begin(), q.candidates.end()), q.candidates.end());
+  for (int c : q.candidates)
+    if (lanes_[static_cast<std::size_t>(c)].contains(p)) q.lanes.push_back(c);
+  return q.lanes;
 }
 
 std::optional<int> RoadNetwork::nearest_lane(const Vec2& p, double max_distance_m) const {

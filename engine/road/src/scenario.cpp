@@ -117,6 +117,8 @@ std::optional<Obstacle::Pose> Obstacle::pose_at(int step) const {
   if (it == trajectory.end()) return std::nullopt;
   if (static_cast<int>(it->time_step->lo) == step) return pose_of(*it);
   const State& b = *it;
+  if (std::binary_search(implausible_gap_ends.begin(), implausible_gap_ends.end(), static_cast<int>(b.time_step->lo)))
+    return std::nullopt;
   const State& a = it == trajectory.begin() ? initial_state : *(it - 1);
   const double ta = a.time_step->lo, tb = b.time_step->lo;
   const double w = (step - ta) / (tb - ta);

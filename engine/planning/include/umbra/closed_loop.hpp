@@ -11,6 +11,7 @@
 #include <array>
 #include <functional>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -110,8 +111,8 @@ struct DriveView {
   const GridOcclusion& eng;
   const SafetyModule* safety;  // null in omniscient mode
   const FrenetPlanner& planner;
-  const std::vector<ObstacleForecast>& forecasts;  // what the planner was told about the obstacles this step
-  const TrajectoryBatch& chosen;                   // one trajectory
+  std::span<const ObstacleForecast> forecasts;  // what the planner was told about the obstacles this step
+  const TrajectoryBatch& chosen;                // one trajectory
   int chosen_index;  // into planner.feasible(); the ones before it failed the risk check (-1: none)
   const DriveStep& step;
   const std::vector<Vec2>& route;
@@ -158,7 +159,7 @@ double desired_speed(const PlannerConfig& pc, const PlanningProblem& pp, const R
 struct GoalApproach {
   bool valid = false;
   double s_in_m = 0, s_out_m = 0;
-  int first_step = 0;
+  int first_step = 0, last_step = 0;     // the goal's time interval
   std::optional<Interval> velocity_mps;  // the goal's velocity interval, if any
 };
 // The first goal state with a position and a time interval the path meets.
@@ -175,8 +176,11 @@ inline constexpr double kGoalHoldFraction = 0.5;
 // enters the region (kGoalEntryMarginM past its start) as the interval opens
 // (2 D / T - v, at least D / T; a floor from the hold point would run late
 // by half the region), at least the goal's lower velocity bound (standing
-// would miss a goal with a velocity interval). Inactive once the interval has
-// opened, past the region, or without a valid approach.
+// would miss a goal with a velocity interval). Once the interval has opened
+// the floor aims at its last step instead (an ego slowed by the risk check
+// must still arrive before the goal closes; a floor that vanished at the
+// opening left USA_Lanker-1_1 0.8 m short at its last step). Inactive after
+// the interval, past the region, or without a valid approach.
 PlannerStop goal_stop(const GoalApproach& g, double s_m, double v_mps, int step, double dt_s);
 
 // How far into the goal region (along the path) a late ego aims to be when

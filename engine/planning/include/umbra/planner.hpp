@@ -148,7 +148,8 @@ class FrenetPlanner {
   const RoadNetwork& net_;
   CurvilinearFrame gamma_;
   std::vector<int> route_lanes_;
-  std::vector<int> road_lanes_;  // drivable lanes of the route and beside it: the road check's first try
+  std::vector<int> road_lanes_;                // drivable lanes of the route and beside it: the road check's first try
+  mutable RoadNetwork::LaneQuery road_query_;  // the road check's buffers (no allocation once grown)
   PlannerConfig cfg_;
   double dt_s_;
   int steps_, candidates_;

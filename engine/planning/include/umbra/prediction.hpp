@@ -47,8 +47,9 @@ struct LaneBranch {
 // `distance_m` (drivable lanelets only; pedestrians keep straight lines: the
 // caller decides). Returns how many were written to `out` (0: no lanelet
 // fits its heading).
+// `q` holds the lane query's buffers (no allocation once grown).
 int lane_branches(const RoadNetwork& net, const Vec2& p, double heading_rad, double distance_m,
-                  const LanePredictionConfig& cfg, std::span<LaneBranch> out);
+                  const LanePredictionConfig& cfg, std::span<LaneBranch> out, RoadNetwork::LaneQuery& q);
 
 // The pose `dist_m` along branch `b` (beyond its last lane: straight on).
 void branch_pose(const RoadNetwork& net, const LaneBranch& b, double dist_m, Vec2& centre, double& heading_rad);

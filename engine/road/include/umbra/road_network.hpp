@@ -5,7 +5,9 @@
 
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "umbra/curvilinear_frame.hpp"
@@ -64,6 +66,17 @@ class RoadNetwork {
 
   // Lanes whose polygon holds p, in index order. O(log n + k) via the index.
   std::vector<int> lanes_at(const Vec2& p) const;
+  // The same into caller-owned buffers: once they have grown to the
+  // network's working size a query allocates nothing (a planning cycle's
+  // road checks). The span lives until the next query with `q`.
+  struct LaneQuery {
+    std::vector<std::pair<std::size_t, double>> hits;
+    std::vector<int> candidates, lanes;
+  };
+  std::span<const int> lanes_at(const Vec2& p, LaneQuery& q) const;
+  // Buffers sized for the largest answer this network can give (every
+  // indexed centre-line point, every lane): queries with them never allocate.
+  LaneQuery make_lane_query() const;
   // The lane whose centre line passes nearest to p (within max_distance_m).
   std::optional<int> nearest_lane(const Vec2& p, double max_distance_m = 1e9) const;
 

@@ -110,6 +110,10 @@ struct Obstacle {
   State initial_state;
   std::vector<State> trajectory;  // time-ordered, after the initial state
   std::vector<Occupancy> occupancy_set;
+  // Trajectory time steps that end a gap of skipped steps the obstacle could
+  // not plausibly cross (the reader's judgement, docs/design.md "Skipped time
+  // steps"): it is absent strictly inside each such gap. Ascending.
+  std::vector<int> implausible_gap_ends;
   int line = 0;
 
   // First and last time step at which the obstacle exists. Static obstacles
