@@ -101,15 +101,16 @@ TEST(KernelReach, FinishCapsDropsSeenCellsAndMarksNearlyReachedOnes) {
 }
 
 // The fused row (reach_row) against the plain calls in their order, bit for
-// bit, on random rows of many widths (the scalar and the overlapping-vector
-// ranges), with missing stencil rows, zero and infinite costs, and both a
-// positive and no add.
+// bit, on random rows of many widths (the register path from 8 to 32
+// columns, every count of cells in its last vector, and the memory path
+// below and above it), with missing stencil rows, zero and infinite costs,
+// and both a positive and no add.
 TEST(KernelReach, FusedRowIsTheSameBitsAsThePlainCalls) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> U(0.0f, 0.2f);
   constexpr int kSources = 7;
   const int offsets[kSources] = {-2, -1, 0, 1, 2, -1, 1};
-  for (int cols : {1, 2, 3, 5, 7, 8, 9, 10, 11, 15, 16, 17, 23, 24, 31, 40, 64, 70}) {
+  for (int cols : {1, 2, 3, 5, 7, 8, 9, 10, 11, 15, 16, 17, 23, 24, 25, 31, 32, 33, 40, 64, 70}) {
     for (int trial = 0; trial < 200; ++trial) {
       std::vector<std::vector<float>> src;
       const float* rows[kSources];
@@ -142,11 +143,12 @@ TEST(KernelReach, FusedRowIsTheSameBitsAsThePlainCalls) {
   }
 }
 
-// reach_finish_row (by whole vectors) against the rule cell by cell.
+// reach_finish_row (in registers from 8 to 32 columns, by whole vectors
+// beyond) against the rule cell by cell.
 TEST(KernelReach, FinishRowIsTheCellRuleOnRandomRows) {
   std::mt19937_64 rng(11);
   std::mt19937 frng(12);
-  for (int cols : {1, 5, 8, 9, 16, 17, 63, 64, 65, 70, 130}) {
+  for (int cols : {1, 5, 8, 9, 15, 16, 17, 24, 25, 31, 32, 33, 63, 64, 65, 70, 130}) {
     for (int trial = 0; trial < 100; ++trial) {
       const int words = (cols + 63) / 64;
       std::vector<float> v = random_row(frng, cols);

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 namespace umbra::kernels {
 namespace {
@@ -42,11 +45,17 @@ inline v8i lane_bits(const std::uint64_t* b, int c) {
   const auto byte = static_cast<std::int32_t>((b[c / 64] >> (c % 64)) & kByte);
   return (byte + v8i{}) & kLaneBit;
 }
+// Lane k's mask (all bits set or none) as bit k: one movemask where AVX has
+// it, else lane by lane.
 inline std::uint32_t pack_byte(v8i mask) {
+#if defined(__AVX__)
+  return static_cast<std::uint32_t>(_mm256_movemask_ps(reinterpret_cast<__m256>(mask)));
+#else
   const v8i bits = mask & kLaneBit;
   std::uint32_t out = 0;
   for (int k = 0; k < kW; ++k) out |= static_cast<std::uint32_t>(bits[k]);
   return out;
+#endif
 }
 
 // dst[c] = max(dst[c], src[c + offset] - cost(c)) for c in [lo, hi), cost(c)
@@ -121,6 +130,164 @@ bool any_above(const float* v, const float* was, int cols) {
   for (int c = 0; c < cols; ++c) up |= v[c] > was[c];
   return up;
 }
+
+// The register path of reach_row (reach_row_in_registers): a row of up to
+// kMaxRegs vectors is held in registers from its load to its store, the
+// shifted views that the stencil and the lateral passes take are lane
+// shuffles of those registers, not loads across vectors just stored (which
+// miss store-to-load forwarding). Lanes at and past cols hold kNoReach, so
+// every pass runs over whole vectors with the same candidates per cell as
+// take's [lo, hi) (a kNoReach source gives a kNoReach or NaN candidate,
+// which vmax ignores). A row is loaded and stored as its whole vectors and
+// the vector that ends at cols (rows of at least kW columns): all inside
+// the row, so no other lane's cells are touched.
+constexpr int kMaxRegs = 4;       // rows of up to 32 columns
+constexpr int kMaxRegOffset = 2;  // stencil offsets the register path shuffles
+constexpr v8i kIotaI = {0, 1, 2, 3, 4, 5, 6, 7};
+constexpr v8f kNone = {kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach};
+// Cells [kW * (n - 1), cols) of a row of n vectors are in its last vector.
+inline int last_count(int cols, int n) { return cols - kW * (n - 1); }
+template <int N>
+inline void load_regs(const float* p, int cols, v8f (&x)[N]) {
+#pragma GCC unroll 4
+  for (int i = 0; i < N - 1; ++i) x[i] = load(p + kW * i);
+  const int rem = last_count(cols, N);
+  const v8f moved = __builtin_shuffle(load(p + cols - kW), kIotaI + (kW - rem));  // lane j: cell kW (N-1) + j
+  x[N - 1] = kIotaI < rem ? moved : kNone;
+}
+template <int N>
+inline void store_regs(float* p, int cols, const v8f (&x)[N]) {
+#pragma GCC unroll 4
+  for (int i = 0; i < N - 1; ++i) store(p + kW * i, x[i]);
+  if constexpr (N == 1) {
+    store(p, x[0]);  // cols == kW
+  } else {
+    const int rem = last_count(cols, N);  // lane k of the vector ending at cols: cell kW (N-2) + rem + k
+    store(p + cols - kW, __builtin_shuffle(x[N - 2], x[N - 1], kIotaI + rem));
+  }
+}
+// Lane j: cell kW i + O of x (kNoReach outside the row's vectors).
+template <int O, int N>
+inline v8f cells_at(const v8f (&x)[N], int i) {
+  constexpr int q = O >= 0 ? O / kW : -((kW - 1 - O) / kW), m = O - kW * q;
+  const int a = i + q, b = a + 1;
+  const v8f lo = a >= 0 && a < N ? x[a] : kNone;
+  if constexpr (m == 0) return lo;
+  const v8f hi = b >= 0 && b < N ? x[b] : kNone;
+  return __builtin_shuffle(lo, hi, kIotaI + m);
+}
+// take over the whole row: x[c] = vmax(x[c], src[c + O] - cost(c)).
+template <int O, int N>
+inline void take_regs(v8f (&x)[N], const v8f (&src)[N], float cost0, float cost1) {
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i)
+    x[i] = vmax(x[i], cells_at<O>(src, i) - (cost0 + cost1 * (kIota + static_cast<float>(kW * i))));
+}
+template <int N>
+inline void take_offset(v8f (&x)[N], const v8f (&src)[N], int offset, float cost0, float cost1) {
+  switch (offset) {
+    case -2: return take_regs<-2>(x, src, cost0, cost1);
+    case -1: return take_regs<-1>(x, src, cost0, cost1);
+    case 0: return take_regs<0>(x, src, cost0, cost1);
+    case 1: return take_regs<1>(x, src, cost0, cost1);
+    default: return take_regs<2>(x, src, cost0, cost1);
+  }
+}
+// One lateral doubling pass (shift S): from the left, then from the right,
+// both from the row as it was before the pass; lanes past cols reset.
+template <int S, int N>
+inline void lateral_regs(v8f (&x)[N], int cols, float step_s) {
+  if (S >= cols) return;
+  const float cost = step_s * static_cast<float>(S);
+  v8f copy[N];
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i) copy[i] = x[i];
+  take_regs<-S>(x, copy, cost, 0.0f);
+  take_regs<S>(x, copy, cost, 0.0f);
+  x[N - 1] = kIotaI < last_count(cols, N) ? x[N - 1] : kNone;
+}
+// Whether reach_row can take the register path: rows of kW to kW *
+// kMaxRegs columns with stencil offsets that take_offset shuffles.
+bool fits_registers(const ReachSources& in, int cols) {
+  if (cols < kW || cols > kW * kMaxRegs) return false;
+  for (int s = 0; s < in.count; ++s)
+    if (in.offset[s] < -kMaxRegOffset || in.offset[s] > kMaxRegOffset) return false;
+  return true;
+}
+
+// Method: reach_row's phases on a row held in registers (see load_regs):
+// (1) add, (2) stencil rows (a source row loaded once for its steps), (3)
+// the lateral doubling, (4) the rise against phase 1, floor and kind, then
+// one store. The same candidates in the same order as reach_row's memory
+// path, so the same bits.
+template <int N>
+ReachRow reach_row_regs(float* v, const ReachSources& in, int cols, float add_s, float floor_s, float top) {
+  v8f x[N], was[N], src[N];
+  load_regs(v, cols, x);
+  const v8i last = kIotaI < last_count(cols, N);  // the last vector's lanes in the row
+  if (add_s > 0)                                  // (1); adding 0 would turn -0 into +0
+#pragma GCC unroll 4
+    for (int i = 0; i < N; ++i) x[i] += add_s;
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i) was[i] = x[i];
+  const float* loaded = nullptr;
+  for (int s = 0; s < in.count; ++s) {  // (2)
+    if (in.row[s] == nullptr) continue;
+    if (in.row[s] != loaded) load_regs(loaded = in.row[s], cols, src);
+    take_offset(x, src, in.offset[s], in.cost[2 * s], in.cost[2 * s + 1]);
+  }
+  x[N - 1] = last ? x[N - 1] : kNone;
+  lateral_regs<1>(x, cols, in.lateral_s);  // (3): shifts below cols <= 32
+  lateral_regs<2>(x, cols, in.lateral_s);
+  lateral_regs<4>(x, cols, in.lateral_s);
+  lateral_regs<8>(x, cols, in.lateral_s);
+  lateral_regs<16>(x, cols, in.lateral_s);
+  v8i up = {};  // (4)
+  const v8f inf = std::numeric_limits<float>::infinity() + v8f{};
+  v8f hi = kNone, lo = inf;
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i) {
+    up |= x[i] > was[i];
+    x[i] = x[i] < floor_s ? kNone : x[i];
+    hi = vmax(hi, x[i]);
+    const v8f in_row = i < N - 1 ? x[i] : last ? x[i] : inf;  // lanes past cols do not lower the minimum
+    lo = in_row < lo ? in_row : lo;
+  }
+  store_regs(v, cols, x);
+  bool rose = false;
+  for (int k = 0; k < kW; ++k) rose |= up[k] != 0;
+  const float h = hmax(hi), l = hmin(lo);
+  return {rose, l >= top ? RowKind::full : h != kNoReach ? RowKind::mixed : RowKind::none};
+}
+
+// Method: reach_finish_row's cell rule on a row of one word held in
+// registers (see load_regs): per vector the lane masks of `visible` and
+// `valid`, the capped or dropped budgets, and the occluded bits packed by
+// movemask; one load and one store of the row (lanes past cols hold
+// kNoReach: never occluded, left out of the kind).
+template <int N>
+RowKind finish_regs(float* v, std::uint64_t valid, std::uint64_t visible, int cols, float mark_s,
+                    std::uint64_t* occluded) {
+  v8f x[N];
+  load_regs(v, cols, x);
+  const v8i last = kIotaI < last_count(cols, N);
+  std::uint64_t occ = 0;
+  v8i any = {}, all_top = ~v8i{};
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i) {
+    const v8f capped = 0.0f < x[i] ? v8f{} : x[i];  // std::min(x, 0.0f), bit for bit
+    x[i] = lane_bits(&visible, kW * i) != 0 ? kNone : capped;
+    const v8i o = (x[i] >= -mark_s) & (lane_bits(&valid, kW * i) != 0);
+    occ |= static_cast<std::uint64_t>(pack_byte(o)) << (kW * i);
+    any |= x[i] != kNoReach;
+    all_top &= i < N - 1 ? x[i] >= 0.0f : (x[i] >= 0.0f) | ~last;
+  }
+  store_regs(v, cols, x);
+  *occluded = occ;
+  bool any_s = false, all_s = true;
+  for (int k = 0; k < kW; ++k) any_s |= any[k] != 0, all_s &= all_top[k] != 0;
+  return all_s ? RowKind::full : any_s ? RowKind::mixed : RowKind::none;
+}
 }  // namespace
 
 bool reach_from_row(const float* __restrict src, float* __restrict dst, int cols, int offset, float cost0_s,
@@ -183,11 +350,18 @@ RowKind reach_floor_fused(float* v, int cols, float floor_s, float top) {
 }
 
 // Method: the chamfer sweep of reach_from_row (per stencil row) and the
-// lateral doubling of reach_along_row, in one call per row and without a
-// branch per column (see take). Phases: (1) add, (2) stencil rows, (3)
+// lateral doubling of reach_along_row, in one call per row: rows that fit
+// the registers take reach_row_regs, the others the memory path below,
+// without a branch per column (see take). Phases: (1) add, (2) stencil rows, (3)
 // lateral doubling, (4) floor and kind, then the rise against phase 1.
 ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float add_s, float floor_s, float top,
                    float* __restrict scratch) {
+  if (fits_registers(in, cols)) switch ((cols + kW - 1) / kW) {
+      case 1: return reach_row_regs<1>(v, in, cols, add_s, floor_s, top);
+      case 2: return reach_row_regs<2>(v, in, cols, add_s, floor_s, top);
+      case 3: return reach_row_regs<3>(v, in, cols, add_s, floor_s, top);
+      default: return reach_row_regs<4>(v, in, cols, add_s, floor_s, top);
+    }
   float *was = scratch, *copy = scratch + cols;
   if (add_s > 0)  // (1); adding 0 would turn -0 into +0
     for (int c = 0; c < cols; ++c) v[c] += add_s;
@@ -207,11 +381,18 @@ ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float 
   return {rose, reach_floor_fused(v, cols, floor_s, top)};  // (4)
 }
 
-// Method: per 8 columns the bits of `visible` and `valid` as lane masks (8
+// Method: rows of kW to kW * kMaxRegs columns in registers (finish_regs);
+// others per 8 columns the bits of `visible` and `valid` as lane masks (8
 // bits of one word, since c is a multiple of 8), the cell rule of the scalar
 // tail as vector selects, and the occluded bits packed back into a byte.
 RowKind reach_finish_row(float* v, const std::uint64_t* valid, const std::uint64_t* visible, int cols, float mark_s,
                          std::uint64_t* occluded) {
+  if (cols >= kW && cols <= kW * kMaxRegs) switch ((cols + kW - 1) / kW) {
+      case 1: return finish_regs<1>(v, *valid, *visible, cols, mark_s, occluded);
+      case 2: return finish_regs<2>(v, *valid, *visible, cols, mark_s, occluded);
+      case 3: return finish_regs<3>(v, *valid, *visible, cols, mark_s, occluded);
+      default: return finish_regs<4>(v, *valid, *visible, cols, mark_s, occluded);
+    }
   const int words = (cols + 63) / 64;
   std::fill(occluded, occluded + words, 0);
   v8i any = {}, all_top = ~v8i{};
