@@ -143,6 +143,20 @@ TEST(KernelReach, FusedRowIsTheSameBitsAsThePlainCalls) {
   }
 }
 
+// reach_fill_row against the plain loop: every cell of the row set, the
+// cells just before and after it (guards) untouched, on every width up to
+// five vectors.
+TEST(KernelReach, FillRowSetsTheRowAndNothingElse) {
+  constexpr float kGuard = -7.0f, kValue = 0.25f;
+  for (int cols = 0; cols <= 40; ++cols) {
+    std::vector<float> v(static_cast<std::size_t>(cols) + 2, kGuard);
+    reach_fill_row(v.data() + 1, cols, kValue);
+    EXPECT_EQ(v.front(), kGuard) << cols;
+    EXPECT_EQ(v.back(), kGuard) << cols;
+    for (int c = 0; c < cols; ++c) EXPECT_EQ(v[static_cast<std::size_t>(c) + 1], kValue) << cols << " " << c;
+  }
+}
+
 // reach_finish_row (in registers from 8 to 32 columns, by whole vectors
 // beyond) against the rule cell by cell.
 TEST(KernelReach, FinishRowIsTheCellRuleOnRandomRows) {

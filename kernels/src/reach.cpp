@@ -381,6 +381,18 @@ ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float 
   return {rose, reach_floor_fused(v, cols, floor_s, top)};  // (4)
 }
 
+// Method: a fill is idempotent, so the last vector may overlap the one
+// before it (nothing loads the row within the call).
+void reach_fill_row(float* v, int cols, float value) {
+  if (cols < kW) {
+    for (int c = 0; c < cols; ++c) v[c] = value;
+    return;
+  }
+  const v8f x = value + v8f{};
+  for (int c = 0; c + kW <= cols; c += kW) store(v + c, x);
+  store(v + cols - kW, x);
+}
+
 // Method: rows of kW to kW * kMaxRegs columns in registers (finish_regs);
 // others per 8 columns the bits of `visible` and `valid` as lane masks (8
 // bits of one word, since c is a multiple of 8), the cell rule of the scalar

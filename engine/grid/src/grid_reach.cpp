@@ -315,21 +315,23 @@ void GridOcclusion::reach_update(double dt_s) {
 // that only goes forward takes a raise at its end into that row alone.
 void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_entry) {
   const LaneGrid& g = grids_[i];
-  std::uint8_t* kind = kind_.data() + row0_[i];
-  const int last = from_entry && dir < 0 && !g.both_ways ? 1 : g.rows;
+  const int rows = g.rows, cols = g.cols;  // locals: reach_sweep_row's byte store could alias members
+  const float top = top_s_;
+  const std::uint8_t* kind = kind_.data() + row0_[i];
+  float* lane = reach_.data() + g.cell0;
+  constexpr auto kNone = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
+  const int last = from_entry && dir < 0 && !g.both_ways ? 1 : rows;
   bool rose1 = from_entry, rose2 = false;  // whether the row one / two before rose
   for (int n = 0; n < last; ++n) {
-    const int r = dir > 0 ? n : g.rows - 1 - n;
-    float* row = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
-    const bool full = kind[r] == static_cast<std::uint8_t>(RowKind::full);
+    const int r = dir > 0 ? n : rows - 1 - n;
+    float* row = lane + static_cast<std::size_t>(r) * cols;
+    const bool full = kind[r] == kFull;
     bool quiet;
     if (from_entry) quiet = full || (n > 0 && !rose1 && !rose2);
     else
-      quiet = full || (kind[r] == static_cast<std::uint8_t>(RowKind::none) &&
-                       (n < 1 || kind[r - dir] == static_cast<std::uint8_t>(RowKind::none)) &&
-                       (n < 2 || kind[r - 2 * dir] == static_cast<std::uint8_t>(RowKind::none)));
+      quiet = full || (kind[r] == kNone && (n < 1 || kind[r - dir] == kNone) && (n < 2 || kind[r - 2 * dir] == kNone));
     if (quiet) {
-      if (full && add_s > 0) std::fill(row, row + g.cols, top_s_);
+      if (full && add_s > 0) kernels::reach_fill_row(row, cols, top);
       if (from_entry && !full && n > 0) break;
       rose2 = rose1;
       rose1 = false;
@@ -401,30 +403,31 @@ bool GridOcclusion::reach_exchange() {
 // End of a step for lane i: budgets capped at 0, cells seen now dropped, the
 // occluded bits and row kinds from the budgets. Rows that hold nothing stay
 // so; full rows with nothing seen become all 0 and all occluded where valid
-// (the common rows, in word operations); the others per cell.
+// (the common rows, in word operations); the others per cell. The lane's
+// arrays are walked by local pointers: a store through them (64-bit words,
+// bytes) could alias the members, which would be reloaded per row.
 void GridOcclusion::reach_finish(std::size_t i) {
   const LaneGrid& g = grids_[i];
-  for (int r = 0; r < g.rows; ++r) {
-    const std::size_t w = g.word0 + static_cast<std::size_t>(r) * g.words;
-    std::uint8_t& kind = kind_[row0_[i] + static_cast<std::size_t>(r)];
-    float* v = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
-    if (kind == static_cast<std::uint8_t>(RowKind::none)) {
-      std::fill(occluded_.begin() + static_cast<std::ptrdiff_t>(w),
-                occluded_.begin() + static_cast<std::ptrdiff_t>(w + g.words), 0);
+  const int rows = g.rows, cols = g.cols, words = g.words;
+  const float mark_s = reach_lanes_[i].mark_s;
+  std::uint8_t* kind = kind_.data() + row0_[i];
+  float* v = reach_.data() + g.cell0;
+  const std::uint64_t *valid = valid_.data() + g.word0, *visible = visible_.data() + g.word0;
+  std::uint64_t* occluded = occluded_.data() + g.word0;
+  constexpr auto kNone = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
+  for (int r = 0; r < rows; ++r, v += cols, valid += words, visible += words, occluded += words) {
+    if (kind[r] == kNone) {
+      for (int w = 0; w < words; ++w) occluded[w] = 0;
       continue;
     }
-    const bool seen = std::any_of(visible_.begin() + static_cast<std::ptrdiff_t>(w),
-                                  visible_.begin() + static_cast<std::ptrdiff_t>(w + g.words),
-                                  [](std::uint64_t x) { return x != 0; });
-    if (kind == static_cast<std::uint8_t>(RowKind::full) && !seen) {
-      std::fill(v, v + g.cols, 0.0f);
-      std::copy(valid_.begin() + static_cast<std::ptrdiff_t>(w),
-                valid_.begin() + static_cast<std::ptrdiff_t>(w + g.words),
-                occluded_.begin() + static_cast<std::ptrdiff_t>(w));
+    bool seen = false;
+    for (int w = 0; w < words; ++w) seen |= visible[w] != 0;
+    if (kind[r] == kFull && !seen) {
+      kernels::reach_fill_row(v, cols, 0.0f);
+      for (int w = 0; w < words; ++w) occluded[w] = valid[w];
       continue;
     }
-    kind = static_cast<std::uint8_t>(kernels::reach_finish_row(v, valid_.data() + w, visible_.data() + w, g.cols,
-                                                               reach_lanes_[i].mark_s, occluded_.data() + w));
+    kind[r] = static_cast<std::uint8_t>(kernels::reach_finish_row(v, valid, visible, cols, mark_s, occluded));
   }
 }
 

@@ -78,6 +78,10 @@ struct ReachRow {
 ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float add_s, float floor_s, float top,
                    float* __restrict scratch);
 
+// v[c] = value for c in [0, cols): by whole vectors (the last one ending at
+// cols) where cols allows, without a library call per row (rows are short).
+void reach_fill_row(float* v, int cols, float value);
+
 // End of a step for one row: cells seen now (bit c of `visible`) lose their
 // budget, the others keep at most 0 (reached); bit c of `occluded` is set
 // where the cell is valid and its budget at least -mark_s (the reach comes
