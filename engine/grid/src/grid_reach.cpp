@@ -282,6 +282,7 @@ void GridOcclusion::reach_init() {
   std::fill(kind_.begin(), kind_.end(),
             static_cast<std::uint8_t>(RowKind::mixed));  // stale: reclassified by the finish
   for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) { reach_finish(i); });
+  full_stale_ = true;
 }
 
 // One update of the disc model: (1) every lane adds dt and sweeps forward
@@ -295,6 +296,7 @@ void GridOcclusion::reach_update(double dt_s) {
     reach_sweep(i, +1, top_s_, false);
     if (grids_[i].both_ways) reach_sweep(i, -1, 0.0f, false);
   });
+  full_stale_ = false;  // every full row now holds top_s_
   const int rounds = reach_rounds(dt_s);
   for (int round = 0; round < rounds; ++round) {
     if (!reach_exchange()) break;
@@ -317,6 +319,7 @@ void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_e
   const LaneGrid& g = grids_[i];
   const int rows = g.rows, cols = g.cols;  // locals: reach_sweep_row's byte store could alias members
   const float top = top_s_;
+  const bool stale = full_stale_;  // full rows hold 0 (+ add_s = top), whatever their memory says
   const std::uint8_t* kind = kind_.data() + row0_[i];
   float* lane = reach_.data() + g.cell0;
   constexpr auto kNone = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
@@ -331,7 +334,7 @@ void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_e
     else
       quiet = full || (kind[r] == kNone && (n < 1 || kind[r - dir] == kNone) && (n < 2 || kind[r - 2 * dir] == kNone));
     if (quiet) {
-      if (full && add_s > 0) kernels::reach_fill_row(row, cols, top);
+      if (full && (add_s > 0 || stale)) kernels::reach_fill_row(row, cols, top);
       if (from_entry && !full && n > 0) break;
       rose2 = rose1;
       rose1 = false;
@@ -402,8 +405,10 @@ bool GridOcclusion::reach_exchange() {
 
 // End of a step for lane i: budgets capped at 0, cells seen now dropped, the
 // occluded bits and row kinds from the budgets. Rows that hold nothing stay
-// so; full rows with nothing seen become all 0 and all occluded where valid
-// (the common rows, in word operations); the others per cell. The lane's
+// so; full rows with nothing seen become all 0 (without a write: see
+// full_stale_) and all occluded where valid (in word operations); the others
+// per cell (a stale full row's budgets are at least 0, so capped to 0 as
+// its true ones). The lane's
 // arrays are walked by local pointers: a store through them (64-bit words,
 // bytes) could alias the members, which would be reloaded per row.
 void GridOcclusion::reach_finish(std::size_t i) {
@@ -422,8 +427,7 @@ void GridOcclusion::reach_finish(std::size_t i) {
     }
     bool seen = false;
     for (int w = 0; w < words; ++w) seen |= visible[w] != 0;
-    if (kind[r] == kFull && !seen) {
-      kernels::reach_fill_row(v, cols, 0.0f);
+    if (kind[r] == kFull && !seen) {  // all 0 now; the budgets are left as they are (full_stale_)
       for (int w = 0; w < words; ++w) occluded[w] = valid[w];
       continue;
     }

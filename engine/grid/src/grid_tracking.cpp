@@ -37,6 +37,7 @@ void GridOcclusion::update_tracking(int step) {
     if (update) reach_update(dt);
     add_inflow();
     for_lanes(threads_->arena, grids_.size(), parallel(), [&](std::size_t i) { reach_finish(i); });
+    full_stale_ = true;
   } else {
     if (update) propagate(dt);
     else kernels::and_not_and(occluded_.data(), visible_.data(), valid_.data(), occluded_.size());
@@ -67,9 +68,12 @@ void GridOcclusion::add_inflow() {
       for (int w = 0; w < g.words; ++w) occluded_[w0 + w] |= valid_[w0 + w] & ~visible_[w0 + w];
       if (!disc_) continue;
       float* v = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
+      std::uint8_t& kind = kind_[row0_[i] + static_cast<std::size_t>(r)];
+      if (full_stale_ && kind == static_cast<std::uint8_t>(kernels::RowKind::full))
+        kernels::reach_fill_row(v, g.cols, 0.0f);  // its true budgets
       for (int c = 0; c < g.cols; ++c) v[c] = std::max(v[c], 0.0f);
       // Its kind is stale now: a mixed row is always swept (and reclassified).
-      kind_[row0_[i] + static_cast<std::size_t>(r)] = static_cast<std::uint8_t>(kernels::RowKind::mixed);
+      kind = static_cast<std::uint8_t>(kernels::RowKind::mixed);
     }
   }
 }
@@ -195,8 +199,11 @@ void GridOcclusion::drop_small_pieces() {
           const LaneGrid& h = grids_[at.lane];
           occluded_[h.word0 + static_cast<std::size_t>(at.r) * h.words + at.c / 64] &= ~(u64{1} << (at.c % 64));
           if (!disc_) continue;
+          std::uint8_t& kind = kind_[row0_[at.lane] + static_cast<std::size_t>(at.r)];
+          if (full_stale_ && kind == static_cast<std::uint8_t>(kernels::RowKind::full))  // its true budgets first
+            kernels::reach_fill_row(reach_.data() + h.cell0 + static_cast<std::size_t>(at.r) * h.cols, h.cols, 0.0f);
           reach_[cell] = kernels::kNoReach;
-          kind_[row0_[at.lane] + static_cast<std::size_t>(at.r)] = static_cast<std::uint8_t>(kernels::RowKind::mixed);
+          kind = static_cast<std::uint8_t>(kernels::RowKind::mixed);
         }
       }
   }

@@ -195,6 +195,12 @@ class GridOcclusion final : public OcclusionModel {
   bool disc_ = true;
   std::vector<float> reach_, inbox_;
   std::vector<std::uint8_t> kind_;  // kernels::RowKind per lane row (indexed like row_total_)
+  // Set by the finish, cleared by an update's forward sweeps: a full row
+  // then holds 0 in every cell, but its budgets in memory may still be the
+  // last update's top (the finish does not rewrite them: every reader of a
+  // full row caps at 0 or overwrites it first; add_inflow and
+  // drop_small_pieces write 0 there before they change it).
+  bool full_stale_ = false;
   struct ReachLane {
     float cost_per_m = 0, floor_s = 0, mark_s = 0;  // cheapest row's cost (s/m), floor and mark margin (s)
     bool open_start = false, open_end = false;      // inflow ends
