@@ -20,13 +20,17 @@ constexpr double kMinCurvatureStepM = 0.05;
 // heading is piecewise constant per 0.5 m segment, so the heading change of a
 // single step measures the vertices' noise as much as the turn.
 constexpr int kYawWindowSteps = 3;
+// At a gap of this many standard deviations the Gaussian collision
+// probability exp(-gap^2 / 2) <= exp(-800) is exactly 0 in double precision
+// (it underflows below exp(-745.2)): the cost skips the exp without a change.
+constexpr double kZeroProbabilityGapSigmas = 40.0;
 
 struct Quartic {  // s(t) = s0 + v0 t + a0/2 t^2 + c3 t^3 + c4 t^4 up to T, then constant speed
   double s0, v0, a0, c3, c4, T;
-  Quartic(double s0_, double v0_, double a0_, double v1, double T_) : s0(s0_), v0(v0_), a0(a0_), T(T_) {
+  Quartic(double s0_, double v0_, double a0_, double v1, const EndTimePowers& P) : s0(s0_), v0(v0_), a0(a0_), T(P.t) {
     const double dv = v1 - v0 - a0 * T;
-    c3 = (dv * 12 * T * T + 4 * a0 * T * T * T) / (12 * std::pow(T, 4));
-    c4 = (-3 * a0 * T * T - 6 * T * dv) / (12 * std::pow(T, 4));
+    c3 = (dv * 12 * T * T + 4 * a0 * T * T * T) / (12 * P.t4);
+    c4 = (-3 * a0 * T * T - 6 * T * dv) / (12 * P.t4);
   }
   void at(double t, double& s, double& v, double& a, double& j) const {
     const double u = std::min(t, T);
@@ -43,16 +47,18 @@ struct Quartic {  // s(t) = s0 + v0 t + a0/2 t^2 + c3 t^3 + c4 t^4 up to T, then
 
 struct Quintic {  // d(t) from (d0, d0', d0'') to (d1, 0, 0) at T, then constant
   double c0, c1, c2, c3, c4, c5, T;
-  Quintic(double d0, double v0, double a0, double d1, double T_) : c0(d0), c1(v0), c2(0.5 * a0), T(T_) {
+  Quintic(double d0, double v0, double a0, double d1, const EndTimePowers& P) : c0(d0), c1(v0), c2(0.5 * a0), T(P.t) {
     const double h = d1 - d0 - v0 * T - 0.5 * a0 * T * T, g = -v0 - a0 * T, k = -a0;
-    c3 = (10 * h - 4 * g * T + 0.5 * k * T * T) / std::pow(T, 3);
-    c4 = (-15 * h + 7 * g * T - k * T * T) / std::pow(T, 4);
-    c5 = (6 * h - 3 * g * T + 0.5 * k * T * T) / std::pow(T, 5);
+    c3 = (10 * h - 4 * g * T + 0.5 * k * T * T) / P.t3;
+    c4 = (-15 * h + 7 * g * T - k * T * T) / P.t4;
+    c5 = (6 * h - 3 * g * T + 0.5 * k * T * T) / P.t5;
   }
-  void at(double t, double& d, double& v, double& a, double& j) const {
+  // u4, u5: std::pow(min(t, T), 4 and 5), from the caller's tables (the
+  // same values, without two pow calls per step and candidate).
+  void at(double t, double u4, double u5, double& d, double& v, double& a, double& j) const {
     const double u = std::min(t, T);
-    d = c0 + c1 * u + c2 * u * u + c3 * u * u * u + c4 * std::pow(u, 4) + c5 * std::pow(u, 5);
-    v = c1 + 2 * c2 * u + 3 * c3 * u * u + 4 * c4 * u * u * u + 5 * c5 * std::pow(u, 4);
+    d = c0 + c1 * u + c2 * u * u + c3 * u * u * u + c4 * u4 + c5 * u5;
+    v = c1 + 2 * c2 * u + 3 * c3 * u * u + 4 * c4 * u * u * u + 5 * c5 * u4;
     a = 2 * c2 + 6 * c3 * u + 12 * c4 * u * u + 20 * c5 * u * u * u;
     j = 6 * c3 + 24 * c4 * u + 60 * c5 * u * u;
     if (t > T) v = a = j = 0;
@@ -102,6 +108,7 @@ FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gam
   steps_ = static_cast<int>(std::lround(cfg.horizon_s / dt_s)) + 1;
   candidates_ = static_cast<int>(cfg.end_times_s.size() * cfg.lateral_offsets_m.size()) * cfg.speed_count;
   road_lanes_ = lanes_near_route(net_, route_lanes_);
+  fill_tables();
   const std::size_t n = static_cast<std::size_t>(candidates_), nt = n * static_cast<std::size_t>(steps_);
   cf_.resize(nt);
   for (auto* v : {&cx_, &cy_, &ch_, &cv_}) v->resize(nt);
@@ -119,6 +126,39 @@ FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gam
 
 const FrenetState& FrenetPlanner::frenet(int i, int t) const { return frenet_[at(i, t)]; }
 
+// What every cycle would otherwise recompute per candidate: the powers of
+// the end times and of the step times (the polynomials' std::pow), and the
+// heading of each segment of the reference path (CurvilinearFrame::heading's
+// atan2), each computed as before so that the values are the same.
+void FrenetPlanner::fill_tables() {
+  end_powers_.clear();
+  for (double T : cfg_.end_times_s) end_powers_.push_back({T, std::pow(T, 3), std::pow(T, 4), std::pow(T, 5)});
+  step_pow4_.resize(static_cast<std::size_t>(steps_));
+  step_pow5_.resize(static_cast<std::size_t>(steps_));
+  for (int k = 0; k < steps_; ++k) {
+    const double t = k * dt_s_;
+    step_pow4_[static_cast<std::size_t>(k)] = std::pow(t, 4);
+    step_pow5_[static_cast<std::size_t>(k)] = std::pow(t, 5);
+  }
+  const std::vector<double>& arc = gamma_.arc_lengths();
+  segment_heading_.clear();
+  for (std::size_t i = 0; i + 1 < arc.size(); ++i) segment_heading_.push_back(gamma_.heading(arc[i]));
+  ego_dir_.resize(static_cast<std::size_t>(steps_));
+}
+
+// The unit direction of each obstacle's predicted heading per step, once
+// per cycle for all candidates: [forecast_begin_[o] + step].
+void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> obstacles) {
+  forecast_begin_.clear();
+  forecast_dir_.clear();
+  for (const ObstacleForecast& o : obstacles) {
+    forecast_begin_.push_back(forecast_dir_.size());
+    const std::size_t n = std::min(static_cast<std::size_t>(steps_), o.centre.size());
+    for (std::size_t k = 0; k < n; ++k)
+      forecast_dir_.emplace_back(std::cos(o.heading_rad[k]), std::sin(o.heading_rad[k]));
+  }
+}
+
 // Steps: (1) the end speeds; (2) per end time x end offset x end speed, in
 // that (sampling) order: the Frenet trajectory with its longitudinal limits,
 // the world trajectory with curvature and yaw rate, the road, the cost, the
@@ -126,8 +166,9 @@ const FrenetState& FrenetPlanner::frenet(int i, int t) const { return frenet_[at
 // by cost into feasible() and rejected(), with the fallback.
 void FrenetPlanner::plan(const FrenetState& st, std::span<const ObstacleForecast> obstacles) {
   set_target_speeds(std::hypot(st.s_d, st.d_d));
+  fill_forecast_directions(obstacles);
   int c = 0;
-  for (double t_end : cfg_.end_times_s)
+  for (const EndTimePowers& t_end : end_powers_)
     for (double d_end : cfg_.lateral_offsets_m)
       for (double v_end : speeds_) {
         sample(c, st, t_end, d_end, v_end);
@@ -153,10 +194,10 @@ void FrenetPlanner::set_target_speeds(double v_now) {
 // Step 2: candidate c reaching speed v_end and offset d_end at t_end:
 // quartic s(t), quintic d(t), sampled every dt, with the longitudinal
 // limits (|acceleration| <= max_accel_mps2, no reversing) and the jerks.
-void FrenetPlanner::sample(int c, const FrenetState& st, double t_end, double d_end, double v_end) {
+void FrenetPlanner::sample(int c, const FrenetState& st, const EndTimePowers& t_end, double d_end, double v_end) {
   const std::size_t cc = static_cast<std::size_t>(c);
   cv_end_[cc] = v_end;
-  ct_end_[cc] = t_end;
+  ct_end_[cc] = t_end.t;
   const Quartic lon(st.s, st.s_d, st.s_dd, v_end, t_end);
   const Quintic lat(st.d, st.d_d, st.d_dd, d_end, t_end);
   bool lon_ok = true;
@@ -166,7 +207,9 @@ void FrenetPlanner::sample(int c, const FrenetState& st, double t_end, double d_
     FrenetState& f = cf_[at(c, k)];
     double jl, jd;
     lon.at(t, f.s, f.s_d, f.s_dd, jl);
-    lat.at(t, f.d, f.d_d, f.d_dd, jd);
+    const bool held = t > lat.T;  // past the end time: the polynomial at T
+    const std::size_t kk = static_cast<std::size_t>(k);
+    lat.at(t, held ? t_end.t4 : step_pow4_[kk], held ? t_end.t5 : step_pow5_[kk], f.d, f.d_d, f.d_dd, jd);
     jerk += (cfg_.w_lat_jerk * jd * jd + cfg_.w_lon_jerk * jl * jl) * dt_s_;
     offset += f.d * f.d / steps_;
     if (std::fabs(f.s_dd) > cfg_.max_accel_mps2 + 1e-9 || f.s_d < -kSlowMps) lon_ok = false;
@@ -181,12 +224,17 @@ void FrenetPlanner::to_world(int c) {
   for (int k = 0; k < steps_; ++k) {
     const std::size_t i = at(c, k);
     const FrenetState& f = cf_[i];
-    const Vec2 p = gamma_.point(f.s, f.d);
-    const double hp = gamma_.heading(f.s);
+    const std::size_t seg = segment_index(gamma_.arc_lengths(), f.s);
+    const Vec2 p = gamma_.point_on_segment(seg, f.s, f.d);
+    const double hp = segment_heading_[seg];
     cx_[i] = p.x();
     cy_[i] = p.y();
-    ch_[i] = f.s_d > kSlowMps ? hp + std::atan2(f.d_d, f.s_d) : (k > 0 ? ch_[i - 1] : hp);
-    cv_[i] = std::max(0.0, std::hypot(f.s_d, f.d_d));
+    // Without lateral speed (past the lateral end time it is exactly 0),
+    // atan2(d_d, s_d) is that signed zero and hypot(s_d, d_d) is |s_d|: the
+    // same values without the calls.
+    const bool along = f.d_d == 0;
+    ch_[i] = f.s_d > kSlowMps ? hp + (along ? f.d_d : std::atan2(f.d_d, f.s_d)) : (k > 0 ? ch_[i - 1] : hp);
+    cv_[i] = std::max(0.0, along ? std::fabs(f.s_d) : std::hypot(f.s_d, f.d_d));
   }
 }
 
@@ -257,20 +305,24 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
   double prob = 0;
   int overlaps = 0;
   if (cdrivable_[cc])
-    for (const ObstacleForecast& o : obstacles) {
+    for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
+      const ObstacleForecast& o = obstacles[oi];
+      const Vec2* dir = forecast_dir_.data() + forecast_begin_[oi];
       const bool soft = !(o.speed_mps < cfg_.hard_check_below_mps);
       for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
         const std::size_t i = at(c, k), kk = static_cast<std::size_t>(k);
         const Vec2 rel = Vec2(cx_[i], cy_[i]) - o.centre[kk];
-        const double ch = std::cos(o.heading_rad[kk]), sh = std::sin(o.heading_rad[kk]);
+        const double ch = dir[kk].x(), sh = dir[kk].y();
         const double lx = std::fabs(ch * rel.x() + sh * rel.y()) - 0.5 * (o.length_m + cfg_.ego_length_m);
         const double ly = std::fabs(-sh * rel.x() + ch * rel.y()) - 0.5 * (o.width_m + cfg_.ego_width_m);
-        const double gap_m = std::hypot(std::max(0.0, lx), std::max(0.0, ly));
+        // hypot(x, 0) is x exactly: most steps are beside or behind the box.
+        const double gx = std::max(0.0, lx), gy = std::max(0.0, ly);
+        const double gap_m = gx == 0 ? gy : (gy == 0 ? gx : std::hypot(gx, gy));
         const double gap = gap_m / cfg_.prediction_sigma_m;
-        prob += std::exp(-0.5 * gap * gap);
+        if (!(gap >= kZeroProbabilityGapSigmas)) prob += std::exp(-0.5 * gap * gap);
         if (soft && gap_m < overlap_gap_m &&
-            boxes_overlap(Vec2(cx_[i], cy_[i]), ch_[i], len, wid, o.centre[kk], o.heading_rad[kk], o.length_m,
-                          o.width_m))
+            boxes_overlap(Vec2(cx_[i], cy_[i]), Vec2(std::cos(ch_[i]), std::sin(ch_[i])), len, wid, o.centre[kk],
+                          dir[kk], o.length_m, o.width_m))
           ++overlaps;
       }
     }
@@ -281,14 +333,21 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
 // Step 2, hard collisions: the ego box, grown by obstacle_margin_m, against
 // the predicted box of each obstacle slower than hard_check_below_mps at the
 // same step (as far as its forecast goes).
-bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obstacles) const {
+bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obstacles) {
   const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
   const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
-  for (const ObstacleForecast& o : obstacles) {
+  bool ego_dirs = false;  // the candidate's directions, once for all hard obstacles
+  for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
+    const ObstacleForecast& o = obstacles[oi];
     if (!(o.speed_mps < cfg_.hard_check_below_mps)) continue;
+    if (!ego_dirs)
+      for (int k = 0; k < steps_; ++k)
+        ego_dir_[static_cast<std::size_t>(k)] = Vec2(std::cos(ch_[at(c, k)]), std::sin(ch_[at(c, k)]));
+    ego_dirs = true;
+    const Vec2* dir = forecast_dir_.data() + forecast_begin_[oi];
     for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
       const std::size_t i = at(c, k), kk = static_cast<std::size_t>(k);
-      if (boxes_overlap(Vec2(cx_[i], cy_[i]), ch_[i], len, wid, o.centre[kk], o.heading_rad[kk], o.length_m, o.width_m))
+      if (boxes_overlap(Vec2(cx_[i], cy_[i]), ego_dir_[kk], len, wid, o.centre[kk], dir[kk], o.length_m, o.width_m))
         return false;
     }
   }

@@ -92,8 +92,9 @@ std::size_t segment_index(const std::vector<double>& arc, double s) {
 
 std::size_t CurvilinearFrame::segment_at(double s) const { return segment_index(s_, s); }
 
-Vec2 CurvilinearFrame::point(double s, double d) const {
-  const std::size_t i = segment_at(s);
+Vec2 CurvilinearFrame::point(double s, double d) const { return point_on_segment(segment_at(s), s, d); }
+
+Vec2 CurvilinearFrame::point_on_segment(std::size_t i, double s, double d) const {
   const double L = s_[i + 1] - s_[i];
   const double lam = (s - s_[i]) / L;
   const bool extrapolate = lam < 0.0 || lam > 1.0;

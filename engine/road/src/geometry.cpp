@@ -127,16 +127,22 @@ std::optional<OrientedBox> obstacle_box(const Shape& shape, const Vec2& position
 }
 
 double wrap_angle(double a) {
+  // Already in (-pi, pi]: std::remainder would return it unchanged (its
+  // quotient rounds to 0, and the tie at pi to the even 0), at several times
+  // the cost of the comparisons; the kinematic checks wrap small differences.
+  if (a > -M_PI && a <= M_PI) return a;
   a = std::remainder(a, 2.0 * M_PI);
   if (a <= -M_PI) a += 2.0 * M_PI;
   return a;
 }
 
 bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2) {
-  const Vec2 ax[4] = {{std::cos(h1), std::sin(h1)},
-                      {-std::sin(h1), std::cos(h1)},
-                      {std::cos(h2), std::sin(h2)},
-                      {-std::sin(h2), std::cos(h2)}};
+  return boxes_overlap(c1, Vec2(std::cos(h1), std::sin(h1)), l1, w1, c2, Vec2(std::cos(h2), std::sin(h2)), l2, w2);
+}
+
+bool boxes_overlap(const Vec2& c1, const Vec2& dir1, double l1, double w1, const Vec2& c2, const Vec2& dir2, double l2,
+                   double w2) {
+  const Vec2 ax[4] = {dir1, {-dir1.y(), dir1.x()}, dir2, {-dir2.y(), dir2.x()}};
   const Vec2 d = c2 - c1;
   for (const Vec2& n : ax) {
     const double r1 = 0.5 * l1 * std::fabs(n.dot(ax[0])) + 0.5 * w1 * std::fabs(n.dot(ax[1]));

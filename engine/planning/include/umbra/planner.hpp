@@ -99,6 +99,12 @@ struct ObstacleForecast {
   double speed_mps = 0;  // its speed now: slow ones are hard-checked (PlannerConfig::hard_check_below_mps)
 };
 
+// An end time T with its powers T^3, T^4, T^5 (the polynomials'
+// denominators), computed once per planner.
+struct EndTimePowers {
+  double t, t3, t4, t5;
+};
+
 class FrenetPlanner {
  public:
   // dt_s: the step of the trajectories (the scenario's). Throws
@@ -132,13 +138,15 @@ class FrenetPlanner {
 
  private:
   // Steps of plan(), in order (docs/design.md, "The planning cycle").
+  void fill_tables();
+  void fill_forecast_directions(std::span<const ObstacleForecast> obstacles);
   void set_target_speeds(double v_now);
-  void sample(int c, const FrenetState& start, double t_end, double d_end, double v_end);
+  void sample(int c, const FrenetState& start, const EndTimePowers& t_end, double d_end, double v_end);
   bool kinematics_ok(int c) const;
   void to_world(int c);
   bool on_road(int c) const;
   void score(int c, std::span<const ObstacleForecast> obstacles);
-  bool collision_free(int c, std::span<const ObstacleForecast> obstacles) const;
+  bool collision_free(int c, std::span<const ObstacleForecast> obstacles);
   void store_sorted();
   void store_fallback(int brake);
   std::size_t at(int c, int k) const {
@@ -164,6 +172,13 @@ class FrenetPlanner {
   std::vector<FrenetState> frenet_;  // feasible, [i * steps + t]
   std::vector<FrenetState> fallback_frenet_;
   PlannerStop stop_;
+  // Tables of fill_tables() (sized once) and fill_forecast_directions() (per
+  // cycle, reusing their capacity), the candidate's directions of
+  // collision_free() ([step]).
+  std::vector<EndTimePowers> end_powers_;
+  std::vector<double> step_pow4_, step_pow5_, segment_heading_;
+  std::vector<std::size_t> forecast_begin_;
+  std::vector<Vec2> forecast_dir_, ego_dir_;
 };
 
 }  // namespace umbra

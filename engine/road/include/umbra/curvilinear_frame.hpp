@@ -34,6 +34,9 @@ class CurvilinearFrame {
 
   // World point at (s, d); s outside [0, length] extrapolates the end segments.
   Vec2 point(double s, double d = 0.0) const;
+  // The same on segment i = segment_index(arc_lengths(), s), for callers
+  // that already looked the segment up.
+  Vec2 point_on_segment(std::size_t i, double s, double d) const;
   // Unit tangent and heading (rad) of the centre line at s.
   Vec2 tangent(double s) const;
   double heading(double s) const;

@@ -58,5 +58,9 @@ std::optional<OrientedBox> obstacle_box(const Shape& shape, const Vec2& position
 // Whether two rectangles (centre, heading, length, width) overlap: separating
 // axes, O(1).
 bool boxes_overlap(const Vec2& c1, double h1, double l1, double w1, const Vec2& c2, double h2, double l2, double w2);
+// The same with each heading given as its unit direction (cos, sin): for
+// callers that test one box against many and compute each direction once.
+bool boxes_overlap(const Vec2& c1, const Vec2& dir1, double l1, double w1, const Vec2& c2, const Vec2& dir2, double l2,
+                   double w2);
 
 }  // namespace umbra
