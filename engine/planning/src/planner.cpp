@@ -24,6 +24,11 @@ constexpr int kYawWindowSteps = 3;
 // probability exp(-gap^2 / 2) <= exp(-800) is exactly 0 in double precision
 // (it underflows below exp(-745.2)): the cost skips the exp without a change.
 constexpr double kZeroProbabilityGapSigmas = 40.0;
+// An obstacle whose whole forecast stays this much beyond both that gap and
+// the overlap test's reach from a candidate's whole trajectory adds exactly
+// nothing to its cost; the margin covers the rounding of the per-step
+// projection (below a nanometre at a scenario's coordinates) many times.
+constexpr double kFarSkipMarginM = 1.0;
 
 struct Quartic {  // s(t) = s0 + v0 t + a0/2 t^2 + c3 t^3 + c4 t^4 up to T, then constant speed
   double s0, v0, a0, c3, c4, T;
@@ -151,9 +156,18 @@ void FrenetPlanner::fill_tables() {
 void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> obstacles) {
   forecast_begin_.clear();
   forecast_dir_.clear();
+  forecast_lo_.clear();
+  forecast_hi_.clear();
   for (const ObstacleForecast& o : obstacles) {
     forecast_begin_.push_back(forecast_dir_.size());
     const std::size_t n = std::min(static_cast<std::size_t>(steps_), o.centre.size());
+    Vec2 lo = n > 0 ? o.centre[0] : Vec2::Zero(), hi = lo;
+    for (std::size_t k = 0; k < n; ++k) {
+      lo = lo.cwiseMin(o.centre[k]);
+      hi = hi.cwiseMax(o.centre[k]);
+    }
+    forecast_lo_.push_back(lo);
+    forecast_hi_.push_back(hi);
     for (std::size_t k = 0; k < n; ++k)
       forecast_dir_.emplace_back(std::cos(o.heading_rad[k]), std::sin(o.heading_rad[k]));
   }
@@ -307,6 +321,7 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
   if (cdrivable_[cc])
     for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
       const ObstacleForecast& o = obstacles[oi];
+      if (far_apart(c, oi, o, overlap_gap_m)) continue;
       const Vec2* dir = forecast_dir_.data() + forecast_begin_[oi];
       const bool soft = !(o.speed_mps < cfg_.hard_check_below_mps);
       for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
@@ -317,6 +332,10 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
         const double ly = std::fabs(-sh * rel.x() + ch * rel.y()) - 0.5 * (o.width_m + cfg_.ego_width_m);
         // hypot(x, 0) is x exactly: most steps are beside or behind the box.
         const double gx = std::max(0.0, lx), gy = std::max(0.0, ly);
+        // hypot is at least its larger side: past both thresholds this step
+        // adds exp() == 0 and no overlap.
+        const double least_m = std::max(gx, gy);
+        if (least_m / cfg_.prediction_sigma_m >= kZeroProbabilityGapSigmas && !(least_m < overlap_gap_m)) continue;
         const double gap_m = gx == 0 ? gy : (gy == 0 ? gx : std::hypot(gx, gy));
         const double gap = gap_m / cfg_.prediction_sigma_m;
         if (!(gap >= kZeroProbabilityGapSigmas)) prob += std::exp(-0.5 * gap * gap);
@@ -328,6 +347,24 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
     }
   ccost_[cc] = cjerk_[cc] + cfg_.w_velocity * dv * dv + cfg_.w_collision_probability * prob +
                cfg_.w_predicted_collision * overlaps;
+}
+
+// Step 2, the cost's shortcut: whether forecast oi stays so far from
+// candidate c (their bounding boxes of centres, less the boxes' reach) that
+// every step would add exp() == 0 and no overlap to the cost.
+bool FrenetPlanner::far_apart(int c, std::size_t oi, const ObstacleForecast& o, double overlap_gap_m) const {
+  const double sigma = cfg_.prediction_sigma_m;
+  if (!(sigma > 0)) return false;
+  const std::size_t b = at(c, 0), e = b + static_cast<std::size_t>(steps_);
+  const auto [x0, x1] = std::minmax_element(cx_.begin() + b, cx_.begin() + e);
+  const auto [y0, y1] = std::minmax_element(cy_.begin() + b, cy_.begin() + e);
+  const Vec2 &lo = forecast_lo_[oi], &hi = forecast_hi_[oi];
+  const double dx = std::max({0.0, lo.x() - *x1, *x0 - hi.x()}), dy = std::max({0.0, lo.y() - *y1, *y0 - hi.y()});
+  // The boxes' centres may be this close and still touch (aligned boxes'
+  // half extents, as the cost's gap measures them).
+  const double reach_m = std::hypot(0.5 * (o.length_m + cfg_.ego_length_m), 0.5 * (o.width_m + cfg_.ego_width_m));
+  const double need_m = std::max(kZeroProbabilityGapSigmas * sigma, overlap_gap_m) + reach_m + kFarSkipMarginM;
+  return std::hypot(dx, dy) >= need_m;
 }
 
 // Step 2, hard collisions: the ego box, grown by obstacle_margin_m, against

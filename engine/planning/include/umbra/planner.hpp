@@ -146,6 +146,7 @@ class FrenetPlanner {
   void to_world(int c);
   bool on_road(int c) const;
   void score(int c, std::span<const ObstacleForecast> obstacles);
+  bool far_apart(int c, std::size_t oi, const ObstacleForecast& o, double overlap_gap_m) const;
   bool collision_free(int c, std::span<const ObstacleForecast> obstacles);
   void store_sorted();
   void store_fallback(int brake);
@@ -179,6 +180,7 @@ class FrenetPlanner {
   std::vector<double> step_pow4_, step_pow5_, segment_heading_;
   std::vector<std::size_t> forecast_begin_;
   std::vector<Vec2> forecast_dir_, ego_dir_;
+  std::vector<Vec2> forecast_lo_, forecast_hi_;  // per forecast: its centres' bounding box
 };
 
 }  // namespace umbra
