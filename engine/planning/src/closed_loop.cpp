@@ -470,6 +470,7 @@ void ClosedLoop::grow_forecasts(std::size_t more) {
     f.centre.reserve(static_cast<std::size_t>(planner_.steps()));
     f.heading_rad.reserve(static_cast<std::size_t>(planner_.steps()));
   }
+  planner_.reserve_forecasts(forecasts_.size());
 }
 
 // A known obstacle's forecast(s): its true future (omniscient), one per
