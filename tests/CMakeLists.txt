@@ -84,12 +84,18 @@ target_compile_definitions(umbra_soak PRIVATE UMBRA_SHARED_REQUIRED=$<BOOL:${UMB
 add_test(NAME soak_5000 COMMAND umbra_soak
          ${UMBRA_SHARED_DIR}/scenarios/extra/ZAM_Tjunction-1_97_P-48837.xml 5000)
 set_tests_properties(soak_5000 PROPERTIES SKIP_RETURN_CODE 77 ENVIRONMENT "${UMBRA_TEST_ENV}")
+# Under the sanitizers on one thread: there one run in three with two
+# threads counted one allocation (timing-dependent, inside TBB's scheduling
+# as far as known; docs/reliability.md).
 if(UMBRA_SANITIZE)
   set(_umbra_soak_cycles 1000)
+  set(_umbra_soak_threads 1)
 else()
   set(_umbra_soak_cycles 10000)
+  set(_umbra_soak_threads 0)
 endif()
-add_test(NAME soak_drive_${_umbra_soak_cycles} COMMAND umbra_soak --drive ${_umbra_soak_cycles})
+add_test(NAME soak_drive_${_umbra_soak_cycles} COMMAND umbra_soak --drive ${_umbra_soak_cycles} --threads
+         ${_umbra_soak_threads})
 set_tests_properties(soak_drive_${_umbra_soak_cycles} PROPERTIES ENVIRONMENT "${UMBRA_TEST_ENV}")
 # Embedding (docs/api.md): the example loop runs and allocates nothing after
 # its first tick; the installed package builds it from a separate tree

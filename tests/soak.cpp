@@ -63,8 +63,17 @@ long rss_kib() {
 
 // Warm-up: the first steps may allocate (TBB's first tasks, lazy statics).
 constexpr long kWarmupSteps = 200;
-// RSS may move by a page or two (the stack, stdio); more is growth.
+// RSS may move by a page or two (the stack, stdio); more is growth. Under
+// the sanitizers their runtimes grow resident memory with no allocation of
+// ours (ASan's shadow of first-touched pages and fake stack frames, TSan's
+// per-thread state: the ASan drive soak grew 1.5 MiB in 900 cycles with 0
+// allocations), so the bound is wider there; the allocation count, which
+// stays exact, is what fails a leak.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr long kRssSlackKib = 64 * 1024;
+#else
 constexpr long kRssSlackKib = 1024;
+#endif
 
 // The engine soak: STEPS engine steps on one scenario (see the top).
 int soak_engine(const std::string& file, long steps, int threads) {
