@@ -104,7 +104,7 @@ TEST(KernelReach, FinishCapsDropsSeenCellsAndMarksNearlyReachedOnes) {
 // bit, on random rows of many widths (the register path from 8 to 32
 // columns, every count of cells in its last vector, and the memory path
 // below and above it), with missing stencil rows, zero and infinite costs,
-// and both a positive and no add.
+// and both a positive and no add; the engine's chamfer stencil and others.
 TEST(KernelReach, FusedRowIsTheSameBitsAsThePlainCalls) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> U(0.0f, 0.2f);
@@ -115,9 +115,13 @@ TEST(KernelReach, FusedRowIsTheSameBitsAsThePlainCalls) {
       std::vector<std::vector<float>> src;
       const float* rows[kSources];
       float cost[2 * kSources];
+      // Odd trials: the engine's chamfer stencil (five steps from one row, two
+      // from another, every row present: the unrolled path); even trials:
+      // a row per step, some missing.
+      const bool chamfer = trial % 2 == 1;
       for (int s = 0; s < kSources; ++s) {
-        src.push_back(random_row(rng, cols));
-        rows[s] = trial % 5 == s ? nullptr : src.back().data();
+        if (!chamfer || s == 0 || s == 5) src.push_back(random_row(rng, cols));
+        rows[s] = chamfer ? src.back().data() : trial % 5 == s ? nullptr : src.back().data();
         cost[2 * s] = trial % 17 == 3 ? 0.0f : U(rng);
         cost[2 * s + 1] = trial % 3 == 0 ? 0.0f : 0.01f * U(rng);
       }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 #if defined(__AVX__)
 #include <immintrin.h>
 #endif
@@ -206,6 +207,30 @@ inline void lateral_regs(v8f (&x)[N], int cols, float step_s) {
   take_regs<S>(x, copy, cost, 0.0f);
   x[N - 1] = kIotaI < last_count(cols, N) ? x[N - 1] : kNone;
 }
+// Whether the sources are the 16-neighbour chamfer stencil's forward half
+// (Borgefors 1986) that the engine sweeps with: offsets -2..2 from one row,
+// then -1 and 1 from another, every row present. Such rows take an
+// unrolled path with the same candidates in the same order.
+bool is_chamfer_stencil(const ReachSources& in) {
+  constexpr int kOffsets[] = {-2, -1, 0, 1, 2, -1, 1};
+  if (in.count != 7 || in.row[0] == nullptr || in.row[5] == nullptr) return false;
+  bool same = in.row[6] == in.row[5];
+  for (int s = 0; s < 7; ++s) same &= in.offset[s] == kOffsets[s];
+  for (int s = 1; s < 5; ++s) same &= in.row[s] == in.row[0];
+  return same;
+}
+// Whether any lane / every lane of a mask is set: one test where AVX has it.
+inline bool any_lane(v8i m) {
+#if defined(__AVX__)
+  const __m256i x = reinterpret_cast<__m256i>(m);
+  return !_mm256_testz_si256(x, x);
+#else
+  bool r = false;
+  for (int k = 0; k < kW; ++k) r |= m[k] != 0;
+  return r;
+#endif
+}
+inline bool all_lanes(v8i m) { return !any_lane(~m); }
 // Whether reach_row can take the register path: rows of kW to kW *
 // kMaxRegs columns with stencil offsets that take_offset shuffles.
 bool fits_registers(const ReachSources& in, int cols) {
@@ -215,51 +240,129 @@ bool fits_registers(const ReachSources& in, int cols) {
   return true;
 }
 
-// Method: reach_row's phases on a row held in registers (see load_regs):
-// (1) add, (2) stencil rows (a source row loaded once for its steps), (3)
-// the lateral doubling, (4) the rise against phase 1, floor and kind, then
-// one store. The same candidates in the same order as reach_row's memory
-// path, so the same bits.
+// A row of reach_row's register path between its phases: the budgets, the
+// budgets after the add (for the rise) and the lanes of the last vector that
+// lie in the row.
 template <int N>
-ReachRow reach_row_regs(float* v, const ReachSources& in, int cols, float add_s, float floor_s, float top) {
-  v8f x[N], was[N], src[N];
-  load_regs(v, cols, x);
-  const v8i last = kIotaI < last_count(cols, N);  // the last vector's lanes in the row
-  if (add_s > 0)                                  // (1); adding 0 would turn -0 into +0
+struct RegRow {
+  v8f x[N], was[N];
+  v8i last;
+};
+// Phase (1): load and add.
+template <int N>
+[[gnu::always_inline]] inline void row_begin(RegRow<N>& a, const float* v, int cols, float add_s) {
+  load_regs(v, cols, a.x);
+  a.last = kIotaI < last_count(cols, N);
+  if (add_s > 0)  // adding 0 would turn -0 into +0
 #pragma GCC unroll 4
-    for (int i = 0; i < N; ++i) x[i] += add_s;
+    for (int i = 0; i < N; ++i) a.x[i] += add_s;
 #pragma GCC unroll 4
-  for (int i = 0; i < N; ++i) was[i] = x[i];
-  const float* loaded = nullptr;
-  for (int s = 0; s < in.count; ++s) {  // (2)
-    if (in.row[s] == nullptr) continue;
-    if (in.row[s] != loaded) load_regs(loaded = in.row[s], cols, src);
-    take_offset(x, src, in.offset[s], in.cost[2 * s], in.cost[2 * s + 1]);
-  }
-  x[N - 1] = last ? x[N - 1] : kNone;
-  lateral_regs<1>(x, cols, in.lateral_s);  // (3): shifts below cols <= 32
-  lateral_regs<2>(x, cols, in.lateral_s);
-  lateral_regs<4>(x, cols, in.lateral_s);
-  lateral_regs<8>(x, cols, in.lateral_s);
-  lateral_regs<16>(x, cols, in.lateral_s);
-  v8i up = {};  // (4)
-  const v8f inf = std::numeric_limits<float>::infinity() + v8f{};
-  v8f hi = kNone, lo = inf;
+  for (int i = 0; i < N; ++i) a.was[i] = a.x[i];
+}
+// The chamfer stencil's candidates (see is_chamfer_stencil) as a tree of
+// maxima: the row two back and the row's own budgets first (they are ready
+// early), the five from the row before, which the sweep waits for, in two
+// levels. The maximum of the same candidates as the plain calls' chain: max
+// is exact, so the order cannot change a value (budgets hold no NaN and no
+// negative zero: sums and differences of positive zeros give +0).
+template <int N>
+[[gnu::always_inline]] inline void chamfer_regs(v8f (&x)[N], const v8f (&near)[N], const v8f (&far)[N],
+                                                const float* k) {
+  auto cand = [&](auto offset, const v8f(&src)[N], int i, int s) {
+    constexpr int O = decltype(offset)::value;
+    return cells_at<O>(src, i) - (k[2 * s] + k[2 * s + 1] * (kIota + static_cast<float>(kW * i)));
+  };
+  using M2 = std::integral_constant<int, -2>;
+  using M1 = std::integral_constant<int, -1>;
+  using Z = std::integral_constant<int, 0>;
+  using P1 = std::integral_constant<int, 1>;
+  using P2 = std::integral_constant<int, 2>;
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) {
-    up |= x[i] > was[i];
-    x[i] = x[i] < floor_s ? kNone : x[i];
-    hi = vmax(hi, x[i]);
-    const v8f in_row = i < N - 1 ? x[i] : last ? x[i] : inf;  // lanes past cols do not lower the minimum
-    lo = in_row < lo ? in_row : lo;
+    const v8f early = vmax(x[i], vmax(cand(M1{}, far, i, 5), cand(P1{}, far, i, 6)));
+    const v8f a = vmax(cand(M2{}, near, i, 0), cand(M1{}, near, i, 1));
+    const v8f b = vmax(cand(Z{}, near, i, 2), cand(P1{}, near, i, 3));
+    x[i] = vmax(vmax(early, cand(P2{}, near, i, 4)), vmax(a, b));
   }
-  store_regs(v, cols, x);
-  bool rose = false;
-  for (int k = 0; k < kW; ++k) rose |= up[k] != 0;
-  const float h = hmax(hi), l = hmin(lo);
-  return {rose, l >= top ? RowKind::full : h != kNoReach ? RowKind::mixed : RowKind::none};
+}
+// Phase (2): the stencil rows, each source row loaded once for its steps.
+template <int N>
+[[gnu::always_inline]] inline void row_stencil(RegRow<N>& a, const ReachSources& in, int cols) {
+  v8f src[N];
+  if (is_chamfer_stencil(in)) {  // unrolled, no branch per source; see chamfer_regs
+    v8f far[N];
+    load_regs(in.row[5], cols, far);
+    load_regs(in.row[0], cols, src);
+    chamfer_regs(a.x, src, far, in.cost);
+  } else {
+    const float* loaded = nullptr;
+    for (int s = 0; s < in.count; ++s) {
+      if (in.row[s] == nullptr) continue;
+      if (in.row[s] != loaded) load_regs(loaded = in.row[s], cols, src);
+      take_offset(a.x, src, in.offset[s], in.cost[2 * s], in.cost[2 * s + 1]);
+    }
+  }
+  a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
+}
+// The lateral doubling's levels S and 2 S in one (radix 4): every cell takes
+// the row shifted by S, 2 S and 3 S each way, less fl(S step) for S, fl(2 S
+// step) for 2 S and both in turn for 3 S: the candidates and roundings of the
+// two doubling levels, less those that go one way and come back (those cost
+// at least 2 fl(S step) more than a candidate here, so they never decide the
+// maximum). One dependent level instead of two: the row's chain is the
+// sweep's bound (rows wait for each other), not the instruction count.
+template <int S, int N>
+inline void lateral_radix4(v8f (&x)[N], float step_s) {
+  const float c1 = step_s * static_cast<float>(S), c2 = step_s * static_cast<float>(2 * S);
+  v8f y[N];
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i) {
+    const v8f near = vmax(cells_at<-S>(x, i), cells_at<S>(x, i)) - c1;
+    const v8f mid = vmax(cells_at<-2 * S>(x, i), cells_at<2 * S>(x, i)) - c2;
+    const v8f far = (vmax(cells_at<-3 * S>(x, i), cells_at<3 * S>(x, i)) - c1) - c2;
+    y[i] = vmax(vmax(x[i], near), vmax(mid, far));
+  }
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i) x[i] = y[i];
+}
+// Phase (3): the lateral doubling (shifts below cols <= 32) as radix-4
+// levels (1, 2, 3 then 4, 8, 12) and a last doubling level for rows over 16.
+// Lanes past cols take values from the row between levels; only paths that
+// leave the row and come back can read them, and those never decide.
+template <int N>
+[[gnu::always_inline]] inline void row_lateral(RegRow<N>& a, int cols, float lateral_s) {
+  lateral_radix4<1>(a.x, lateral_s);
+  if (cols > 4) lateral_radix4<4>(a.x, lateral_s);
+  a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
+  lateral_regs<16>(a.x, cols, lateral_s);
+}
+// Phase (4): the rise against phase 1, floor and kind, then one store.
+template <int N>
+[[gnu::always_inline]] inline ReachRow row_end(RegRow<N>& a, float* v, int cols, float floor_s, float top) {
+  v8i up = {}, any = {}, all_top = ~v8i{};
+#pragma GCC unroll 4
+  for (int i = 0; i < N; ++i) {
+    up |= a.x[i] > a.was[i];
+    a.x[i] = a.x[i] < floor_s ? kNone : a.x[i];
+    any |= a.x[i] != kNoReach;
+    all_top &= i < N - 1 ? a.x[i] >= top : (a.x[i] >= top) | ~a.last;  // lanes past cols do not count
+  }
+  store_regs(v, cols, a.x);
+  const bool rose = any_lane(up), full = all_lanes(all_top);
+  return {rose, full ? RowKind::full : any_lane(any) ? RowKind::mixed : RowKind::none};
 }
 
+// Method: reach_row's phases on a row held in registers (see load_regs),
+// the same candidates in the same order as reach_row's memory path, so the
+// same bits.
+template <int N>
+ReachRow reach_row_regs(float* v, const ReachSources& in, int cols, float add_s, float floor_s, float top) {
+  RegRow<N> a;
+  row_begin(a, v, cols, add_s);
+  row_stencil(a, in, cols);
+  row_lateral(a, cols, in.lateral_s);
+  return row_end(a, v, cols, floor_s, top);
+}
 // Method: reach_finish_row's cell rule on a row of one word held in
 // registers (see load_regs): per vector the lane masks of `visible` and
 // `valid`, the capped or dropped budgets, and the occluded bits packed by
