@@ -1,6 +1,7 @@
 // Kernel throughput in cells per second (items/s), one core.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -79,26 +80,62 @@ BENCHMARK(BM_DilateForward)->Arg(4)->Arg(12)->Arg(40);
 
 // The disc model's sweep over one lane (16 columns of 0.25 m, urban speed,
 // 0.1 s): per row the 7 stencil rows, the lateral passes and the floor, on
-// rows where every cell is mixed (the worst case: no row is skipped). The
-// engine's path: one fused call per row (kernels::reach_row).
+// rows where every cell is mixed (the worst case: no row is skipped).
 constexpr int kSweepRows = 4000, kSweepCols = 16;
 constexpr float kSweepCostSPerM = 3.6f / 20.0f / 0.973f, kSweepDtS = 0.1f, kSweepCellM = 0.25f;
 constexpr float kSweepFloorS = 0.1f;  // budgets this far below 0 are dropped
-constexpr int kSweepSources = 7;
-constexpr int kSweepStencil[kSweepSources][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
+constexpr int kSweepSources = umbra::kernels::kChamferSteps;
+constexpr auto& kSweepStencil = umbra::kernels::kChamferStencil;
+// Per row (cost0, cost1) per stencil step, then the lateral cost.
+std::vector<float> sweep_costs() {
+  std::vector<float> cost(umbra::kernels::kChamferCoefficients, 0.0f);
+  for (int s = 0; s < kSweepSources; ++s)
+    cost[2 * s] = kSweepCellM *
+                  std::hypot(static_cast<float>(kSweepStencil[s][0]), static_cast<float>(kSweepStencil[s][1])) *
+                  kSweepCostSPerM;
+  cost[2 * kSweepSources] = kSweepCellM * kSweepCostSPerM;
+  return cost;
+}
+// The engine's path: one kernels::reach_sweep call per lane (rows stay in
+// registers from row to row).
 void BM_ReachSweep(benchmark::State& st) {
   const int rows = kSweepRows, cols = kSweepCols;
   std::vector<float> v(static_cast<std::size_t>(rows) * cols), scratch(2 * cols);
+  std::vector<std::uint8_t> kind(rows);
+  const std::vector<float> cost = sweep_costs();
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> U(-0.3f, 0.0f);
-  int offset[kSweepSources];
-  float cost[2 * kSweepSources];
-  for (int s = 0; s < kSweepSources; ++s) {
-    offset[s] = kSweepStencil[s][1];
-    cost[2 * s] = kSweepCellM * std::hypot(static_cast<float>(kSweepStencil[s][0]), static_cast<float>(offset[s])) *
-                  kSweepCostSPerM;
-    cost[2 * s + 1] = 0.0f;
+  for (auto _ : st) {
+    st.PauseTiming();
+    for (float& b : v) b = U(rng);
+    std::fill(kind.begin(), kind.end(), static_cast<std::uint8_t>(umbra::kernels::RowKind::mixed));
+    st.ResumeTiming();
+    umbra::kernels::ReachSweep s{};
+    s.lane = v.data();
+    s.kind = kind.data();
+    s.cost = cost.data();
+    s.cost_stride = 0;  // every row the same costs
+    s.rows = s.visit = rows;
+    s.cols = cols;
+    s.dir = 1;
+    s.add_s = s.top_s = kSweepDtS;
+    s.floor_s = -kSweepFloorS;
+    umbra::kernels::reach_sweep(s, scratch.data());
+    benchmark::DoNotOptimize(v.data());
   }
+  st.SetItemsProcessed(st.iterations() * rows * cols);
+}
+BENCHMARK(BM_ReachSweep);
+
+// The same sweep by one reach_row call per row (sources from memory).
+void BM_ReachSweepRows(benchmark::State& st) {
+  const int rows = kSweepRows, cols = kSweepCols;
+  std::vector<float> v(static_cast<std::size_t>(rows) * cols), scratch(2 * cols);
+  const std::vector<float> cost = sweep_costs();
+  int offset[kSweepSources];
+  for (int s = 0; s < kSweepSources; ++s) offset[s] = kSweepStencil[s][1];
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> U(-0.3f, 0.0f);
   for (auto _ : st) {
     st.PauseTiming();
     for (float& b : v) b = U(rng);
@@ -108,7 +145,7 @@ void BM_ReachSweep(benchmark::State& st) {
       for (int s = 0; s < kSweepSources; ++s)
         src[s] =
             r < kSweepStencil[s][0] ? nullptr : v.data() + static_cast<std::size_t>(r - kSweepStencil[s][0]) * cols;
-      const umbra::kernels::ReachSources in{src, offset, cost, kSweepSources, kSweepCellM * kSweepCostSPerM};
+      const umbra::kernels::ReachSources in{src, offset, cost.data(), kSweepSources, cost[2 * kSweepSources]};
       umbra::kernels::reach_row(v.data() + static_cast<std::size_t>(r) * cols, in, cols, kSweepDtS, -kSweepFloorS,
                                 kSweepDtS, scratch.data());
     }
@@ -116,7 +153,7 @@ void BM_ReachSweep(benchmark::State& st) {
   }
   st.SetItemsProcessed(st.iterations() * rows * cols);
 }
-BENCHMARK(BM_ReachSweep);
+BENCHMARK(BM_ReachSweepRows);
 
 // The same sweep by the plain calls (a dozen per row), for the ratio.
 void BM_ReachSweepPlain(benchmark::State& st) {

@@ -147,6 +147,88 @@ TEST(KernelReach, FusedRowIsTheSameBitsAsThePlainCalls) {
   }
 }
 
+// The sweep's control as the engine ran it before reach_sweep (one
+// reach_row call per redone row, sources from memory): the reference.
+void sweep_by_rows(const ReachSweep& s, float* scratch) {
+  constexpr auto kEmpty = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
+  const int offsets[kChamferSteps] = {-2, -1, 0, 1, 2, -1, 1};
+  bool rose1 = s.from_entry, rose2 = false;
+  for (int n = 0; n < s.visit; ++n) {
+    const int r = s.dir > 0 ? n : s.rows - 1 - n;
+    float* row = s.lane + static_cast<std::size_t>(r) * s.cols;
+    const bool full = s.kind[r] == kFull;
+    const bool quiet = s.from_entry ? full || (n > 0 && !rose1 && !rose2)
+                                    : full || (s.kind[r] == kEmpty && (n < 1 || s.kind[r - s.dir] == kEmpty) &&
+                                               (n < 2 || s.kind[r - 2 * s.dir] == kEmpty));
+    if (quiet) {
+      if (full && (s.add_s > 0 || s.stale))
+        for (int c = 0; c < s.cols; ++c) row[c] = s.top_s;
+      if (s.from_entry && !full && n > 0) break;
+      rose2 = rose1;
+      rose1 = false;
+      continue;
+    }
+    const float* src[kChamferSteps];
+    for (int k = 0; k < kChamferSteps; ++k) {
+      const int sr = r - kChamferStencil[k][0] * s.dir;
+      src[k] = sr < 0 || sr >= s.rows ? nullptr : s.lane + static_cast<std::size_t>(sr) * s.cols;
+    }
+    const float* cost = s.cost + r * s.cost_stride;
+    const ReachSources in{src, offsets, cost, kChamferSteps, cost[2 * kChamferSteps]};
+    const ReachRow out = reach_row(row, in, s.cols, s.add_s, s.floor_s, s.top_s, scratch);
+    s.kind[r] = static_cast<std::uint8_t>(out.kind);
+    rose2 = rose1;
+    rose1 = out.rose || n == 0;
+  }
+}
+
+// reach_sweep (rows in registers from 8 to 32 columns, from memory below
+// and above) against the reference, bit for bit and kind for kind: random
+// budgets, kinds and per-row costs, both directions, whole sweeps and sweeps
+// from the entry, with and without an add, stale full rows, one row only.
+TEST(KernelReach, SweepIsTheSameBitsAsRowByRow) {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> U(0.0f, 0.2f);
+  std::uniform_int_distribution<int> K(0, 2);
+  for (int cols : {1, 5, 8, 9, 12, 16, 17, 24, 25, 32, 33, 40}) {
+    for (int trial = 0; trial < 120; ++trial) {
+      const int rows = 1 + trial % 9 * 3;
+      std::vector<float> lane;
+      for (int r = 0; r < rows; ++r) {
+        const std::vector<float> row = random_row(rng, cols);
+        lane.insert(lane.end(), row.begin(), row.end());
+      }
+      std::vector<std::uint8_t> kind(static_cast<std::size_t>(rows));
+      for (auto& k : kind) k = static_cast<std::uint8_t>(trial % 7 == 0 ? 1 : K(rng));  // 1: every row mixed
+      std::vector<float> cost(static_cast<std::size_t>(rows) * kChamferCoefficients);
+      for (std::size_t i = 0; i < cost.size(); ++i)
+        cost[i] = i % kChamferCoefficients % 2 == 1 && i % kChamferCoefficients < 14 ? 0.01f * U(rng) : U(rng);
+      if (trial % 23 == 4) cost[0] = std::numeric_limits<float>::infinity();
+      ReachSweep s{};
+      s.cost_stride = kChamferCoefficients;
+      s.rows = rows;
+      s.cols = cols;
+      s.dir = trial % 2 == 0 ? 1 : -1;
+      s.visit = trial % 11 == 3 ? 1 : rows;
+      s.from_entry = trial % 3 == 1;
+      s.stale = trial % 5 == 2;
+      s.add_s = trial % 4 == 0 ? 0.0f : 0.1f;
+      s.floor_s = -0.4f;
+      s.top_s = 0.1f;
+      std::vector<float> expect = lane, scratch(2 * static_cast<std::size_t>(cols));
+      std::vector<std::uint8_t> expect_kind = kind;
+      ReachSweep ref = s;
+      ref.lane = expect.data(), ref.kind = expect_kind.data(), ref.cost = cost.data();
+      sweep_by_rows(ref, scratch.data());
+      s.lane = lane.data(), s.kind = kind.data(), s.cost = cost.data();
+      reach_sweep(s, scratch.data());
+      EXPECT_EQ(kind, expect_kind) << "cols " << cols << " trial " << trial;
+      EXPECT_EQ(std::memcmp(lane.data(), expect.data(), lane.size() * sizeof(float)), 0)
+          << "cols " << cols << " trial " << trial;
+    }
+  }
+}
+
 // reach_fill_row against the plain loop: every cell of the row set, the
 // cells just before and after it (guards) untouched, on every width up to
 // five vectors.

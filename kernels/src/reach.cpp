@@ -25,8 +25,17 @@ inline v8f load(const float* p) {
   return v;
 }
 inline void store(float* p, v8f v) { std::memcpy(p, &v, sizeof v); }
-// b where b > a, else a: a NaN in b (from -inf - -inf) keeps a.
-inline v8f vmax(v8f a, v8f b) { return b > a ? b : a; }
+// b where b > a, else a: a NaN in b (from -inf - -inf) keeps a. Where AVX
+// has it, the max instruction (that very rule: its second operand unless
+// the first is greater); GCC turns the select into a compare and a blend
+// in some places, three times the latency on the sweep's chain.
+inline v8f vmax(v8f a, v8f b) {
+#if defined(__AVX__)
+  return reinterpret_cast<v8f>(_mm256_max_ps(reinterpret_cast<__m256>(b), reinterpret_cast<__m256>(a)));
+#else
+  return b > a ? b : a;
+#endif
+}
 inline float hmax(v8f v) {
   float m = v[0];
   for (int k = 1; k < kW; ++k) m = std::max(m, v[k]);
@@ -482,6 +491,106 @@ ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float 
   }
   const bool rose = any_above(v, was, cols);
   return {rose, reach_floor_fused(v, cols, floor_s, top)};  // (4)
+}
+
+namespace {
+// reach_sweep's control, shared by both row paths: which rows are quiet
+// (filled or skipped), where a sweep from the entry stops, and the rises.
+// Path: process(row, r, n) -> ReachRow for a row to redo, skip(row) for a
+// quiet row passed over.
+template <class Path>
+void sweep_rows(const ReachSweep& s, Path& path) {
+  constexpr auto kEmpty = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
+  bool rose1 = s.from_entry, rose2 = false;  // whether the row one / two before rose
+  for (int n = 0; n < s.visit; ++n) {
+    const int r = s.dir > 0 ? n : s.rows - 1 - n;
+    float* row = s.lane + static_cast<std::size_t>(r) * s.cols;
+    const bool full = s.kind[r] == kFull;
+    bool quiet;
+    if (s.from_entry) quiet = full || (n > 0 && !rose1 && !rose2);
+    else
+      quiet = full || (s.kind[r] == kEmpty && (n < 1 || s.kind[r - s.dir] == kEmpty) &&
+                       (n < 2 || s.kind[r - 2 * s.dir] == kEmpty));
+    if (quiet) {
+      if (full && (s.add_s > 0 || s.stale)) reach_fill_row(row, s.cols, s.top_s);
+      if (s.from_entry && !full && n > 0) break;
+      path.skip(row);
+      rose2 = rose1;
+      rose1 = false;
+      continue;
+    }
+    const ReachRow out = path.process(row, r, n);
+    s.kind[r] = static_cast<std::uint8_t>(out.kind);
+    rose2 = rose1;
+    rose1 = out.rose || n == 0;
+  }
+}
+// Rows of any width: reach_row per row, its sources from memory.
+struct MemoryPath {
+  const ReachSweep& s;
+  float* scratch;
+  void skip(float*) {}
+  ReachRow process(float* row, int r, int) {
+    static constexpr int kOffsets[kChamferSteps] = {-2, -1, 0, 1, 2, -1, 1};
+    const float* src[kChamferSteps];
+    for (int k = 0; k < kChamferSteps; ++k) {
+      const int sr = r - kChamferStencil[k][0] * s.dir;
+      src[k] = sr < 0 || sr >= s.rows ? nullptr : s.lane + static_cast<std::size_t>(sr) * s.cols;
+    }
+    const float* cost = s.cost + r * s.cost_stride;
+    const ReachSources in{src, kOffsets, cost, kChamferSteps, cost[2 * kChamferSteps]};
+    return reach_row(row, in, s.cols, s.add_s, s.floor_s, s.top_s, scratch);
+  }
+};
+// Rows of N vectors: the row before and the one before it stay in registers
+// (kNone before the first rows: no candidate, as a missing source), so a
+// row's chain starts from the previous row's result, not from its store.
+template <int N>
+struct RegisterPath {
+  const ReachSweep& s;
+  v8f near[N], far[N];
+  explicit RegisterPath(const ReachSweep& sweep) : s(sweep) {
+    for (int i = 0; i < N; ++i) near[i] = far[i] = kNone;
+  }
+  void shift(const v8f (&x)[N]) {
+    for (int i = 0; i < N; ++i) far[i] = near[i], near[i] = x[i];
+  }
+  void skip(float* row) {
+    v8f x[N];
+    load_regs(row, s.cols, x);
+    shift(x);
+  }
+  ReachRow process(float* row, int r, int) {
+    RegRow<N> a;
+    row_begin(a, row, s.cols, s.add_s);
+    const float* cost = s.cost + r * s.cost_stride;
+    chamfer_regs(a.x, near, far, cost);
+    a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
+    row_lateral(a, s.cols, cost[2 * kChamferSteps]);
+    const ReachRow out = row_end(a, row, s.cols, s.floor_s, s.top_s);
+    shift(a.x);
+    return out;
+  }
+};
+template <int N>
+void sweep_registers(const ReachSweep& s) {
+  RegisterPath<N> path(s);
+  sweep_rows(s, path);
+}
+}  // namespace
+
+// Method: the sweep control (sweep_rows) over one of two row paths: rows of
+// kW to kW * kMaxRegs columns in registers (RegisterPath), others by
+// reach_row from memory (MemoryPath).
+void reach_sweep(const ReachSweep& s, float* __restrict scratch) {
+  if (s.cols >= kW && s.cols <= kW * kMaxRegs) switch ((s.cols + kW - 1) / kW) {
+      case 1: return sweep_registers<1>(s);
+      case 2: return sweep_registers<2>(s);
+      case 3: return sweep_registers<3>(s);
+      default: return sweep_registers<4>(s);
+    }
+  MemoryPath path{s, scratch};
+  sweep_rows(s, path);
 }
 
 // Method: a fill is idempotent, so the last vector may overlap the one

@@ -25,12 +25,11 @@ constexpr double kFloorCells = 3.0;
 // centre: then it may meet the cell, not only its centre (conservative).
 constexpr double kMarkCells = 0.5 * 1.4142135623730951;
 // Stencil of a sweep: (rows back, column offset) of each source.
-constexpr int kStencil[][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
-constexpr int kStencilSize = 7;
-constexpr int kStencilOffset[kStencilSize] = {-2, -1, 0, 1, 2, -1, 1};  // kStencil's column offsets
+constexpr auto& kStencil = kernels::kChamferStencil;
+constexpr int kStencilSize = kernels::kChamferSteps;
 // Per row and sweep direction: (cost0, cost1) per stencil step, then the
 // lateral step's cost (see row_stencil_).
-constexpr int kRowCoefficients = 2 * kStencilSize + 1;
+constexpr int kRowCoefficients = kernels::kChamferCoefficients;
 }  // namespace
 
 // Phase 10: per lane the cost per metre (chamfer factor / speed), floor and
@@ -309,62 +308,30 @@ void GridOcclusion::reach_update(double dt_s) {
   }
 }
 
-// One sweep over lane i's rows in direction dir (+1: increasing s). Full rows
-// cannot change (they hold the largest budget): filled when adding, skipped
-// otherwise. Whole sweep: empty rows after empty rows are skipped. From the
-// entry (a join raised the first row): rows are redone while the one or two
-// before them rose, and the sweep stops at the first two quiet rows. A lane
-// that only goes forward takes a raise at its end into that row alone.
+// One sweep over lane i's rows in direction dir (+1: increasing s): the
+// kernel's sweep (kernels::reach_sweep: which rows it redoes, skips or
+// fills, and where a sweep from the entry stops) over the lane's budgets,
+// row kinds and step costs. A lane that only goes forward takes a raise at
+// its end into that row alone.
 void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_entry) {
   const LaneGrid& g = grids_[i];
-  const int rows = g.rows, cols = g.cols;  // locals: reach_sweep_row's byte store could alias members
-  const float top = top_s_;
-  const bool stale = full_stale_;  // full rows hold 0 (+ add_s = top), whatever their memory says
-  const std::uint8_t* kind = kind_.data() + row0_[i];
-  float* lane = reach_.data() + g.cell0;
-  constexpr auto kNone = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
-  const int last = from_entry && dir < 0 && !g.both_ways ? 1 : rows;
-  bool rose1 = from_entry, rose2 = false;  // whether the row one / two before rose
-  for (int n = 0; n < last; ++n) {
-    const int r = dir > 0 ? n : rows - 1 - n;
-    float* row = lane + static_cast<std::size_t>(r) * cols;
-    const bool full = kind[r] == kFull;
-    bool quiet;
-    if (from_entry) quiet = full || (n > 0 && !rose1 && !rose2);
-    else
-      quiet = full || (kind[r] == kNone && (n < 1 || kind[r - dir] == kNone) && (n < 2 || kind[r - 2 * dir] == kNone));
-    if (quiet) {
-      if (full && (add_s > 0 || stale)) kernels::reach_fill_row(row, cols, top);
-      if (from_entry && !full && n > 0) break;
-      rose2 = rose1;
-      rose1 = false;
-      continue;
-    }
-    const bool rose = reach_sweep_row(i, r, dir, add_s);
-    rose2 = rose1;
-    rose1 = rose || n == 0;
-  }
-}
-
-// One row of a sweep: add dt, take from the stencil's rows before it, along
-// the row, then drop budgets below the floor and classify. Returns whether a
-// budget rose beyond what adding dt gave it.
-bool GridOcclusion::reach_sweep_row(std::size_t i, int r, int dir, float add_s) {
-  const LaneGrid& g = grids_[i];
   const ReachLane& rl = reach_lanes_[i];
-  const float* k = stencil_at(i, r, dir);
-  float* row = reach_.data() + g.cell0 + static_cast<std::size_t>(r) * g.cols;
-  const float* src[kStencilSize];
-  for (int s = 0; s < kStencilSize; ++s) {
-    const int sr = r - kStencil[s][0] * dir;
-    src[s] = sr < 0 || sr >= g.rows ? nullptr : reach_.data() + g.cell0 + static_cast<std::size_t>(sr) * g.cols;
-  }
-  const kernels::ReachSources in{src, kStencilOffset, k, kStencilSize, k[2 * kStencilSize]};
+  kernels::ReachSweep s{};
+  s.lane = reach_.data() + g.cell0;
+  s.kind = kind_.data() + row0_[i];
+  s.cost = stencil_at(i, 0, dir);
+  s.cost_stride = 2 * kRowCoefficients;
+  s.rows = g.rows;
+  s.cols = g.cols;
+  s.dir = dir;
+  s.visit = from_entry && dir < 0 && !g.both_ways ? 1 : g.rows;
+  s.from_entry = from_entry;
+  s.stale = full_stale_;  // full rows hold 0 (+ add_s = top), whatever their memory says
+  s.add_s = add_s;
+  s.floor_s = -rl.floor_s;
+  s.top_s = top_s_;
   // The lane's inbox is free during sweeps (taken in before they run).
-  const kernels::ReachRow out =
-      kernels::reach_row(row, in, g.cols, add_s, -rl.floor_s, top_s_, inbox_.data() + rl.inbox0);
-  kind_[row0_[i] + static_cast<std::size_t>(r)] = static_cast<std::uint8_t>(out.kind);
-  return out.rose;
+  kernels::reach_sweep(s, inbox_.data() + rl.inbox0);
 }
 
 // Budgets across joins: (a) each lane gathers, over its incoming links, what

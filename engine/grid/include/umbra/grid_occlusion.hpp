@@ -149,7 +149,6 @@ class GridOcclusion final : public OcclusionModel {
   void reach_update(double dt_s);
   int reach_rounds(double dt_s) const;
   void reach_sweep(std::size_t lane, int dir, float add_s, bool from_entry);
-  bool reach_sweep_row(std::size_t lane, int r, int dir, float add_s);
   bool reach_exchange();
   void reach_finish(std::size_t lane);
   struct AreaPair {

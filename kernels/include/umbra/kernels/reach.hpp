@@ -78,6 +78,39 @@ struct ReachRow {
 ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float add_s, float floor_s, float top,
                    float* __restrict scratch);
 
+// The sweeps' stencil: (rows back, column offset) of each step, the
+// forward half of a 5x5 chamfer mask without the steps that a shorter pair
+// of steps covers (Borgefors 1986). reach_sweep's costs come in this order.
+inline constexpr int kChamferSteps = 7;
+inline constexpr int kChamferStencil[kChamferSteps][2] = {{1, -2}, {1, -1}, {1, 0}, {1, 1}, {1, 2}, {2, -1}, {2, 1}};
+// Per row: (cost0, cost1) per kChamferStencil step, then the lateral cost.
+inline constexpr int kChamferCoefficients = 2 * kChamferSteps + 1;
+
+// One sweep over a lane's rows. What it must be given:
+struct ReachSweep {
+  float* lane;                  // rows * cols budgets, row-major
+  std::uint8_t* kind;           // per row its RowKind, read and updated
+  const float* cost;            // row r's kChamferCoefficients at cost + r * cost_stride
+  std::ptrdiff_t cost_stride;   // floats
+  int rows, cols;               // cols >= 1
+  int dir;                      // +1: rows in increasing order, -1: decreasing
+  int visit;                    // rows to visit from the first, at most rows
+  bool from_entry;              // a join raised the first row: stop at two quiet rows
+  bool stale;                   // full rows' memory holds 0, not top: fill them
+  float add_s, floor_s, top_s;  // as reach_row's add_s, floor_s and top
+};
+// Rows in order from the first (row 0 for dir +1, rows - 1 for -1); row r's
+// stencil rows are r - k dir. A full row cannot change: filled with top_s
+// when add_s > 0 or stale, else skipped. Whole sweep (not from_entry): a
+// row that is empty with its stencil rows is skipped. From the entry: a row
+// is redone while one of the two before it rose (the first always), and the
+// sweep stops at a quiet row past the first. Every other row: reach_row
+// with the stencil rows as sources, and its kind stored. The same bits as
+// those reach_row calls. Rows of 8 to 32 columns stay in registers from row
+// to row (a row's chain waits only for the row before, not for memory).
+// scratch: 2 * cols floats. O(visit * cols); allocates nothing.
+void reach_sweep(const ReachSweep& s, float* __restrict scratch);
+
 // v[c] = value for c in [0, cols): by whole vectors (the last one ending at
 // cols) where cols allows, without a library call per row (rows are short).
 void reach_fill_row(float* v, int cols, float value);
