@@ -545,6 +545,11 @@ struct MemoryPath {
 // Rows of N vectors: the row before and the one before it stay in registers
 // (kNone before the first rows: no candidate, as a missing source), so a
 // row's chain starts from the previous row's result, not from its store.
+// In a whole sweep the next row takes a row before its floor, which keeps
+// the floor off the chain and stores the same bits: a budget under the
+// floor gives candidates under it (no step has a negative cost), and those
+// decide a cell only where it ends under the floor too, which the floor
+// then drops. (Only the rises could differ; a whole sweep does not use them.)
 template <int N>
 struct RegisterPath {
   const ReachSweep& s;
@@ -567,8 +572,15 @@ struct RegisterPath {
     chamfer_regs(a.x, near, far, cost);
     a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
     row_lateral(a, s.cols, cost[2 * kChamferSteps]);
+    if (s.from_entry) {  // the rises decide where the sweep stops: the next row takes the floored row
+      const ReachRow out = row_end(a, row, s.cols, s.floor_s, s.top_s);
+      shift(a.x);
+      return out;
+    }
+    v8f pass[N];  // whole sweep: the next row takes the row before its floor (see above)
+    for (int i = 0; i < N; ++i) pass[i] = a.x[i];
     const ReachRow out = row_end(a, row, s.cols, s.floor_s, s.top_s);
-    shift(a.x);
+    shift(pass);
     return out;
   }
 };
