@@ -1,5 +1,6 @@
 // kernels/reach.hpp against brute force: stencil rows, lateral passes, join
 // pairs, the floor and the end-of-step row.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -185,7 +186,8 @@ void sweep_by_rows(const ReachSweep& s, float* scratch) {
 // reach_sweep (rows in registers from 8 to 32 columns, from memory below
 // and above) against the reference, bit for bit and kind for kind: random
 // budgets, kinds and per-row costs, both directions, whole sweeps and sweeps
-// from the entry, with and without an add, stale full rows, one row only.
+// from the entry (whose empty-marked rows may hold budgets: raised by a
+// join), with and without an add, stale full rows, one row only.
 TEST(KernelReach, SweepIsTheSameBitsAsRowByRow) {
   std::mt19937 rng(21);
   std::uniform_real_distribution<float> U(0.0f, 0.2f);
@@ -199,7 +201,15 @@ TEST(KernelReach, SweepIsTheSameBitsAsRowByRow) {
         lane.insert(lane.end(), row.begin(), row.end());
       }
       std::vector<std::uint8_t> kind(static_cast<std::size_t>(rows));
-      for (auto& k : kind) k = static_cast<std::uint8_t>(trial % 7 == 0 ? 1 : K(rng));  // 1: every row mixed
+      for (auto& k : kind) k = static_cast<std::uint8_t>(trial % 7 == 0 ? 2 : K(rng));  // 2: every row mixed
+      const bool from_entry = trial % 3 == 1, stale = trial % 5 == 2;
+      const float add = trial % 4 == 0 ? 0.0f : 0.1f, top = 0.1f;
+      for (int r = 0; r < rows; ++r) {  // the preconditions: full rows hold top, empty ones kNoReach
+        const auto k = static_cast<RowKind>(kind[static_cast<std::size_t>(r)]);
+        auto row = lane.begin() + static_cast<std::ptrdiff_t>(r) * cols;
+        if (k == RowKind::full && add == 0 && !stale) std::fill_n(row, cols, top);
+        if (k == RowKind::none && !from_entry) std::fill_n(row, cols, kNoReach);
+      }
       std::vector<float> cost(static_cast<std::size_t>(rows) * kChamferCoefficients);
       for (std::size_t i = 0; i < cost.size(); ++i)
         cost[i] = i % kChamferCoefficients % 2 == 1 && i % kChamferCoefficients < 14 ? 0.01f * U(rng) : U(rng);
@@ -210,11 +220,11 @@ TEST(KernelReach, SweepIsTheSameBitsAsRowByRow) {
       s.cols = cols;
       s.dir = trial % 2 == 0 ? 1 : -1;
       s.visit = trial % 11 == 3 ? 1 : rows;
-      s.from_entry = trial % 3 == 1;
-      s.stale = trial % 5 == 2;
-      s.add_s = trial % 4 == 0 ? 0.0f : 0.1f;
+      s.from_entry = from_entry;
+      s.stale = stale;
+      s.add_s = add;
       s.floor_s = -0.4f;
-      s.top_s = 0.1f;
+      s.top_s = top;
       std::vector<float> expect = lane, scratch(2 * static_cast<std::size_t>(cols));
       std::vector<std::uint8_t> expect_kind = kind;
       ReachSweep ref = s;

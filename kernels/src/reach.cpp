@@ -496,8 +496,8 @@ ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float 
 namespace {
 // reach_sweep's control, shared by both row paths: which rows are quiet
 // (filled or skipped), where a sweep from the entry stops, and the rises.
-// Path: process(row, r, n) -> ReachRow for a row to redo, skip(row) for a
-// quiet row passed over.
+// Path: process(row, r, n) -> ReachRow for a row to redo, skip(row, full)
+// for a quiet row passed over (full, or empty: no memory read).
 template <class Path>
 void sweep_rows(const ReachSweep& s, Path& path) {
   constexpr auto kEmpty = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
@@ -514,7 +514,7 @@ void sweep_rows(const ReachSweep& s, Path& path) {
     if (quiet) {
       if (full && (s.add_s > 0 || s.stale)) reach_fill_row(row, s.cols, s.top_s);
       if (s.from_entry && !full && n > 0) break;
-      path.skip(row);
+      path.skip(row, full);
       rose2 = rose1;
       rose1 = false;
       continue;
@@ -529,7 +529,7 @@ void sweep_rows(const ReachSweep& s, Path& path) {
 struct MemoryPath {
   const ReachSweep& s;
   float* scratch;
-  void skip(float*) {}
+  void skip(const float*, bool) {}
   ReachRow process(float* row, int r, int) {
     static constexpr int kOffsets[kChamferSteps] = {-2, -1, 0, 1, 2, -1, 1};
     const float* src[kChamferSteps];
@@ -560,9 +560,13 @@ struct RegisterPath {
   void shift(const v8f (&x)[N]) {
     for (int i = 0; i < N; ++i) far[i] = near[i], near[i] = x[i];
   }
-  void skip(float* row) {
+  // Neither row is read back (reach_sweep's preconditions): a load just
+  // after the fill's overlapping stores would miss store-to-load forwarding.
+  void skip(const float*, bool full) {
     v8f x[N];
-    load_regs(row, s.cols, x);
+    const v8f in_row = full ? s.top_s + v8f{} : kNone;  // full: top_s; empty: kNoReach
+    for (int i = 0; i < N - 1; ++i) x[i] = in_row;
+    x[N - 1] = kIotaI < last_count(s.cols, N) ? in_row : kNone;
     shift(x);
   }
   ReachRow process(float* row, int r, int) {

@@ -107,7 +107,12 @@ struct ReachSweep {
 // sweep stops at a quiet row past the first. Every other row: reach_row
 // with the stencil rows as sources, and its kind stored. The same bits as
 // those reach_row calls. Rows of 8 to 32 columns stay in registers from row
-// to row (a row's chain waits only for the row before, not for memory).
+// to row (a row's chain waits only for the row before, not for memory), and
+// skipped rows are not read. Preconditions: a full row holds top_s in every
+// cell unless add_s > 0 or stale (it is then filled); in a whole sweep, a
+// row whose kind is none holds kNoReach in every cell (as reach_row and
+// reach_finish_row leave them; a row raised since is marked mixed). A sweep
+// from the entry skips full rows only, so its other rows may be raised.
 // scratch: 2 * cols floats. O(visit * cols); allocates nothing.
 void reach_sweep(const ReachSweep& s, float* __restrict scratch);
 
