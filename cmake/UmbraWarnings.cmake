@@ -17,6 +17,11 @@ elseif(UMBRA_SANITIZE STREQUAL "address" OR UMBRA_SANITIZE)
                          -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(umbra_options INTERFACE -fsanitize=address,undefined)
 endif()
+# Sanitizer and fuzz builds also check the kernels' stated preconditions
+# where a violation would not show otherwise (kernels/reach.cpp).
+if(UMBRA_SANITIZE OR UMBRA_FUZZ)
+  target_compile_definitions(umbra_options INTERFACE UMBRA_CHECK_PRECONDITIONS)
+endif()
 if(UMBRA_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "UMBRA_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")

@@ -562,7 +562,11 @@ struct RegisterPath {
   }
   // Neither row is read back (reach_sweep's preconditions): a load just
   // after the fill's overlapping stores would miss store-to-load forwarding.
-  void skip(const float*, bool full) {
+  void skip([[maybe_unused]] const float* row, bool full) {
+#if defined(UMBRA_CHECK_PRECONDITIONS)  // sanitizer builds: a violation traps here
+    for (int c = 0; c < s.cols; ++c)
+      if (!(row[c] == (full ? s.top_s : kNoReach))) __builtin_trap();
+#endif
     v8f x[N];
     const v8f in_row = full ? s.top_s + v8f{} : kNone;  // full: top_s; empty: kNoReach
     for (int i = 0; i < N - 1; ++i) x[i] = in_row;
