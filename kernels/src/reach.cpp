@@ -494,43 +494,79 @@ ReachRow reach_row(float* __restrict v, const ReachSources& in, int cols, float 
 }
 
 namespace {
+// v[c] = value for c in [0, cols), by whole vectors, the last ending at cols
+// (a fill is idempotent, so the last may overlap the one before it).
+inline void fill_row(float* v, int cols, float value) {
+  if (cols < kW) {
+    for (int c = 0; c < cols; ++c) v[c] = value;
+    return;
+  }
+  const v8f x = value + v8f{};
+  for (int c = 0; c + kW <= cols; c += kW) store(v + c, x);
+  store(v + cols - kW, x);
+}
+// Sanitizer builds: a skipped row must hold `value` (reach_sweep's
+// preconditions); a violation traps.
+inline void check_skipped([[maybe_unused]] const float* row, [[maybe_unused]] int cols, [[maybe_unused]] float value) {
+#if defined(UMBRA_CHECK_PRECONDITIONS)
+  for (int c = 0; c < cols; ++c)
+    if (!(row[c] == value)) __builtin_trap();
+#endif
+}
+inline int row_at(const ReachSweep& s, int n) { return s.dir > 0 ? n : s.rows - 1 - n; }
+// A whole sweep at the n-th row, the first of a run of empty rows whose
+// stencil rows are empty too (so each row of it is quiet): past the run.
+int past_empty_rows(const ReachSweep& s, int n) {
+  constexpr auto kEmpty = static_cast<std::uint8_t>(RowKind::none);
+  int m = n;
+  for (; m < s.visit && s.kind[row_at(s, m)] == kEmpty; ++m)
+    check_skipped(s.lane + static_cast<std::size_t>(row_at(s, m)) * s.cols, s.cols, kNoReach);
+  return m;
+}
+
 // reach_sweep's control, shared by both row paths: which rows are quiet
 // (filled or skipped), where a sweep from the entry stops, and the rises.
-// Path: process(row, r, n) -> ReachRow for a row to redo, skip(row, full)
-// for a quiet row passed over (full, or empty: no memory read).
+// Runs of empty rows are passed over in a tight loop (most of a map's rows
+// hold nothing). Path: process(row, r) -> ReachRow for a row to redo;
+// skip_empty() after a run of empty rows, skip_full() after a full one.
 template <class Path>
 void sweep_rows(const ReachSweep& s, Path& path) {
   constexpr auto kEmpty = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
   bool rose1 = s.from_entry, rose2 = false;  // whether the row one / two before rose
-  for (int n = 0; n < s.visit; ++n) {
-    const int r = s.dir > 0 ? n : s.rows - 1 - n;
+  for (int n = 0; n < s.visit;) {
+    const int r = row_at(s, n);
     float* row = s.lane + static_cast<std::size_t>(r) * s.cols;
-    const bool full = s.kind[r] == kFull;
-    bool quiet;
-    if (s.from_entry) quiet = full || (n > 0 && !rose1 && !rose2);
-    else
-      quiet = full || (s.kind[r] == kEmpty && (n < 1 || s.kind[r - s.dir] == kEmpty) &&
-                       (n < 2 || s.kind[r - 2 * s.dir] == kEmpty));
-    if (quiet) {
-      if (full && (s.add_s > 0 || s.stale)) reach_fill_row(row, s.cols, s.top_s);
-      if (s.from_entry && !full && n > 0) break;
-      path.skip(row, full);
-      rose2 = rose1;
-      rose1 = false;
+    const std::uint8_t kind = s.kind[r];
+    if (!s.from_entry && kind == kEmpty && (n < 1 || s.kind[r - s.dir] == kEmpty) &&
+        (n < 2 || s.kind[r - 2 * s.dir] == kEmpty)) {
+      n = past_empty_rows(s, n);
+      path.skip_empty();
       continue;
     }
-    const ReachRow out = path.process(row, r, n);
+    if (kind == kFull || (s.from_entry && n > 0 && !rose1 && !rose2)) {  // quiet
+      if (kind != kFull) break;  // a sweep from the entry ends at its first quiet row past the entry
+      if (s.add_s > 0 || s.stale) fill_row(row, s.cols, s.top_s);
+      check_skipped(row, s.cols, s.top_s);
+      path.skip_full();
+      rose2 = rose1;
+      rose1 = false;
+      ++n;
+      continue;
+    }
+    const ReachRow out = path.process(row, r);
     s.kind[r] = static_cast<std::uint8_t>(out.kind);
     rose2 = rose1;
     rose1 = out.rose || n == 0;
+    ++n;
   }
 }
 // Rows of any width: reach_row per row, its sources from memory.
 struct MemoryPath {
   const ReachSweep& s;
   float* scratch;
-  void skip(const float*, bool) {}
-  ReachRow process(float* row, int r, int) {
+  void skip_empty() {}
+  void skip_full() {}
+  ReachRow process(float* row, int r) {
     static constexpr int kOffsets[kChamferSteps] = {-2, -1, 0, 1, 2, -1, 1};
     const float* src[kChamferSteps];
     for (int k = 0; k < kChamferSteps; ++k) {
@@ -560,20 +596,21 @@ struct RegisterPath {
   void shift(const v8f (&x)[N]) {
     for (int i = 0; i < N; ++i) far[i] = near[i], near[i] = x[i];
   }
-  // Neither row is read back (reach_sweep's preconditions): a load just
-  // after the fill's overlapping stores would miss store-to-load forwarding.
-  void skip([[maybe_unused]] const float* row, bool full) {
-#if defined(UMBRA_CHECK_PRECONDITIONS)  // sanitizer builds: a violation traps here
-    for (int c = 0; c < s.cols; ++c)
-      if (!(row[c] == (full ? s.top_s : kNoReach))) __builtin_trap();
-#endif
+  // Skipped rows are not read back (reach_sweep's preconditions): a load
+  // right after a fill's overlapping stores would miss store-to-load
+  // forwarding. After empty rows both stencil rows are empty (a row before
+  // them that was redone holds only budgets under the floor, if any: the
+  // same floored results, see above).
+  void skip_empty() {
+    for (int i = 0; i < N; ++i) near[i] = far[i] = kNone;
+  }
+  void skip_full() {
     v8f x[N];
-    const v8f in_row = full ? s.top_s + v8f{} : kNone;  // full: top_s; empty: kNoReach
-    for (int i = 0; i < N - 1; ++i) x[i] = in_row;
-    x[N - 1] = kIotaI < last_count(s.cols, N) ? in_row : kNone;
+    for (int i = 0; i < N - 1; ++i) x[i] = s.top_s + v8f{};
+    x[N - 1] = kIotaI < last_count(s.cols, N) ? s.top_s + v8f{} : kNone;
     shift(x);
   }
-  ReachRow process(float* row, int r, int) {
+  ReachRow process(float* row, int r) {
     RegRow<N> a;
     row_begin(a, row, s.cols, s.add_s);
     const float* cost = s.cost + r * s.cost_stride;
@@ -613,17 +650,7 @@ void reach_sweep(const ReachSweep& s, float* __restrict scratch) {
   sweep_rows(s, path);
 }
 
-// Method: a fill is idempotent, so the last vector may overlap the one
-// before it (nothing loads the row within the call).
-void reach_fill_row(float* v, int cols, float value) {
-  if (cols < kW) {
-    for (int c = 0; c < cols; ++c) v[c] = value;
-    return;
-  }
-  const v8f x = value + v8f{};
-  for (int c = 0; c + kW <= cols; c += kW) store(v + c, x);
-  store(v + cols - kW, x);
-}
+void reach_fill_row(float* v, int cols, float value) { fill_row(v, cols, value); }
 
 // Method: rows of kW to kW * kMaxRegs columns in registers (finish_regs);
 // others per 8 columns the bits of `visible` and `valid` as lane masks (8
