@@ -68,6 +68,30 @@ inline std::uint32_t pack_byte(v8i mask) {
 #endif
 }
 
+// Lane k: a[idx[k]] (idx in [0, kW)); shuffle2: lane k of a and b joined,
+// a[idx[k]] or b[idx[k] - kW] (idx in [0, 2 kW)). GCC's __builtin_shuffle
+// takes any index vector; Clang's __builtin_shufflevector only constants,
+// so Clang builds (the fuzzers) permute by AVX2's vpermps, or lane by lane.
+inline v8f shuffle1(v8f a, v8i idx) {
+#if !defined(__clang__)
+  return __builtin_shuffle(a, idx);
+#elif defined(__AVX2__)
+  return reinterpret_cast<v8f>(_mm256_permutevar8x32_ps(reinterpret_cast<__m256>(a), reinterpret_cast<__m256i>(idx)));
+#else
+  v8f r;
+  for (int k = 0; k < kW; ++k) r[k] = a[idx[k] & (kW - 1)];
+  return r;
+#endif
+}
+inline v8f shuffle2(v8f a, v8f b, v8i idx) {
+#if !defined(__clang__)
+  return __builtin_shuffle(a, b, idx);
+#else
+  const v8i lane = idx & (kW - 1);
+  return (idx & kW) != 0 ? shuffle1(b, lane) : shuffle1(a, lane);
+#endif
+}
+
 // dst[c] = max(dst[c], src[c + offset] - cost(c)) for c in [lo, hi), cost(c)
 // = cost0 + cost1 * c; returns the largest rise (0 when none).
 float max_into(float* __restrict dst, const float* __restrict src, int offset, int lo, int hi, float cost0,
@@ -162,7 +186,7 @@ inline void load_regs(const float* p, int cols, v8f (&x)[N]) {
 #pragma GCC unroll 4
   for (int i = 0; i < N - 1; ++i) x[i] = load(p + kW * i);
   const int rem = last_count(cols, N);
-  const v8f moved = __builtin_shuffle(load(p + cols - kW), kIotaI + (kW - rem));  // lane j: cell kW (N-1) + j
+  const v8f moved = shuffle1(load(p + cols - kW), kIotaI + (kW - rem));  // lane j: cell kW (N-1) + j
   x[N - 1] = kIotaI < rem ? moved : kNone;
 }
 template <int N>
@@ -173,7 +197,7 @@ inline void store_regs(float* p, int cols, const v8f (&x)[N]) {
     store(p, x[0]);  // cols == kW
   } else {
     const int rem = last_count(cols, N);  // lane k of the vector ending at cols: cell kW (N-2) + rem + k
-    store(p + cols - kW, __builtin_shuffle(x[N - 2], x[N - 1], kIotaI + rem));
+    store(p + cols - kW, shuffle2(x[N - 2], x[N - 1], kIotaI + rem));
   }
 }
 // Lane j: cell kW i + O of x (kNoReach outside the row's vectors).
@@ -184,7 +208,7 @@ inline v8f cells_at(const v8f (&x)[N], int i) {
   const v8f lo = a >= 0 && a < N ? x[a] : kNone;
   if constexpr (m == 0) return lo;
   const v8f hi = b >= 0 && b < N ? x[b] : kNone;
-  return __builtin_shuffle(lo, hi, kIotaI + m);
+  return shuffle2(lo, hi, kIotaI + m);
 }
 // take over the whole row: x[c] = vmax(x[c], src[c + O] - cost(c)).
 template <int O, int N>
