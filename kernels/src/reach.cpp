@@ -240,18 +240,6 @@ inline void lateral_regs(v8f (&x)[N], int cols, float step_s) {
   take_regs<S>(x, copy, cost, 0.0f);
   x[N - 1] = kIotaI < last_count(cols, N) ? x[N - 1] : kNone;
 }
-// Whether the sources are the 16-neighbour chamfer stencil's forward half
-// (Borgefors 1986) that the engine sweeps with: offsets -2..2 from one row,
-// then -1 and 1 from another, every row present. Such rows take an
-// unrolled path with the same candidates in the same order.
-bool is_chamfer_stencil(const ReachSources& in) {
-  constexpr int kOffsets[] = {-2, -1, 0, 1, 2, -1, 1};
-  if (in.count != 7 || in.row[0] == nullptr || in.row[5] == nullptr) return false;
-  bool same = in.row[6] == in.row[5];
-  for (int s = 0; s < 7; ++s) same &= in.offset[s] == kOffsets[s];
-  for (int s = 1; s < 5; ++s) same &= in.row[s] == in.row[0];
-  return same;
-}
 // Whether any lane / every lane of a mask is set: one test where AVX has it.
 inline bool any_lane(v8i m) {
 #if defined(__AVX__)
@@ -292,7 +280,7 @@ template <int N>
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) a.was[i] = a.x[i];
 }
-// The chamfer stencil's candidates (see is_chamfer_stencil) as a tree of
+// The chamfer stencil's candidates (kChamferStencil, reach_sweep) as a tree of
 // maxima: the row two back and the row's own budgets first (they are ready
 // early), the five from the row before, which the sweep waits for, in two
 // levels. The maximum of the same candidates as the plain calls' chain: max
@@ -322,18 +310,11 @@ template <int N>
 template <int N>
 [[gnu::always_inline]] inline void row_stencil(RegRow<N>& a, const ReachSources& in, int cols) {
   v8f src[N];
-  if (is_chamfer_stencil(in)) {  // unrolled, no branch per source; see chamfer_regs
-    v8f far[N];
-    load_regs(in.row[5], cols, far);
-    load_regs(in.row[0], cols, src);
-    chamfer_regs(a.x, src, far, in.cost);
-  } else {
-    const float* loaded = nullptr;
-    for (int s = 0; s < in.count; ++s) {
-      if (in.row[s] == nullptr) continue;
-      if (in.row[s] != loaded) load_regs(loaded = in.row[s], cols, src);
-      take_offset(a.x, src, in.offset[s], in.cost[2 * s], in.cost[2 * s + 1]);
-    }
+  const float* loaded = nullptr;
+  for (int s = 0; s < in.count; ++s) {
+    if (in.row[s] == nullptr) continue;
+    if (in.row[s] != loaded) load_regs(loaded = in.row[s], cols, src);
+    take_offset(a.x, src, in.offset[s], in.cost[2 * s], in.cost[2 * s + 1]);
   }
   a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
 }
