@@ -179,46 +179,144 @@ constexpr int kMaxRegs = 4;       // rows of up to 32 columns
 constexpr int kMaxRegOffset = 2;  // stencil offsets the register path shuffles
 constexpr v8i kIotaI = {0, 1, 2, 3, 4, 5, 6, 7};
 constexpr v8f kNone = {kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach};
-// Cells [kW * (n - 1), cols) of a row of n vectors are in its last vector.
-inline int last_count(int cols, int n) { return cols - kW * (n - 1); }
-template <int N>
-inline void load_regs(const float* p, int cols, v8f (&x)[N]) {
-#pragma GCC unroll 4
-  for (int i = 0; i < N - 1; ++i) x[i] = load(p + kW * i);
-  const int rem = last_count(cols, N);
-  const v8f moved = shuffle1(load(p + cols - kW), kIotaI + (kW - rem));  // lane j: cell kW (N-1) + j
-  x[N - 1] = kIotaI < rem ? moved : kNone;
+
+// The register path's vector: 8 floats, or where AVX-512 has them 16 (a
+// row of 9 to 16 columns in one register; the sweep is bound by its
+// instructions per row, and this halves them). The same lanes take the same
+// expressions at either width, so the bits do not depend on it.
+template <class V>
+struct Simd;
+template <>
+struct Simd<v8f> {
+  using I = v8i;
+  static constexpr int W = kW;
+  static constexpr v8f iota = kIota, none = kNone;
+  static constexpr v8i iota_i = kIotaI;
+};
+#if defined(__AVX512F__)
+using v16f = float __attribute__((vector_size(64)));
+using v16i = std::int32_t __attribute__((vector_size(64)));
+template <>
+struct Simd<v16f> {
+  using I = v16i;
+  static constexpr int W = 2 * kW;
+  static constexpr v16f iota = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+  static constexpr v16f none = {kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach,
+                                kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach, kNoReach};
+  static constexpr v16i iota_i = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+};
+// As vmax of v8f. (The masked form with every lane set is the same
+// instruction; GCC 12's _mm512_max_ps warns of its undefined pass-through.)
+constexpr __mmask16 kAllLanes16 = 0xffff;
+inline v16f vmax(v16f a, v16f b) {
+  return reinterpret_cast<v16f>(
+      _mm512_maskz_max_ps(kAllLanes16, reinterpret_cast<__m512>(b), reinterpret_cast<__m512>(a)));
 }
-template <int N>
-inline void store_regs(float* p, int cols, const v8f (&x)[N]) {
+inline v16f shuffle1(v16f a, v16i idx) {
+#if !defined(__clang__)
+  return __builtin_shuffle(a, idx);
+#else
+  return reinterpret_cast<v16f>(_mm512_permutexvar_ps(reinterpret_cast<__m512i>(idx), reinterpret_cast<__m512>(a)));
+#endif
+}
+inline v16f shuffle2(v16f a, v16f b, v16i idx) {
+#if !defined(__clang__)
+  return __builtin_shuffle(a, b, idx);
+#else
+  return reinterpret_cast<v16f>(
+      _mm512_permutex2var_ps(reinterpret_cast<__m512>(a), reinterpret_cast<__m512i>(idx), reinterpret_cast<__m512>(b)));
+#endif
+}
+inline bool any_lane(v16i m) {
+  const __m512i x = reinterpret_cast<__m512i>(m);
+  return _mm512_test_epi32_mask(x, x) != 0;
+}
+inline bool all_lanes(v16i m) { return !any_lane(~m); }
+// Lanes 0-7 and 8-15 of a row of 8 to 16 columns from two 8-float vectors
+// inside it (the first and the one ending at cols), and back.
+inline v16f join_halves(v8f lo, v8f hi, int cols) {
+  const v16f both = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  const v16i at = Simd<v16f>::iota_i, from = at < kW ? at : at + (2 * kW - cols);  // hi lane k: cell cols - kW + k
+  return at < cols ? shuffle1(both, from) : Simd<v16f>::none;
+}
+inline v8f low_half(v16f v) { return __builtin_shufflevector(v, v, 0, 1, 2, 3, 4, 5, 6, 7); }
+#endif
+template <class V>
+using Mask = typename Simd<V>::I;
+
+template <class V>
+inline V load_vec(const float* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <class V>
+inline void store_vec(float* p, V v) {
+  std::memcpy(p, &v, sizeof v);
+}
+// Cells [W * (n - 1), cols) of a row of n vectors are in its last vector.
+template <class V = v8f>
+inline int last_count(int cols, int n) {
+  return cols - Simd<V>::W * (n - 1);
+}
+template <class V, int N>
+inline void load_regs(const float* p, int cols, V (&x)[N]) {
+  using S = Simd<V>;
+#if defined(__AVX512F__)
+  if constexpr (S::W > kW && N == 1) {  // 8 to 16 columns
+    x[0] = join_halves(load(p), load(p + cols - kW), cols);
+    return;
+  }
+#endif
 #pragma GCC unroll 4
-  for (int i = 0; i < N - 1; ++i) store(p + kW * i, x[i]);
+  for (int i = 0; i < N - 1; ++i) x[i] = load_vec<V>(p + S::W * i);
+  const int rem = last_count<V>(cols, N);
+  const V moved = shuffle1(load_vec<V>(p + cols - S::W), S::iota_i + (S::W - rem));  // lane j: cell W (N-1) + j
+  x[N - 1] = S::iota_i < rem ? moved : S::none;
+}
+template <class V, int N>
+inline void store_regs(float* p, int cols, const V (&x)[N]) {
+  using S = Simd<V>;
+#if defined(__AVX512F__)
+  if constexpr (S::W > kW && N == 1) {  // 8 to 16 columns: the halves as load_regs took them
+    store(p, low_half(x[0]));
+    store(p + cols - kW, low_half(shuffle1(x[0], S::iota_i + (cols - kW))));
+    return;
+  }
+#endif
+#pragma GCC unroll 4
+  for (int i = 0; i < N - 1; ++i) store_vec(p + S::W * i, x[i]);
   if constexpr (N == 1) {
-    store(p, x[0]);  // cols == kW
+    store_vec(p, x[0]);  // cols == W
   } else {
-    const int rem = last_count(cols, N);  // lane k of the vector ending at cols: cell kW (N-2) + rem + k
-    store(p + cols - kW, shuffle2(x[N - 2], x[N - 1], kIotaI + rem));
+    const int rem = last_count<V>(cols, N);  // lane k of the vector ending at cols: cell W (N-2) + rem + k
+    store_vec(p + cols - S::W, shuffle2(x[N - 2], x[N - 1], S::iota_i + rem));
   }
 }
-// Lane j: cell kW i + O of x (kNoReach outside the row's vectors).
-template <int O, int N>
-inline v8f cells_at(const v8f (&x)[N], int i) {
-  constexpr int q = O >= 0 ? O / kW : -((kW - 1 - O) / kW), m = O - kW * q;
+// Lane j: cell W i + O of x (kNoReach outside the row's vectors).
+template <int O, class V, int N>
+inline V cells_at(const V (&x)[N], int i) {
+  constexpr int W = Simd<V>::W;
+  constexpr int q = O >= 0 ? O / W : -((W - 1 - O) / W), m = O - W * q;
   const int a = i + q, b = a + 1;
-  const v8f lo = a >= 0 && a < N ? x[a] : kNone;
+  const V lo = a >= 0 && a < N ? x[a] : Simd<V>::none;
   if constexpr (m == 0) return lo;
-  const v8f hi = b >= 0 && b < N ? x[b] : kNone;
-  return shuffle2(lo, hi, kIotaI + m);
+  const V hi = b >= 0 && b < N ? x[b] : Simd<V>::none;
+  return shuffle2(lo, hi, Simd<V>::iota_i + m);
+}
+// Cost cost0 + cost1 * c of the cells of vector i.
+template <class V>
+inline V cost_vec(float cost0, float cost1, int i) {
+  return cost0 + cost1 * (Simd<V>::iota + static_cast<float>(Simd<V>::W * i));
 }
 // take over the whole row: x[c] = vmax(x[c], src[c + O] - cost(c)).
-template <int O, int N>
-inline void take_regs(v8f (&x)[N], const v8f (&src)[N], float cost0, float cost1) {
+template <int O, class V, int N>
+inline void take_regs(V (&x)[N], const V (&src)[N], float cost0, float cost1) {
 #pragma GCC unroll 4
-  for (int i = 0; i < N; ++i)
-    x[i] = vmax(x[i], cells_at<O>(src, i) - (cost0 + cost1 * (kIota + static_cast<float>(kW * i))));
+  for (int i = 0; i < N; ++i) x[i] = vmax(x[i], cells_at<O>(src, i) - cost_vec<V>(cost0, cost1, i));
 }
-template <int N>
-inline void take_offset(v8f (&x)[N], const v8f (&src)[N], int offset, float cost0, float cost1) {
+template <class V, int N>
+inline void take_offset(V (&x)[N], const V (&src)[N], int offset, float cost0, float cost1) {
   switch (offset) {
     case -2: return take_regs<-2>(x, src, cost0, cost1);
     case -1: return take_regs<-1>(x, src, cost0, cost1);
@@ -229,16 +327,16 @@ inline void take_offset(v8f (&x)[N], const v8f (&src)[N], int offset, float cost
 }
 // One lateral doubling pass (shift S): from the left, then from the right,
 // both from the row as it was before the pass; lanes past cols reset.
-template <int S, int N>
-inline void lateral_regs(v8f (&x)[N], int cols, float step_s) {
+template <int S, class V, int N>
+inline void lateral_regs(V (&x)[N], int cols, float step_s) {
   if (S >= cols) return;
   const float cost = step_s * static_cast<float>(S);
-  v8f copy[N];
+  V copy[N];
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) copy[i] = x[i];
   take_regs<-S>(x, copy, cost, 0.0f);
   take_regs<S>(x, copy, cost, 0.0f);
-  x[N - 1] = kIotaI < last_count(cols, N) ? x[N - 1] : kNone;
+  x[N - 1] = Simd<V>::iota_i < last_count<V>(cols, N) ? x[N - 1] : Simd<V>::none;
 }
 // Whether any lane / every lane of a mask is set: one test where AVX has it.
 inline bool any_lane(v8i m) {
@@ -264,16 +362,16 @@ bool fits_registers(const ReachSources& in, int cols) {
 // A row of reach_row's register path between its phases: the budgets, the
 // budgets after the add (for the rise) and the lanes of the last vector that
 // lie in the row.
-template <int N>
+template <class V, int N>
 struct RegRow {
-  v8f x[N], was[N];
-  v8i last;
+  V x[N], was[N];
+  Mask<V> last;
 };
 // Phase (1): load and add.
-template <int N>
-[[gnu::always_inline]] inline void row_begin(RegRow<N>& a, const float* v, int cols, float add_s) {
+template <class V, int N>
+[[gnu::always_inline]] inline void row_begin(RegRow<V, N>& a, const float* v, int cols, float add_s) {
   load_regs(v, cols, a.x);
-  a.last = kIotaI < last_count(cols, N);
+  a.last = Simd<V>::iota_i < last_count<V>(cols, N);
   if (add_s > 0)  // adding 0 would turn -0 into +0
 #pragma GCC unroll 4
     for (int i = 0; i < N; ++i) a.x[i] += add_s;
@@ -286,12 +384,11 @@ template <int N>
 // levels. The maximum of the same candidates as the plain calls' chain: max
 // is exact, so the order cannot change a value (budgets hold no NaN and no
 // negative zero: sums and differences of positive zeros give +0).
-template <int N>
-[[gnu::always_inline]] inline void chamfer_regs(v8f (&x)[N], const v8f (&near)[N], const v8f (&far)[N],
-                                                const float* k) {
-  auto cand = [&](auto offset, const v8f(&src)[N], int i, int s) {
+template <class V, int N>
+[[gnu::always_inline]] inline void chamfer_regs(V (&x)[N], const V (&near)[N], const V (&far)[N], const float* k) {
+  auto cand = [&](auto offset, const V(&src)[N], int i, int s) {
     constexpr int O = decltype(offset)::value;
-    return cells_at<O>(src, i) - (k[2 * s] + k[2 * s + 1] * (kIota + static_cast<float>(kW * i)));
+    return cells_at<O>(src, i) - cost_vec<V>(k[2 * s], k[2 * s + 1], i);
   };
   using M2 = std::integral_constant<int, -2>;
   using M1 = std::integral_constant<int, -1>;
@@ -300,23 +397,23 @@ template <int N>
   using P2 = std::integral_constant<int, 2>;
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) {
-    const v8f early = vmax(x[i], vmax(cand(M1{}, far, i, 5), cand(P1{}, far, i, 6)));
-    const v8f a = vmax(cand(M2{}, near, i, 0), cand(M1{}, near, i, 1));
-    const v8f b = vmax(cand(Z{}, near, i, 2), cand(P1{}, near, i, 3));
+    const V early = vmax(x[i], vmax(cand(M1{}, far, i, 5), cand(P1{}, far, i, 6)));
+    const V a = vmax(cand(M2{}, near, i, 0), cand(M1{}, near, i, 1));
+    const V b = vmax(cand(Z{}, near, i, 2), cand(P1{}, near, i, 3));
     x[i] = vmax(vmax(early, cand(P2{}, near, i, 4)), vmax(a, b));
   }
 }
 // Phase (2): the stencil rows, each source row loaded once for its steps.
-template <int N>
-[[gnu::always_inline]] inline void row_stencil(RegRow<N>& a, const ReachSources& in, int cols) {
-  v8f src[N];
+template <class V, int N>
+[[gnu::always_inline]] inline void row_stencil(RegRow<V, N>& a, const ReachSources& in, int cols) {
+  V src[N];
   const float* loaded = nullptr;
   for (int s = 0; s < in.count; ++s) {
     if (in.row[s] == nullptr) continue;
     if (in.row[s] != loaded) load_regs(loaded = in.row[s], cols, src);
     take_offset(a.x, src, in.offset[s], in.cost[2 * s], in.cost[2 * s + 1]);
   }
-  a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
+  a.x[N - 1] = a.last ? a.x[N - 1] : Simd<V>::none;
 }
 // The lateral doubling's levels S and 2 S in one (radix 4): every cell takes
 // the row shifted by S, 2 S and 3 S each way, less fl(S step) for S, fl(2 S
@@ -325,15 +422,15 @@ template <int N>
 // at least 2 fl(S step) more than a candidate here, so they never decide the
 // maximum). One dependent level instead of two: the row's chain is the
 // sweep's bound (rows wait for each other), not the instruction count.
-template <int S, int N>
-inline void lateral_radix4(v8f (&x)[N], float step_s) {
+template <int S, class V, int N>
+inline void lateral_radix4(V (&x)[N], float step_s) {
   const float c1 = step_s * static_cast<float>(S), c2 = step_s * static_cast<float>(2 * S);
-  v8f y[N];
+  V y[N];
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) {
-    const v8f near = vmax(cells_at<-S>(x, i), cells_at<S>(x, i)) - c1;
-    const v8f mid = vmax(cells_at<-2 * S>(x, i), cells_at<2 * S>(x, i)) - c2;
-    const v8f far = (vmax(cells_at<-3 * S>(x, i), cells_at<3 * S>(x, i)) - c1) - c2;
+    const V near = vmax(cells_at<-S>(x, i), cells_at<S>(x, i)) - c1;
+    const V mid = vmax(cells_at<-2 * S>(x, i), cells_at<2 * S>(x, i)) - c2;
+    const V far = (vmax(cells_at<-3 * S>(x, i), cells_at<3 * S>(x, i)) - c1) - c2;
     y[i] = vmax(vmax(x[i], near), vmax(mid, far));
   }
 #pragma GCC unroll 4
@@ -343,21 +440,21 @@ inline void lateral_radix4(v8f (&x)[N], float step_s) {
 // levels (1, 2, 3 then 4, 8, 12) and a last doubling level for rows over 16.
 // Lanes past cols take values from the row between levels; only paths that
 // leave the row and come back can read them, and those never decide.
-template <int N>
-[[gnu::always_inline]] inline void row_lateral(RegRow<N>& a, int cols, float lateral_s) {
+template <class V, int N>
+[[gnu::always_inline]] inline void row_lateral(RegRow<V, N>& a, int cols, float lateral_s) {
   lateral_radix4<1>(a.x, lateral_s);
   if (cols > 4) lateral_radix4<4>(a.x, lateral_s);
-  a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
+  a.x[N - 1] = a.last ? a.x[N - 1] : Simd<V>::none;
   lateral_regs<16>(a.x, cols, lateral_s);
 }
 // Phase (4): the rise against phase 1, floor and kind, then one store.
-template <int N>
-[[gnu::always_inline]] inline ReachRow row_end(RegRow<N>& a, float* v, int cols, float floor_s, float top) {
-  v8i up = {}, any = {}, all_top = ~v8i{};
+template <class V, int N>
+[[gnu::always_inline]] inline ReachRow row_end(RegRow<V, N>& a, float* v, int cols, float floor_s, float top) {
+  Mask<V> up = {}, any = {}, all_top = ~Mask<V>{};
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) {
     up |= a.x[i] > a.was[i];
-    a.x[i] = a.x[i] < floor_s ? kNone : a.x[i];
+    a.x[i] = a.x[i] < floor_s ? Simd<V>::none : a.x[i];
     any |= a.x[i] != kNoReach;
     all_top &= i < N - 1 ? a.x[i] >= top : (a.x[i] >= top) | ~a.last;  // lanes past cols do not count
   }
@@ -371,7 +468,7 @@ template <int N>
 // same bits.
 template <int N>
 ReachRow reach_row_regs(float* v, const ReachSources& in, int cols, float add_s, float floor_s, float top) {
-  RegRow<N> a;
+  RegRow<v8f, N> a;
   row_begin(a, v, cols, add_s);
   row_stencil(a, in, cols);
   row_lateral(a, cols, in.lateral_s);
@@ -591,14 +688,14 @@ struct MemoryPath {
 // floor gives candidates under it (no step has a negative cost), and those
 // decide a cell only where it ends under the floor too, which the floor
 // then drops. (Only the rises could differ; a whole sweep does not use them.)
-template <int N>
+template <class V, int N>
 struct RegisterPath {
   const ReachSweep& s;
-  v8f near[N], far[N];
+  V near[N], far[N];
   explicit RegisterPath(const ReachSweep& sweep) : s(sweep) {
-    for (int i = 0; i < N; ++i) near[i] = far[i] = kNone;
+    for (int i = 0; i < N; ++i) near[i] = far[i] = Simd<V>::none;
   }
-  void shift(const v8f (&x)[N]) {
+  void shift(const V (&x)[N]) {
     for (int i = 0; i < N; ++i) far[i] = near[i], near[i] = x[i];
   }
   // Skipped rows are not read back (reach_sweep's preconditions): a load
@@ -607,36 +704,39 @@ struct RegisterPath {
   // them that was redone holds only budgets under the floor, if any: the
   // same floored results, see above).
   void skip_empty() {
-    for (int i = 0; i < N; ++i) near[i] = far[i] = kNone;
+    for (int i = 0; i < N; ++i) near[i] = far[i] = Simd<V>::none;
   }
   void skip_full() {
-    v8f x[N];
-    for (int i = 0; i < N - 1; ++i) x[i] = s.top_s + v8f{};
-    x[N - 1] = kIotaI < last_count(s.cols, N) ? s.top_s + v8f{} : kNone;
+    V x[N];
+    for (int i = 0; i < N - 1; ++i) x[i] = s.top_s + V{};
+    x[N - 1] = Simd<V>::iota_i < last_count<V>(s.cols, N) ? s.top_s + V{} : Simd<V>::none;
     shift(x);
   }
-  ReachRow process(float* row, int r) {
-    RegRow<N> a;
+  [[gnu::always_inline]] ReachRow process(float* row, int r) {  // (a call would keep near and far in memory)
+    RegRow<V, N> a;
     row_begin(a, row, s.cols, s.add_s);
     const float* cost = s.cost + r * s.cost_stride;
     chamfer_regs(a.x, near, far, cost);
-    a.x[N - 1] = a.last ? a.x[N - 1] : kNone;
+    a.x[N - 1] = a.last ? a.x[N - 1] : Simd<V>::none;
     row_lateral(a, s.cols, cost[2 * kChamferSteps]);
     if (s.from_entry) {  // the rises decide where the sweep stops: the next row takes the floored row
       const ReachRow out = row_end(a, row, s.cols, s.floor_s, s.top_s);
       shift(a.x);
       return out;
     }
-    v8f pass[N];  // whole sweep: the next row takes the row before its floor (see above)
+    V pass[N];  // whole sweep: the next row takes the row before its floor (see above)
     for (int i = 0; i < N; ++i) pass[i] = a.x[i];
     const ReachRow out = row_end(a, row, s.cols, s.floor_s, s.top_s);
     shift(pass);
     return out;
   }
 };
-template <int N>
-void sweep_registers(const ReachSweep& s) {
-  RegisterPath<N> path(s);
+template <class V, int N>
+void sweep_registers(const ReachSweep& sweep) {
+  // A copy that no store can reach: the stores through kind (bytes, which
+  // may alias anything) would otherwise reload every field per row.
+  const ReachSweep s = sweep;
+  RegisterPath<V, N> path(s);
   sweep_rows(s, path);
 }
 }  // namespace
@@ -645,11 +745,14 @@ void sweep_registers(const ReachSweep& s) {
 // kW to kW * kMaxRegs columns in registers (RegisterPath), others by
 // reach_row from memory (MemoryPath).
 void reach_sweep(const ReachSweep& s, float* __restrict scratch) {
+#if defined(__AVX512F__)
+  if (s.cols > kW && s.cols <= 2 * kW) return sweep_registers<v16f, 1>(s);
+#endif
   if (s.cols >= kW && s.cols <= kW * kMaxRegs) switch ((s.cols + kW - 1) / kW) {
-      case 1: return sweep_registers<1>(s);
-      case 2: return sweep_registers<2>(s);
-      case 3: return sweep_registers<3>(s);
-      default: return sweep_registers<4>(s);
+      case 1: return sweep_registers<v8f, 1>(s);
+      case 2: return sweep_registers<v8f, 2>(s);
+      case 3: return sweep_registers<v8f, 3>(s);
+      default: return sweep_registers<v8f, 4>(s);
     }
   MemoryPath path{s, scratch};
   sweep_rows(s, path);
