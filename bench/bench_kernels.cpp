@@ -97,35 +97,64 @@ std::vector<float> sweep_costs() {
   return cost;
 }
 // The engine's path: one kernels::reach_sweep call per lane (rows stay in
-// registers from row to row).
-void BM_ReachSweep(benchmark::State& st) {
-  const int rows = kSweepRows, cols = kSweepCols;
-  std::vector<float> v(static_cast<std::size_t>(rows) * cols), scratch(2 * cols);
-  std::vector<std::uint8_t> kind(rows);
-  const std::vector<float> cost = sweep_costs();
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<float> U(-0.3f, 0.0f);
-  for (auto _ : st) {
-    st.PauseTiming();
+// registers from row to row), or reach_sweep_pair for two lanes (the
+// engine pairs its lanes: one lane's row runs while the other's waits).
+struct SweepLane {
+  std::vector<float> v = std::vector<float>(static_cast<std::size_t>(kSweepRows) * kSweepCols);
+  std::vector<float> scratch = std::vector<float>(2 * kSweepCols);
+  std::vector<std::uint8_t> kind = std::vector<std::uint8_t>(kSweepRows);
+  // New random budgets, every row mixed (not timed).
+  void reset(std::mt19937& rng) {
+    std::uniform_real_distribution<float> U(-0.3f, 0.0f);
     for (float& b : v) b = U(rng);
     std::fill(kind.begin(), kind.end(), static_cast<std::uint8_t>(umbra::kernels::RowKind::mixed));
-    st.ResumeTiming();
+  }
+  umbra::kernels::ReachSweep sweep(const std::vector<float>& cost) {
     umbra::kernels::ReachSweep s{};
     s.lane = v.data();
     s.kind = kind.data();
     s.cost = cost.data();
     s.cost_stride = 0;  // every row the same costs
-    s.rows = s.visit = rows;
-    s.cols = cols;
+    s.rows = s.visit = kSweepRows;
+    s.cols = kSweepCols;
     s.dir = 1;
     s.add_s = s.top_s = kSweepDtS;
     s.floor_s = -kSweepFloorS;
-    umbra::kernels::reach_sweep(s, scratch.data());
-    benchmark::DoNotOptimize(v.data());
+    return s;
   }
-  st.SetItemsProcessed(st.iterations() * rows * cols);
+};
+void BM_ReachSweep(benchmark::State& st) {
+  SweepLane lane;
+  const std::vector<float> cost = sweep_costs();
+  std::mt19937 rng(5);
+  for (auto _ : st) {
+    st.PauseTiming();
+    lane.reset(rng);
+    st.ResumeTiming();
+    umbra::kernels::reach_sweep(lane.sweep(cost), lane.scratch.data());
+    benchmark::DoNotOptimize(lane.v.data());
+  }
+  st.SetItemsProcessed(st.iterations() * kSweepRows * kSweepCols);
 }
 BENCHMARK(BM_ReachSweep);
+
+// Two such lanes by one reach_sweep_pair call: cells of both per second.
+void BM_ReachSweepPair(benchmark::State& st) {
+  SweepLane a, b;
+  const std::vector<float> cost = sweep_costs();
+  std::mt19937 rng(5);
+  for (auto _ : st) {
+    st.PauseTiming();
+    a.reset(rng);
+    b.reset(rng);
+    st.ResumeTiming();
+    umbra::kernels::reach_sweep_pair(a.sweep(cost), b.sweep(cost), a.scratch.data(), b.scratch.data());
+    benchmark::DoNotOptimize(a.v.data());
+    benchmark::DoNotOptimize(b.v.data());
+  }
+  st.SetItemsProcessed(st.iterations() * 2 * kSweepRows * kSweepCols);
+}
+BENCHMARK(BM_ReachSweepPair);
 
 // The same sweep by one reach_row call per row (sources from memory).
 void BM_ReachSweepRows(benchmark::State& st) {

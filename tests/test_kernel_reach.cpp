@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -183,60 +184,96 @@ void sweep_by_rows(const ReachSweep& s, float* scratch) {
   }
 }
 
+// A random sweep over a lane of `cols` columns that keeps reach_sweep's
+// preconditions: random budgets, kinds and per-row costs, both directions,
+// whole sweeps and sweeps from the entry (whose empty-marked rows may hold
+// budgets: raised by a join), with and without an add, stale full rows,
+// one row only; `trial` picks the variant.
+struct RandomSweep {
+  std::vector<float> lane, cost;
+  std::vector<std::uint8_t> kind;
+  ReachSweep s{};
+  RandomSweep(std::mt19937& rng, int cols, int trial) {
+    std::uniform_real_distribution<float> U(0.0f, 0.2f);
+    std::uniform_int_distribution<int> K(0, 2);
+    const int rows = 1 + trial % 9 * 3;
+    for (int r = 0; r < rows; ++r) {
+      const std::vector<float> row = random_row(rng, cols);
+      lane.insert(lane.end(), row.begin(), row.end());
+    }
+    kind.resize(static_cast<std::size_t>(rows));
+    for (auto& k : kind) k = static_cast<std::uint8_t>(trial % 7 == 0 ? 2 : K(rng));  // 2: every row mixed
+    const bool from_entry = trial % 3 == 1, stale = trial % 5 == 2;
+    const float add = trial % 4 == 0 ? 0.0f : 0.1f, top = 0.1f;
+    for (int r = 0; r < rows; ++r) {  // the preconditions: full rows hold top, empty ones kNoReach
+      const auto k = static_cast<RowKind>(kind[static_cast<std::size_t>(r)]);
+      auto row = lane.begin() + static_cast<std::ptrdiff_t>(r) * cols;
+      if (k == RowKind::full && add == 0 && !stale) std::fill_n(row, cols, top);
+      if (k == RowKind::none && !from_entry) std::fill_n(row, cols, kNoReach);
+    }
+    cost.resize(static_cast<std::size_t>(rows) * kChamferCoefficients);
+    for (std::size_t i = 0; i < cost.size(); ++i)
+      cost[i] = i % kChamferCoefficients % 2 == 1 && i % kChamferCoefficients < 14 ? 0.01f * U(rng) : U(rng);
+    if (trial % 23 == 4) cost[0] = std::numeric_limits<float>::infinity();
+    s.cost_stride = kChamferCoefficients;
+    s.rows = rows;
+    s.cols = cols;
+    s.dir = trial % 2 == 0 ? 1 : -1;
+    s.visit = trial % 11 == 3 ? 1 : rows;
+    s.from_entry = from_entry;
+    s.stale = stale;
+    s.add_s = add;
+    s.floor_s = -0.4f;
+    s.top_s = top;
+  }
+  // The sweep on this object's arrays (or on a copy's: copies share nothing).
+  ReachSweep on() {
+    ReachSweep out = s;
+    out.lane = lane.data(), out.kind = kind.data(), out.cost = cost.data();
+    return out;
+  }
+};
+
 // reach_sweep (rows in registers from 8 to 32 columns, from memory below
-// and above) against the reference, bit for bit and kind for kind: random
-// budgets, kinds and per-row costs, both directions, whole sweeps and sweeps
-// from the entry (whose empty-marked rows may hold budgets: raised by a
-// join), with and without an add, stale full rows, one row only.
+// and above) against the reference, bit for bit and kind for kind, on
+// RandomSweep's variants.
 TEST(KernelReach, SweepIsTheSameBitsAsRowByRow) {
   std::mt19937 rng(21);
-  std::uniform_real_distribution<float> U(0.0f, 0.2f);
-  std::uniform_int_distribution<int> K(0, 2);
   for (int cols : {1, 5, 8, 9, 12, 16, 17, 24, 25, 32, 33, 40}) {
     for (int trial = 0; trial < 120; ++trial) {
-      const int rows = 1 + trial % 9 * 3;
-      std::vector<float> lane;
-      for (int r = 0; r < rows; ++r) {
-        const std::vector<float> row = random_row(rng, cols);
-        lane.insert(lane.end(), row.begin(), row.end());
-      }
-      std::vector<std::uint8_t> kind(static_cast<std::size_t>(rows));
-      for (auto& k : kind) k = static_cast<std::uint8_t>(trial % 7 == 0 ? 2 : K(rng));  // 2: every row mixed
-      const bool from_entry = trial % 3 == 1, stale = trial % 5 == 2;
-      const float add = trial % 4 == 0 ? 0.0f : 0.1f, top = 0.1f;
-      for (int r = 0; r < rows; ++r) {  // the preconditions: full rows hold top, empty ones kNoReach
-        const auto k = static_cast<RowKind>(kind[static_cast<std::size_t>(r)]);
-        auto row = lane.begin() + static_cast<std::ptrdiff_t>(r) * cols;
-        if (k == RowKind::full && add == 0 && !stale) std::fill_n(row, cols, top);
-        if (k == RowKind::none && !from_entry) std::fill_n(row, cols, kNoReach);
-      }
-      std::vector<float> cost(static_cast<std::size_t>(rows) * kChamferCoefficients);
-      for (std::size_t i = 0; i < cost.size(); ++i)
-        cost[i] = i % kChamferCoefficients % 2 == 1 && i % kChamferCoefficients < 14 ? 0.01f * U(rng) : U(rng);
-      if (trial % 23 == 4) cost[0] = std::numeric_limits<float>::infinity();
-      ReachSweep s{};
-      s.cost_stride = kChamferCoefficients;
-      s.rows = rows;
-      s.cols = cols;
-      s.dir = trial % 2 == 0 ? 1 : -1;
-      s.visit = trial % 11 == 3 ? 1 : rows;
-      s.from_entry = from_entry;
-      s.stale = stale;
-      s.add_s = add;
-      s.floor_s = -0.4f;
-      s.top_s = top;
-      std::vector<float> expect = lane, scratch(2 * static_cast<std::size_t>(cols));
-      std::vector<std::uint8_t> expect_kind = kind;
-      ReachSweep ref = s;
-      ref.lane = expect.data(), ref.kind = expect_kind.data(), ref.cost = cost.data();
-      sweep_by_rows(ref, scratch.data());
-      s.lane = lane.data(), s.kind = kind.data(), s.cost = cost.data();
-      reach_sweep(s, scratch.data());
-      EXPECT_EQ(kind, expect_kind) << "cols " << cols << " trial " << trial;
-      EXPECT_EQ(std::memcmp(lane.data(), expect.data(), lane.size() * sizeof(float)), 0)
+      RandomSweep sweep(rng, cols, trial), expect = sweep;
+      std::vector<float> scratch(2 * static_cast<std::size_t>(cols));
+      sweep_by_rows(expect.on(), scratch.data());
+      reach_sweep(sweep.on(), scratch.data());
+      EXPECT_EQ(sweep.kind, expect.kind) << "cols " << cols << " trial " << trial;
+      EXPECT_EQ(std::memcmp(sweep.lane.data(), expect.lane.data(), sweep.lane.size() * sizeof(float)), 0)
           << "cols " << cols << " trial " << trial;
     }
   }
+}
+
+// reach_sweep_pair against reach_sweep on each lane alone, bit for bit and
+// kind for kind: lanes of different widths (both in one register, one or
+// neither), lengths, directions and kinds of sweep, so that one lane's
+// sweep ends before the other's.
+TEST(KernelReach, PairOfSweepsIsTheSameBitsAsEachAlone) {
+  std::mt19937 rng(22);
+  const int widths[] = {5, 9, 12, 16, 17, 24};
+  for (int wa : widths)
+    for (int wb : widths)
+      for (int trial = 0; trial < 40; ++trial) {
+        RandomSweep a(rng, wa, trial), b(rng, wb, trial * 7 + 3), alone_a = a, alone_b = b;
+        std::vector<float> sa(2 * static_cast<std::size_t>(wa)), sb(2 * static_cast<std::size_t>(wb));
+        reach_sweep(alone_a.on(), sa.data());
+        reach_sweep(alone_b.on(), sb.data());
+        reach_sweep_pair(a.on(), b.on(), sa.data(), sb.data());
+        const std::string at =
+            "widths " + std::to_string(wa) + ", " + std::to_string(wb) + " trial " + std::to_string(trial);
+        EXPECT_EQ(a.kind, alone_a.kind) << at;
+        EXPECT_EQ(b.kind, alone_b.kind) << at;
+        EXPECT_EQ(std::memcmp(a.lane.data(), alone_a.lane.data(), a.lane.size() * sizeof(float)), 0) << at;
+        EXPECT_EQ(std::memcmp(b.lane.data(), alone_b.lane.data(), b.lane.size() * sizeof(float)), 0) << at;
+      }
 }
 
 // reach_fill_row against the plain loop: every cell of the row set, the

@@ -423,8 +423,7 @@ template <class V, int N>
 // maximum). One dependent level instead of two: the row's chain is the
 // sweep's bound (rows wait for each other), not the instruction count.
 template <int S, class V, int N>
-inline void lateral_radix4(V (&x)[N], float step_s) {
-  const float c1 = step_s * static_cast<float>(S), c2 = step_s * static_cast<float>(2 * S);
+inline void lateral_radix4(V (&x)[N], V c1, V c2) {
   V y[N];
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) {
@@ -439,29 +438,52 @@ inline void lateral_radix4(V (&x)[N], float step_s) {
 // Phase (3): the lateral doubling (shifts below cols <= 32) as radix-4
 // levels (1, 2, 3 then 4, 8, 12) and a last doubling level for rows over 16.
 // Lanes past cols take values from the row between levels; only paths that
-// leave the row and come back can read them, and those never decide.
+// leave the row and come back can read them, and those never decide. The
+// levels' costs fl(S step) by doubling the step (exact, as the products
+// by powers of two are), from one broadcast load: no per-row scalar
+// products and register broadcasts, which take the vector pipes.
 template <class V, int N>
-[[gnu::always_inline]] inline void row_lateral(RegRow<V, N>& a, int cols, float lateral_s) {
-  lateral_radix4<1>(a.x, lateral_s);
-  if (cols > 4) lateral_radix4<4>(a.x, lateral_s);
+[[gnu::always_inline]] inline void row_lateral(RegRow<V, N>& a, int cols, const float* lateral_s) {
+  const V c1 = *lateral_s + V{}, c2 = c1 + c1, c4 = c2 + c2, c8 = c4 + c4;
+  lateral_radix4<1>(a.x, c1, c2);
+  if (cols > 4) lateral_radix4<4>(a.x, c4, c8);
   a.x[N - 1] = a.last ? a.x[N - 1] : Simd<V>::none;
-  lateral_regs<16>(a.x, cols, lateral_s);
+  lateral_regs<16>(a.x, cols, *lateral_s);
 }
-// Phase (4): the rise against phase 1, floor and kind, then one store.
-template <class V, int N>
+// Phase (4): the rise against phase 1 (kRises; a whole sweep does not use
+// it), floor and kind, then one store.
+template <bool kRises, class V, int N>
 [[gnu::always_inline]] inline ReachRow row_end(RegRow<V, N>& a, float* v, int cols, float floor_s, float top) {
   Mask<V> up = {}, any = {}, all_top = ~Mask<V>{};
 #pragma GCC unroll 4
   for (int i = 0; i < N; ++i) {
-    up |= a.x[i] > a.was[i];
+    if constexpr (kRises) up |= a.x[i] > a.was[i];
     a.x[i] = a.x[i] < floor_s ? Simd<V>::none : a.x[i];
     any |= a.x[i] != kNoReach;
     all_top &= i < N - 1 ? a.x[i] >= top : (a.x[i] >= top) | ~a.last;  // lanes past cols do not count
   }
   store_regs(v, cols, a.x);
-  const bool rose = any_lane(up), full = all_lanes(all_top);
+  const bool rose = kRises && any_lane(up), full = all_lanes(all_top);
   return {rose, full ? RowKind::full : any_lane(any) ? RowKind::mixed : RowKind::none};
 }
+#if defined(__AVX512F__)
+// The same for one 16-float register, on mask registers: the comparisons
+// as the vector extension's (ordered, but != unordered), without turning
+// each mask into a vector and back.
+template <bool kRises>
+[[gnu::always_inline]] inline ReachRow row_end(RegRow<v16f, 1>& a, float* v, int cols, float floor_s, float top) {
+  const auto x = reinterpret_cast<__m512>(a.x[0]), none = reinterpret_cast<__m512>(Simd<v16f>::none);
+  const auto last = reinterpret_cast<__m512i>(a.last);
+  const __mmask16 in_row = _mm512_test_epi32_mask(last, last);
+  const bool rose = kRises && _mm512_cmp_ps_mask(x, reinterpret_cast<__m512>(a.was[0]), _CMP_GT_OQ) != 0;
+  const __m512 y = _mm512_mask_mov_ps(x, _mm512_cmp_ps_mask(x, _mm512_set1_ps(floor_s), _CMP_LT_OQ), none);
+  a.x[0] = reinterpret_cast<v16f>(y);
+  store_regs(v, cols, a.x);
+  const __mmask16 any = _mm512_cmp_ps_mask(y, none, _CMP_NEQ_UQ);
+  const auto all_top = static_cast<__mmask16>(_mm512_cmp_ps_mask(y, _mm512_set1_ps(top), _CMP_GE_OQ) | ~in_row);
+  return {rose, all_top == kAllLanes16 ? RowKind::full : any != 0 ? RowKind::mixed : RowKind::none};
+}
+#endif
 
 // Method: reach_row's phases on a row held in registers (see load_regs),
 // the same candidates in the same order as reach_row's memory path, so the
@@ -471,8 +493,8 @@ ReachRow reach_row_regs(float* v, const ReachSources& in, int cols, float add_s,
   RegRow<v8f, N> a;
   row_begin(a, v, cols, add_s);
   row_stencil(a, in, cols);
-  row_lateral(a, cols, in.lateral_s);
-  return row_end(a, v, cols, floor_s, top);
+  row_lateral(a, cols, &in.lateral_s);
+  return row_end<true>(a, v, cols, floor_s, top);
 }
 // Method: reach_finish_row's cell rule on a row of one word held in
 // registers (see load_regs): per vector the lane masks of `visible` and
@@ -626,16 +648,23 @@ int past_empty_rows(const ReachSweep& s, int n) {
   return m;
 }
 
-// reach_sweep's control, shared by both row paths: which rows are quiet
-// (filled or skipped), where a sweep from the entry stops, and the rises.
-// Runs of empty rows are passed over in a tight loop (most of a map's rows
-// hold nothing). Path: process(row, r) -> ReachRow for a row to redo;
+// reach_sweep's control, shared by both row paths, a row at a time (so
+// that two sweeps can be interleaved): which rows are quiet (filled or
+// skipped), where a sweep from the entry stops, and the rises. Runs of
+// empty rows are passed over in a tight loop (most of a map's rows hold
+// nothing). Path: process(row, r) -> ReachRow for a row to redo;
 // skip_empty() after a run of empty rows, skip_full() after a full one.
 template <class Path>
-void sweep_rows(const ReachSweep& s, Path& path) {
-  constexpr auto kEmpty = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
-  bool rose1 = s.from_entry, rose2 = false;  // whether the row one / two before rose
-  for (int n = 0; n < s.visit;) {
+struct SweepCursor {
+  const ReachSweep& s;
+  Path& path;
+  int n = 0;          // rows visited
+  bool rose1, rose2;  // whether the row one / two before rose
+  SweepCursor(const ReachSweep& sweep, Path& p) : s(sweep), path(p), rose1(sweep.from_entry), rose2(false) {}
+  // The next row, or run of empty rows; false once the sweep has ended.
+  [[gnu::always_inline]] bool step() {
+    constexpr auto kEmpty = static_cast<std::uint8_t>(RowKind::none), kFull = static_cast<std::uint8_t>(RowKind::full);
+    if (n >= s.visit) return false;
     const int r = row_at(s, n);
     float* row = s.lane + static_cast<std::size_t>(r) * s.cols;
     const std::uint8_t kind = s.kind[r];
@@ -643,24 +672,30 @@ void sweep_rows(const ReachSweep& s, Path& path) {
         (n < 2 || s.kind[r - 2 * s.dir] == kEmpty)) {
       n = past_empty_rows(s, n);
       path.skip_empty();
-      continue;
+      return true;
     }
     if (kind == kFull || (s.from_entry && n > 0 && !rose1 && !rose2)) {  // quiet
-      if (kind != kFull) break;  // a sweep from the entry ends at its first quiet row past the entry
+      if (kind != kFull) return false;  // a sweep from the entry ends at its first quiet row past the entry
       if (s.add_s > 0 || s.stale) fill_row(row, s.cols, s.top_s);
       check_skipped(row, s.cols, s.top_s);
       path.skip_full();
       rose2 = rose1;
       rose1 = false;
       ++n;
-      continue;
+      return true;
     }
     const ReachRow out = path.process(row, r);
     s.kind[r] = static_cast<std::uint8_t>(out.kind);
     rose2 = rose1;
     rose1 = out.rose || n == 0;
     ++n;
+    return true;
   }
+};
+template <class Path>
+void sweep_rows(const ReachSweep& s, Path& path) {
+  SweepCursor<Path> cursor(s, path);
+  while (cursor.step()) {}
 }
 // Rows of any width: reach_row per row, its sources from memory.
 struct MemoryPath {
@@ -718,15 +753,15 @@ struct RegisterPath {
     const float* cost = s.cost + r * s.cost_stride;
     chamfer_regs(a.x, near, far, cost);
     a.x[N - 1] = a.last ? a.x[N - 1] : Simd<V>::none;
-    row_lateral(a, s.cols, cost[2 * kChamferSteps]);
+    row_lateral(a, s.cols, cost + 2 * kChamferSteps);
     if (s.from_entry) {  // the rises decide where the sweep stops: the next row takes the floored row
-      const ReachRow out = row_end(a, row, s.cols, s.floor_s, s.top_s);
+      const ReachRow out = row_end<true>(a, row, s.cols, s.floor_s, s.top_s);
       shift(a.x);
       return out;
     }
     V pass[N];  // whole sweep: the next row takes the row before its floor (see above)
     for (int i = 0; i < N; ++i) pass[i] = a.x[i];
-    const ReachRow out = row_end(a, row, s.cols, s.floor_s, s.top_s);
+    const ReachRow out = row_end<false>(a, row, s.cols, s.floor_s, s.top_s);
     shift(pass);
     return out;
   }
@@ -756,6 +791,37 @@ void reach_sweep(const ReachSweep& s, float* __restrict scratch) {
     }
   MemoryPath path{s, scratch};
   sweep_rows(s, path);
+}
+
+bool reach_pair_interleaves(int cols) {
+#if defined(__AVX512F__)
+  return cols > kW && cols <= 2 * kW;
+#else
+  static_cast<void>(cols);
+  return false;
+#endif
+}
+
+// Method: where both lanes take the 16-float register path, their sweeps
+// stepped a row each in turn (SweepCursor): each row waits for the row
+// before it through its chain, and the other lane's row fills that wait.
+// Else one after the other. Either way each lane's bits are reach_sweep's.
+void reach_sweep_pair(const ReachSweep& a, const ReachSweep& b, float* __restrict scratch_a,
+                      float* __restrict scratch_b) {
+#if defined(__AVX512F__)
+  if (reach_pair_interleaves(a.cols) && reach_pair_interleaves(b.cols)) {
+    const ReachSweep sa = a, sb = b;  // copies, as in sweep_registers
+    RegisterPath<v16f, 1> pa(sa), pb(sb);
+    SweepCursor<RegisterPath<v16f, 1>> ca(sa, pa), cb(sb, pb);
+    bool more_a = true, more_b = true;
+    while (more_a && more_b) more_a = ca.step(), more_b = cb.step();
+    while (more_a) more_a = ca.step();
+    while (more_b) more_b = cb.step();
+    return;
+  }
+#endif
+  reach_sweep(a, scratch_a);
+  reach_sweep(b, scratch_b);
 }
 
 void reach_fill_row(float* v, int cols, float value) { fill_row(v, cols, value); }

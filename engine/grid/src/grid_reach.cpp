@@ -77,6 +77,7 @@ void GridOcclusion::build_reach() {
     piece_seen_.assign(cx_.size(), 0);
   }
   if (!disc_) return;
+  pair_sweeps();
   reach_.assign(cx_.size(), kernels::kNoReach);
   inbox_.assign(inbox, kernels::kNoReach);
   vmax_mps_ = vmax;
@@ -90,6 +91,25 @@ int GridOcclusion::reach_rounds(double dt_s) const {
   if (grids_.empty()) return 0;
   const double hops = std::ceil(vmax_mps_ * dt_s / min_lanelet_m_) + 2.0;
   return static_cast<int>(std::min(hops, static_cast<double>(grids_.size()) + 1.0));
+}
+
+// Phase 10b: the whole sweeps' work items, lanes in order; each lane that
+// kernels::reach_sweep_pair interleaves with another is paired with the next
+// such lane.
+void GridOcclusion::pair_sweeps() {
+  sweep_items_.clear();
+  std::size_t open = kNoLane;  // a lane that waits for its partner
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
+    if (!kernels::reach_pair_interleaves(grids_[i].cols)) {
+      sweep_items_.emplace_back(i, kNoLane);
+    } else if (open == kNoLane) {
+      open = sweep_items_.size();
+      sweep_items_.emplace_back(i, kNoLane);
+    } else {
+      sweep_items_[open].second = i;
+      open = kNoLane;
+    }
+  }
 }
 
 namespace {
@@ -291,10 +311,8 @@ void GridOcclusion::reach_init() {
 void GridOcclusion::reach_update(double dt_s) {
   top_s_ = static_cast<float>(dt_s);
   const bool par = parallel();
-  for_lanes(threads_->arena, grids_.size(), par, [&](std::size_t i) {
-    reach_sweep(i, +1, top_s_, false);
-    if (grids_[i].both_ways) reach_sweep(i, -1, 0.0f, false);
-  });
+  for_lanes(threads_->arena, sweep_items_.size(), par,
+            [&](std::size_t k) { reach_sweep_whole(sweep_items_[k].first, sweep_items_[k].second); });
   full_stale_ = false;  // every full row now holds top_s_
   const int rounds = reach_rounds(dt_s);
   for (int round = 0; round < rounds; ++round) {
@@ -313,10 +331,10 @@ void GridOcclusion::reach_update(double dt_s) {
 // fills, and where a sweep from the entry stops) over the lane's budgets,
 // row kinds and step costs. A lane that only goes forward takes a raise at
 // its end into that row alone.
-void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_entry) {
+void GridOcclusion::sweep_of(std::size_t i, int dir, float add_s, bool from_entry, kernels::ReachSweep& s) {
   const LaneGrid& g = grids_[i];
   const ReachLane& rl = reach_lanes_[i];
-  kernels::ReachSweep s{};
+  s = kernels::ReachSweep{};
   s.lane = reach_.data() + g.cell0;
   s.kind = kind_.data() + row0_[i];
   s.cost = stencil_at(i, 0, dir);
@@ -330,8 +348,34 @@ void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_e
   s.add_s = add_s;
   s.floor_s = -rl.floor_s;
   s.top_s = top_s_;
-  // The lane's inbox is free during sweeps (taken in before they run).
-  kernels::reach_sweep(s, inbox_.data() + rl.inbox0);
+}
+// The lane's inbox is its sweeps' scratch (free during sweeps: taken in
+// before they run).
+void GridOcclusion::reach_sweep(std::size_t i, int dir, float add_s, bool from_entry) {
+  kernels::ReachSweep s;
+  sweep_of(i, dir, add_s, from_entry, s);
+  kernels::reach_sweep(s, inbox_.data() + reach_lanes_[i].inbox0);
+}
+// The whole sweeps of lanes a and b (b kNoLane: a alone), forward then,
+// where the lane goes both ways, backward; two lanes by
+// kernels::reach_sweep_pair (the same bits as one by one).
+void GridOcclusion::reach_sweep_whole(std::size_t a, std::size_t b) {
+  if (b == kNoLane) {
+    reach_sweep(a, +1, top_s_, false);
+    if (grids_[a].both_ways) reach_sweep(a, -1, 0.0f, false);
+    return;
+  }
+  float *scratch_a = inbox_.data() + reach_lanes_[a].inbox0, *scratch_b = inbox_.data() + reach_lanes_[b].inbox0;
+  kernels::ReachSweep sa, sb;
+  for (int dir : {+1, -1}) {
+    const bool wa = dir > 0 || grids_[a].both_ways, wb = dir > 0 || grids_[b].both_ways;
+    const float add_s = dir > 0 ? top_s_ : 0.0f;
+    if (wa) sweep_of(a, dir, add_s, false, sa);
+    if (wb) sweep_of(b, dir, add_s, false, sb);
+    if (wa && wb) kernels::reach_sweep_pair(sa, sb, scratch_a, scratch_b);
+    else if (wa) kernels::reach_sweep(sa, scratch_a);
+    else if (wb) kernels::reach_sweep(sb, scratch_b);
+  }
 }
 
 // Budgets across joins: (a) each lane gathers, over its incoming links, what

@@ -19,6 +19,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "umbra/config.hpp"
@@ -28,6 +29,9 @@
 #include "umbra/scenario.hpp"
 
 namespace umbra {
+namespace kernels {
+struct ReachSweep;  // umbra/kernels/reach.hpp
+}
 
 // One lanelet's grid: rows along s, columns across the lane at fixed fractions
 // of its width (so the cells tile the lanelet polygon).
@@ -149,6 +153,9 @@ class GridOcclusion final : public OcclusionModel {
   void reach_update(double dt_s);
   int reach_rounds(double dt_s) const;
   void reach_sweep(std::size_t lane, int dir, float add_s, bool from_entry);
+  void sweep_of(std::size_t lane, int dir, float add_s, bool from_entry, kernels::ReachSweep& out);
+  void reach_sweep_whole(std::size_t a, std::size_t b);
+  void pair_sweeps();
   bool reach_exchange();
   void reach_finish(std::size_t lane);
   struct AreaPair {
@@ -207,6 +214,10 @@ class GridOcclusion final : public OcclusionModel {
     std::uint8_t pending = 0;                       // 1: entry at the start rose, 2: at the end
   };
   std::vector<ReachLane> reach_lanes_;
+  // The whole sweeps' work items: two lanes that kernels::reach_sweep_pair
+  // interleaves, or one lane (second kNoLane).
+  static constexpr std::size_t kNoLane = static_cast<std::size_t>(-1);
+  std::vector<std::pair<std::size_t, std::size_t>> sweep_items_;
   // Per lane row and sweep direction (forward, backward): the stencil steps'
   // costs (s) into its cells, affine in the column, and the lateral step's.
   std::vector<float> row_stencil_;

@@ -116,6 +116,18 @@ struct ReachSweep {
 // scratch: 2 * cols floats. O(visit * cols); allocates nothing.
 void reach_sweep(const ReachSweep& s, float* __restrict scratch);
 
+// Two sweeps over two different lanes (no array of one overlaps the
+// other's), with the same bits as reach_sweep(a) and reach_sweep(b): where
+// both lanes have 9 to 16 columns and the build has AVX-512, their rows in
+// turn, so that one lane's row runs while the other's waits for the row
+// before it (a sweep's rows form one dependent chain). scratch_a, scratch_b:
+// 2 * cols floats each. O(a.visit * a.cols + b.visit * b.cols).
+void reach_sweep_pair(const ReachSweep& a, const ReachSweep& b, float* __restrict scratch_a,
+                      float* __restrict scratch_b);
+// Whether reach_sweep_pair interleaves (rather than runs one after the
+// other) two lanes of which one has `cols` columns: 9 to 16 with AVX-512.
+bool reach_pair_interleaves(int cols);
+
 // v[c] = value for c in [0, cols): by whole vectors (the last one ending at
 // cols) where cols allows, without a library call per row (rows are short).
 void reach_fill_row(float* v, int cols, float value);
