@@ -100,9 +100,11 @@ std::vector<float> sweep_costs() {
 // registers from row to row), or reach_sweep_pair for two lanes (the
 // engine pairs its lanes: one lane's row runs while the other's waits).
 struct SweepLane {
-  std::vector<float> v = std::vector<float>(static_cast<std::size_t>(kSweepRows) * kSweepCols);
-  std::vector<float> scratch = std::vector<float>(2 * kSweepCols);
+  int cols;
+  std::vector<float> v = std::vector<float>(static_cast<std::size_t>(kSweepRows) * cols);
+  std::vector<float> scratch = std::vector<float>(2 * static_cast<std::size_t>(cols));
   std::vector<std::uint8_t> kind = std::vector<std::uint8_t>(kSweepRows);
+  explicit SweepLane(int columns) : cols(columns) {}
   // New random budgets, every row mixed (not timed).
   void reset(std::mt19937& rng) {
     std::uniform_real_distribution<float> U(-0.3f, 0.0f);
@@ -116,7 +118,7 @@ struct SweepLane {
     s.cost = cost.data();
     s.cost_stride = 0;  // every row the same costs
     s.rows = s.visit = kSweepRows;
-    s.cols = kSweepCols;
+    s.cols = cols;
     s.dir = 1;
     s.add_s = s.top_s = kSweepDtS;
     s.floor_s = -kSweepFloorS;
@@ -124,7 +126,7 @@ struct SweepLane {
   }
 };
 void BM_ReachSweep(benchmark::State& st) {
-  SweepLane lane;
+  SweepLane lane(static_cast<int>(st.range(0)));
   const std::vector<float> cost = sweep_costs();
   std::mt19937 rng(5);
   for (auto _ : st) {
@@ -134,13 +136,14 @@ void BM_ReachSweep(benchmark::State& st) {
     umbra::kernels::reach_sweep(lane.sweep(cost), lane.scratch.data());
     benchmark::DoNotOptimize(lane.v.data());
   }
-  st.SetItemsProcessed(st.iterations() * kSweepRows * kSweepCols);
+  st.SetItemsProcessed(st.iterations() * kSweepRows * lane.cols);
 }
-BENCHMARK(BM_ReachSweep);
+// 16 columns: a 4 m lane at 0.25 m; 12: 3 m.
+BENCHMARK(BM_ReachSweep)->ArgName("cols")->Arg(kSweepCols)->Arg(12);
 
 // Two such lanes by one reach_sweep_pair call: cells of both per second.
 void BM_ReachSweepPair(benchmark::State& st) {
-  SweepLane a, b;
+  SweepLane a(static_cast<int>(st.range(0))), b(a.cols);
   const std::vector<float> cost = sweep_costs();
   std::mt19937 rng(5);
   for (auto _ : st) {
@@ -152,9 +155,9 @@ void BM_ReachSweepPair(benchmark::State& st) {
     benchmark::DoNotOptimize(a.v.data());
     benchmark::DoNotOptimize(b.v.data());
   }
-  st.SetItemsProcessed(st.iterations() * 2 * kSweepRows * kSweepCols);
+  st.SetItemsProcessed(st.iterations() * 2 * kSweepRows * a.cols);
 }
-BENCHMARK(BM_ReachSweepPair);
+BENCHMARK(BM_ReachSweepPair)->ArgName("cols")->Arg(kSweepCols)->Arg(12);
 
 // The same sweep by one reach_row call per row (sources from memory).
 void BM_ReachSweepRows(benchmark::State& st) {

@@ -62,6 +62,27 @@ void BM_ChainShuffle(benchmark::State& st) {
 }
 BENCHMARK(BM_ChainShuffle);
 
+#if defined(__AVX512F__)
+// The same shift across two 16-float registers (the sweep's rows of 9 to 16
+// columns where AVX-512 has them).
+using v16f = float __attribute__((vector_size(64)));
+using v16i = std::int32_t __attribute__((vector_size(64)));
+void BM_ChainShuffle16(benchmark::State& st) {
+  v16f x = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+  const v16f y = x;
+  constexpr v16i kShift = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+  for (auto _ : st)
+    for (int i = 0; i < kChain; ++i) {
+      x = __builtin_shuffle(x, y, kShift);
+      asm volatile("" : "+v"(x));
+    }
+  float first = x[0];
+  benchmark::DoNotOptimize(first);
+  st.SetItemsProcessed(st.iterations() * kChain);
+}
+BENCHMARK(BM_ChainShuffle16);
+#endif
+
 // A store and a load of the same 8 floats (arg 0), or a load that spans
 // two stores (arg 1: one float further on).
 void BM_ChainStoreLoad(benchmark::State& st) {
