@@ -26,6 +26,9 @@ constexpr std::size_t kParallelCellThreshold = 20'000;
 // Added to a row's radius in the range test, so float rounding never drops a
 // cell whose centre is just inside the sensor range.
 constexpr float kRowReachSlackM = 0.01f;
+// Phase 5b: how far beyond the rounding of a row's centres off their rung
+// a polygon edge must stay for one containment test to answer for the row.
+constexpr double kRowSideSlackM = 1e-4;
 // Most angular bins of the depth buffer (8 bytes each with the owner ids):
 // range / resolution beyond this is a configuration error, not a scenario.
 constexpr double kMaxBins = 1 << 24;
@@ -216,33 +219,68 @@ std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(cons
   alias_loop.fork();
   tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
     TsanLoop::Task task(alias_loop);
-    const LaneGrid& g = grids_[gi];
-    for (int gr = 0; gr < g.rows; ++gr)
-      for (int gc = 0; gc < g.cols; ++gc) {
-        if (nalias.load(std::memory_order_relaxed) > cfg_.max_cells) return;  // over budget: the error follows
-        const std::size_t i = g.cell0 + static_cast<std::size_t>(gr) * g.cols + gc;
-        const Vec2 p = Vec2(cx_[i], cy_[i]) + origin_;
-        int m = 1;
-        for (int o : cand[gi]) {
-          const Lane& ol = net_.lane(o);
-          if (!ol.contains(p)) continue;
-          auto fp = ol.frame.project(p);
-          if (!fp) continue;
-          const LaneGrid& og = grids_[static_cast<std::size_t>(o)];
-          const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);
-          const double w = ol.frame.half_width(fp->s);
-          const int c = std::clamp(static_cast<int>((fp->d / w + 1.0) * 0.5 * og.cols), 0, og.cols - 1);
-          // Past the budget, stop collecting (the error follows the loop).
-          if (nalias.fetch_add(1, std::memory_order_relaxed) >= cfg_.max_cells) break;
-          pairs[gi].push_back({bit_index(g, gr, gc), bit_index(og, r, c)});
-          ++m;
-        }
-        weight_[i] = area_[i] / static_cast<float>(m);
-      }
+    std::vector<Cover> cover(cand[gi].size());
+    for (int gr = 0; gr < grids_[gi].rows; ++gr)
+      if (!row_aliases(gi, gr, cand[gi], cover, pairs[gi], nalias)) return;  // over budget: the error follows
   });
   alias_loop.join();
   if (nalias.load() > cfg_.max_cells) throw overlap_over_budget(file_, cfg_.max_cells, "overlap links");
   return pairs;
+}
+
+// How a candidate lane covers one row's cell centres: by none of them, by
+// all that its box holds, or only a test per cell can tell.
+enum class GridOcclusion::Cover : std::uint8_t { none, all, test };
+
+// Phase 5b, one row: per candidate its Cover, the same answers as
+// Lane::contains per cell: a row's centres lie on one rung (within
+// rounding, `off_m`), and where no edge of the candidate's polygon comes
+// near that segment they are all on one side of it, so one test answers for
+// all. Then per cell its aliases and weight. False past the alias budget.
+bool GridOcclusion::row_aliases(std::size_t gi, int gr, const std::vector<int>& cand, std::vector<Cover>& cover,
+                                std::vector<Alias>& pairs, std::atomic<std::size_t>& nalias) {
+  const LaneGrid& g = grids_[gi];
+  const std::size_t i0 = g.cell0 + static_cast<std::size_t>(gr) * g.cols;
+  auto centre = [&](int c) { return Vec2(Vec2(cx_[i0 + c], cy_[i0 + c]) + origin_); };
+  const Vec2 a = centre(0), b = centre(g.cols - 1);
+  Box2 row{a.cwiseMin(b), a.cwiseMax(b)};
+  double off_m = 0;  // farthest centre from the segment ab
+  for (int c = 1; c + 1 < g.cols; ++c) {
+    const Vec2 p = centre(c);
+    row = {row.lo.cwiseMin(p), row.hi.cwiseMax(p)};
+    off_m = std::max(off_m, point_segment_distance(p, a, b));
+  }
+  for (std::size_t k = 0; k < cand.size(); ++k) {
+    const Lane& ol = net_.lane(cand[k]);
+    if (row.hi.x() < ol.box.lo.x() || ol.box.hi.x() < row.lo.x() || row.hi.y() < ol.box.lo.y() ||
+        ol.box.hi.y() < row.lo.y())
+      cover[k] = Cover::none;
+    else if (ol.polygon_index.near_segment(a, b, 2 * off_m + kRowSideSlackM)) cover[k] = Cover::test;
+    else cover[k] = ol.polygon_index.contains(a) ? Cover::all : Cover::none;
+  }
+  for (int gc = 0; gc < g.cols; ++gc) {
+    if (nalias.load(std::memory_order_relaxed) > cfg_.max_cells) return false;
+    const std::size_t i = i0 + gc;
+    const Vec2 p = centre(gc);
+    int m = 1;
+    for (std::size_t k = 0; k < cand.size(); ++k) {
+      const Lane& ol = net_.lane(cand[k]);
+      if (cover[k] == Cover::none || !ol.box.contains(p)) continue;
+      if (cover[k] == Cover::test && !ol.polygon_index.contains(p)) continue;
+      auto fp = ol.frame.project(p);
+      if (!fp) continue;
+      const LaneGrid& og = grids_[static_cast<std::size_t>(cand[k])];
+      const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);
+      const double w = ol.frame.half_width(fp->s);
+      const int c = std::clamp(static_cast<int>((fp->d / w + 1.0) * 0.5 * og.cols), 0, og.cols - 1);
+      // Past the budget, stop collecting (the error follows the loop).
+      if (nalias.fetch_add(1, std::memory_order_relaxed) >= cfg_.max_cells) break;
+      pairs.push_back({bit_index(g, gr, gc), bit_index(og, r, c)});
+      ++m;
+    }
+    weight_[i] = area_[i] / static_cast<float>(m);
+  }
+  return true;
 }
 
 // Phase 6: invalid cells carry no weight. Row totals, for rows whose bits are

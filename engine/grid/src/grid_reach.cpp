@@ -123,8 +123,10 @@ constexpr double kGapKeySlack = 1e-9;
 
 double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 
-// The directions into cell (r, c) from its stencil sources, then from its
-// lateral neighbours (those on the grid), and the straight step `ref`.
+// The directions into cell (r, c) from its stencil sources and its lateral
+// neighbours (those on the grid), and the straight step `ref`. In the order
+// of their angles on a regular grid (from the neighbour at c + 1 round to
+// the one at c - 1), so that gap_key's sort rarely moves one.
 int cell_directions(const LaneGrid& g, const float* x, const float* y, int r, int c, Vec2& ref, Vec2* v) {
   const std::size_t b = static_cast<std::size_t>(r) * g.cols + c;
   auto dir_from = [&](int rr, int cc) {
@@ -136,9 +138,15 @@ int cell_directions(const LaneGrid& g, const float* x, const float* y, int r, in
   auto add = [&](int rr, int cc) {
     if (rr >= 0 && cc >= 0 && cc < g.cols) v[n++] = dir_from(rr, cc);
   };
-  for (const auto& st : kStencil) add(r - st[0], c + st[1]);
-  add(r, c - 1);
   add(r, c + 1);
+  add(r - 1, c + 2);
+  add(r - 1, c + 1);
+  add(r - 2, c + 1);
+  add(r - 1, c);
+  add(r - 2, c - 1);
+  add(r - 1, c - 1);
+  add(r - 1, c - 2);
+  add(r, c - 1);
   return n;
 }
 
@@ -171,11 +179,13 @@ bool gap_key(const Vec2& ref, const Vec2* v, int n, double& key) {
   }
   for (int k = 1; k < n; ++k)  // insertion sort: at most 9 directions
     for (int m = k; m > 0 && p[order[m]] < p[order[m - 1]]; --m) std::swap(order[m], order[m - 1]);
+  double norm[kMaxDirections];  // each direction's once (the same values as per pair)
+  for (int k = 0; k < n; ++k) norm[k] = v[k].norm();
   key = 0;
   for (int k = 1; k < n; ++k) {
     const Vec2 &a = v[order[k - 1]], &b = v[order[k]];
     if (cross2(a, b) < 0) return false;
-    key = std::max(key, 1.0 - a.dot(b) / (a.norm() * b.norm()));
+    key = std::max(key, 1.0 - a.dot(b) / (norm[order[k - 1]] * norm[order[k]]));
   }
   return true;
 }

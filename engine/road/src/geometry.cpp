@@ -70,6 +70,36 @@ bool BandedPolygon::contains(const Vec2& p) const {
   return in;
 }
 
+double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * ab)).norm();
+}
+
+namespace {
+double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+// Whether segments pq and uv meet (touching included) or come within eps.
+bool segments_near(const Vec2& p, const Vec2& q, const Vec2& u, const Vec2& v, double eps) {
+  if (std::max(u.x(), v.x()) < std::min(p.x(), q.x()) - eps || std::min(u.x(), v.x()) > std::max(p.x(), q.x()) + eps ||
+      std::max(u.y(), v.y()) < std::min(p.y(), q.y()) - eps || std::min(u.y(), v.y()) > std::max(p.y(), q.y()) + eps)
+    return false;  // their boxes are more than eps apart
+  const double o1 = cross(q - p, u - p), o2 = cross(q - p, v - p), o3 = cross(v - u, p - u), o4 = cross(v - u, q - u);
+  if (((o1 <= 0 && o2 >= 0) || (o1 >= 0 && o2 <= 0)) && ((o3 <= 0 && o4 >= 0) || (o3 >= 0 && o4 <= 0))) return true;
+  return std::min({point_segment_distance(p, u, v), point_segment_distance(q, u, v), point_segment_distance(u, p, q),
+                   point_segment_distance(v, p, q)}) <= eps;
+}
+}  // namespace
+
+bool BandedPolygon::near_segment(const Vec2& a, const Vec2& b, double eps) const {
+  if (bands_ == 0) return false;
+  auto band = [&](double y) { return std::clamp(static_cast<int>((y - y0_) * inv_band_), 0, bands_ - 1); };
+  const int lo = band(std::min(a.y(), b.y()) - eps), hi = band(std::max(a.y(), b.y()) + eps);
+  for (std::uint32_t e = begin_[static_cast<std::size_t>(lo)]; e < begin_[static_cast<std::size_t>(hi) + 1]; ++e)
+    if (segments_near(a, b, edges_[e][0], edges_[e][1], eps)) return true;
+  return false;
+}
+
 double signed_area(const std::vector<Vec2>& poly) {
   double a = 0;
   const std::size_t n = poly.size();

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -107,6 +108,9 @@ class GridOcclusion final : public OcclusionModel {
   void build_overlap_aliases();
   std::vector<std::vector<int>> overlap_candidates() const;
   std::vector<std::vector<Alias>> overlap_pairs(const std::vector<std::vector<int>>& cand);
+  enum class Cover : std::uint8_t;
+  bool row_aliases(std::size_t gi, int gr, const std::vector<int>& cand, std::vector<Cover>& cover,
+                   std::vector<Alias>& pairs, std::atomic<std::size_t>& nalias);
   void build_row_totals();
   void build_links();
   void add_link(const LaneGrid& g, int to, bool backward);

@@ -23,6 +23,11 @@ class BandedPolygon {
   BandedPolygon() = default;
   explicit BandedPolygon(const std::vector<Vec2>& poly);
   bool contains(const Vec2& p) const;
+  // Whether an edge comes within eps of the segment ab (touching counts).
+  // False means every point within less than eps of ab is on the same side
+  // of the boundary, so contains() gives them all one answer. O(edges in
+  // the bands that ab's y-range, widened by eps, meets).
+  bool near_segment(const Vec2& a, const Vec2& b, double eps) const;
 
  private:
   double y0_ = 0, inv_band_ = 0;
@@ -30,6 +35,8 @@ class BandedPolygon {
   std::vector<std::uint32_t> begin_;  // per band, into edges_ (bands_ + 1 entries)
   std::vector<std::array<Vec2, 2>> edges_;
 };
+// Distance from p to the segment ab (a point when a == b).
+double point_segment_distance(const Vec2& p, const Vec2& a, const Vec2& b);
 // Signed area (CCW positive) of a simple polygon.
 double signed_area(const std::vector<Vec2>& poly);
 // Vertices of a shape primitive in world frame (rectangles: 4 corners CCW;
