@@ -52,16 +52,18 @@ InputError overlap_over_budget(const std::string& file, std::size_t max_cells, c
 GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
     : OcclusionModel(net, cfg, dt_s, file) {
   threads_ = std::make_unique<Threads>(cfg.threads);
-  check_bin_budget();                 // 1. depth buffer within kMaxBins
-  const GridTotals n = size_grids();  // 2. rows, columns and offsets per lane (max_cells, max_columns)
-  size_cell_arrays(n);                // 3. flat per-cell arrays and bitsets
-  fill_cells();                       // 4. cell centres, areas, validity
-  build_overlap_aliases();            // 5. overlap weights and aliases (max_cells)
-  build_row_totals();                 // 6. row weight totals and row circles
-  build_links();                      // 7. column maps for flow between lanes
-  size_tracking_buffers(n.words);     // 8. overflow rows for the largest shift (max_cells)
-  size_depth_buffer();                // 9. polar depth buffer and its owners
-  build_reach();                      // 10. disc model: chamfer factors, join pairs (max_cells)
+  threads_->arena.execute([&] {         // the parallel phases on cfg.threads, as the steps
+    check_bin_budget();                 // 1. depth buffer within kMaxBins
+    const GridTotals n = size_grids();  // 2. rows, columns and offsets per lane (max_cells, max_columns)
+    size_cell_arrays(n);                // 3. flat per-cell arrays and bitsets
+    fill_cells();                       // 4. cell centres, areas, validity
+    build_overlap_aliases();            // 5. overlap weights and aliases (max_cells)
+    build_row_totals();                 // 6. row weight totals and row circles
+    build_links();                      // 7. column maps for flow between lanes
+    size_tracking_buffers(n.words);     // 8. overflow rows for the largest shift (max_cells)
+    size_depth_buffer();                // 9. polar depth buffer and its owners
+    build_reach();                      // 10. disc model: chamfer factors, join pairs (max_cells)
+  });
 }
 
 // Phase 1: each sensor's depth buffer size follows from its range and the
@@ -184,6 +186,10 @@ void GridOcclusion::fill_cells() {
 void GridOcclusion::build_overlap_aliases() {
   const std::vector<std::vector<Alias>> pairs = overlap_pairs(overlap_candidates());
   // Flattened per lane, in lane order (each lane's in its collection order).
+  const std::size_t n = std::accumulate(pairs.begin(), pairs.end(), std::size_t{0},
+                                        [](std::size_t k, const std::vector<Alias>& v) { return k + v.size(); });
+  alias_from_.reserve(n);
+  alias_to_.reserve(n);
   alias_begin_.push_back(0);
   for (auto& v : pairs) {
     for (auto [f, t] : v) {
@@ -220,8 +226,9 @@ std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(cons
   tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
     TsanLoop::Task task(alias_loop);
     std::vector<Cover> cover(cand[gi].size());
+    std::vector<std::size_t> hint(cand[gi].size(), 0);  // per candidate the segment of its last projection
     for (int gr = 0; gr < grids_[gi].rows; ++gr)
-      if (!row_aliases(gi, gr, cand[gi], cover, pairs[gi], nalias)) return;  // over budget: the error follows
+      if (!row_aliases(gi, gr, cand[gi], cover, hint, pairs[gi], nalias)) return;  // over budget: the error follows
   });
   alias_loop.join();
   if (nalias.load() > cfg_.max_cells) throw overlap_over_budget(file_, cfg_.max_cells, "overlap links");
@@ -238,7 +245,8 @@ enum class GridOcclusion::Cover : std::uint8_t { none, all, test };
 // near that segment they are all on one side of it, so one test answers for
 // all. Then per cell its aliases and weight. False past the alias budget.
 bool GridOcclusion::row_aliases(std::size_t gi, int gr, const std::vector<int>& cand, std::vector<Cover>& cover,
-                                std::vector<Alias>& pairs, std::atomic<std::size_t>& nalias) {
+                                std::vector<std::size_t>& hint, std::vector<Alias>& pairs,
+                                std::atomic<std::size_t>& nalias) {
   const LaneGrid& g = grids_[gi];
   const std::size_t i0 = g.cell0 + static_cast<std::size_t>(gr) * g.cols;
   auto centre = [&](int c) { return Vec2(Vec2(cx_[i0 + c], cy_[i0 + c]) + origin_); };
@@ -267,7 +275,7 @@ bool GridOcclusion::row_aliases(std::size_t gi, int gr, const std::vector<int>& 
       const Lane& ol = net_.lane(cand[k]);
       if (cover[k] == Cover::none || !ol.box.contains(p)) continue;
       if (cover[k] == Cover::test && !ol.polygon_index.contains(p)) continue;
-      auto fp = ol.frame.project(p);
+      auto fp = ol.frame.project(p, &hint[k]);
       if (!fp) continue;
       const LaneGrid& og = grids_[static_cast<std::size_t>(cand[k])];
       const int r = std::clamp(static_cast<int>(fp->s / og.ds_m), 0, og.rows - 1);

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_for.h>
+
 #include "grid_threads.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
@@ -49,19 +51,10 @@ void GridOcclusion::build_reach() {
     rl.inbox0 = inbox;
     inbox += 2 * static_cast<std::size_t>(g.cols);
     if (!disc_) continue;
-    // Speed 0: nothing moves there (cost infinite); the lane keeps its budgets.
-    const double inv_speed = g.speed_mps > 0 ? 1.0 / g.speed_mps : std::numeric_limits<double>::infinity();
-    rl.cost_per_m = std::numeric_limits<float>::infinity();
-    for (int r = 0; r < g.rows; ++r) {
-      const float c = static_cast<float>(chamfer_factor(g, r) * inv_speed);
-      rl.cost_per_m = std::min(rl.cost_per_m, c);
-      for (int dir : {+1, -1}) row_stencil(g, r, dir, c, stencil_at(i, r, dir));
-    }
-    rl.floor_s = g.speed_mps > 0 ? static_cast<float>(kFloorCells * cfg_.resolution_m * inv_speed) : 0.0f;
-    rl.mark_s = g.speed_mps > 0 ? static_cast<float>(kMarkCells * cfg_.resolution_m * inv_speed) : 0.0f;
     min_len = std::min(min_len, l.length());
     vmax = std::max(vmax, g.speed_mps);
   }
+  if (disc_) build_lane_costs();
   kind_.assign(row_total_.size(), static_cast<std::uint8_t>(RowKind::none));
   // Join pairs for both models (min_area_m2's pieces cross joins by them).
   pair_begin_.assign(1, 0);
@@ -82,6 +75,30 @@ void GridOcclusion::build_reach() {
   inbox_.assign(inbox, kernels::kNoReach);
   vmax_mps_ = vmax;
   min_lanelet_m_ = min_len;
+}
+
+// Phase 10c, in parallel per lane (each writes its own rows): per row the
+// chamfer factor and both sweep directions' step costs, the lane's cheapest
+// cost per metre, floor and mark margin.
+void GridOcclusion::build_lane_costs() {
+  TsanLoop cost_loop;
+  cost_loop.fork();
+  tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t i) {
+    TsanLoop::Task task(cost_loop);
+    const LaneGrid& g = grids_[i];
+    ReachLane& rl = reach_lanes_[i];
+    // Speed 0: nothing moves there (cost infinite); the lane keeps its budgets.
+    const double inv_speed = g.speed_mps > 0 ? 1.0 / g.speed_mps : std::numeric_limits<double>::infinity();
+    rl.cost_per_m = std::numeric_limits<float>::infinity();
+    for (int r = 0; r < g.rows; ++r) {
+      const float c = static_cast<float>(chamfer_factor(g, r) * inv_speed);
+      rl.cost_per_m = std::min(rl.cost_per_m, c);
+      for (int dir : {+1, -1}) row_stencil(g, r, dir, c, stencil_at(i, r, dir));
+    }
+    rl.floor_s = g.speed_mps > 0 ? static_cast<float>(kFloorCells * cfg_.resolution_m * inv_speed) : 0.0f;
+    rl.mark_s = g.speed_mps > 0 ? static_cast<float>(kMarkCells * cfg_.resolution_m * inv_speed) : 0.0f;
+  });
+  cost_loop.join();
 }
 
 // A path of length v * dt crosses at most ceil(v * dt / shortest lanelet) + 1

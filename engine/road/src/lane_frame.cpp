@@ -14,6 +14,9 @@ constexpr double kMergeDistanceM = 1e-6;
 constexpr double kRungSpacingM = 0.5;
 // Points farther outside than this many widths are not in the frame's domain.
 constexpr double kMaxWidths = 50.0;
+// may_reach's slack on its box: relative to the bound, and in metres (the
+// candidates' roundings are some 1e-12 of the coordinates).
+constexpr double kReachSlack = 1e-9, kReachSlackM = 1e-6;
 }  // namespace
 
 LaneFrame::LaneFrame(const std::vector<Vec2>& left_in, const std::vector<Vec2>& right_in) {
@@ -75,62 +78,92 @@ double LaneFrame::heading(double s) const {
   return std::atan2(t.y(), t.x());
 }
 
-std::optional<FrenetPoint> LaneFrame::project(const Vec2& p) const {
-  std::optional<FrenetPoint> best;
-  double best_t = std::numeric_limits<double>::infinity();
+// Segment i's candidates for p (the roots of its quadratic, the ends'
+// extension on the first and last segment): each with a smaller |t| than
+// best_t becomes the best.
+void LaneFrame::project_segment(std::size_t i, const Vec2& p, Best& out) const {
   const std::size_t nseg = c_.size() - 1;
-  for (std::size_t i = 0; i < nseg; ++i) {
-    const Vec2 e = c_[i + 1] - c_[i], g = h_[i + 1] - h_[i], q = p - c_[i];
-    const double L = s_[i + 1] - s_[i];
-    // p = c_i + lam e + t (h_i + lam g): eliminating t gives a quadratic.
-    const double A = -cross(e, g), B = cross(q, g) - cross(e, h_[i]), C = cross(q, h_[i]);
-    double roots[2];
-    int nr = 0;
-    if (std::abs(A) < 1e-12 * (std::abs(B) + std::abs(C) + 1e-300)) {
-      if (B != 0) roots[nr++] = -C / B;
-    } else {
-      const double disc = B * B - 4 * A * C;
-      if (disc < 0) continue;
-      const double sq = std::sqrt(disc);
-      const double r = -0.5 * (B + std::copysign(sq, B));  // stable form
-      roots[nr++] = r / A;
-      if (r != 0) roots[nr++] = C / r;
-    }
-    for (int k = 0; k < nr; ++k) {
-      double lam = roots[k];
-      const bool first = i == 0, last = i + 1 == nseg;
-      constexpr double eps = 1e-9;
-      if (lam < -eps && !first) continue;
-      if (lam > 1 + eps && !last) continue;
-      if (lam < 0 || lam > 1) {
-        // Beyond an end the rung is fixed: move along the end segment.
-        const std::size_t j = lam < 0 ? i : i + 1;
-        const Vec2 h = h_[j];
-        const double den = cross(e, h);
-        if (den == 0) continue;
-        lam = cross(p - c_[i], h) / den;
-        if ((lam < 0 && !first) || (lam > 1 && !last)) continue;
-        const Vec2 r = p - c_[i] - lam * e;
-        const double t = r.dot(h) / h.squaredNorm();
-        if (std::abs(t) < best_t) {
-          best_t = std::abs(t);
-          best = FrenetPoint{s_[i] + lam * L, t * h.norm()};
-        }
-        continue;
-      }
-      lam = std::clamp(lam, 0.0, 1.0);
-      const Vec2 h = h_[i] + lam * g;
-      const double hh = h.squaredNorm();
-      if (hh == 0) continue;
-      const double t = (q - lam * e).dot(h) / hh;
-      if (std::abs(t) > kMaxWidths) continue;
-      if (std::abs(t) < best_t) {
-        best_t = std::abs(t);
-        best = FrenetPoint{s_[i] + lam * L, t * std::sqrt(hh)};
-      }
-    }
+  const Vec2 e = c_[i + 1] - c_[i], g = h_[i + 1] - h_[i], q = p - c_[i];
+  const double L = s_[i + 1] - s_[i];
+  // p = c_i + lam e + t (h_i + lam g): eliminating t gives a quadratic.
+  const double A = -cross(e, g), B = cross(q, g) - cross(e, h_[i]), C = cross(q, h_[i]);
+  double roots[2];
+  int nr = 0;
+  if (std::abs(A) < 1e-12 * (std::abs(B) + std::abs(C) + 1e-300)) {
+    if (B != 0) roots[nr++] = -C / B;
+  } else {
+    const double disc = B * B - 4 * A * C;
+    if (disc < 0) return;
+    const double sq = std::sqrt(disc);
+    const double r = -0.5 * (B + std::copysign(sq, B));  // stable form
+    roots[nr++] = r / A;
+    if (r != 0) roots[nr++] = C / r;
   }
-  return best;
+  auto take = [&](double t_abs, double s, double d) {
+    if (t_abs < out.t_abs) out = {t_abs, FrenetPoint{s, d}, i};
+  };
+  for (int k = 0; k < nr; ++k) {
+    double lam = roots[k];
+    const bool first = i == 0, last = i + 1 == nseg;
+    constexpr double eps = 1e-9;
+    if (lam < -eps && !first) continue;
+    if (lam > 1 + eps && !last) continue;
+    if (lam < 0 || lam > 1) {
+      // Beyond an end the rung is fixed: move along the end segment.
+      const Vec2 h = h_[lam < 0 ? i : i + 1];
+      const double den = cross(e, h);
+      if (den == 0) continue;
+      lam = cross(p - c_[i], h) / den;
+      if ((lam < 0 && !first) || (lam > 1 && !last)) continue;
+      const double t = (p - c_[i] - lam * e).dot(h) / h.squaredNorm();
+      take(std::abs(t), s_[i] + lam * L, t * h.norm());
+      continue;
+    }
+    lam = std::clamp(lam, 0.0, 1.0);
+    const Vec2 h = h_[i] + lam * g;
+    const double hh = h.squaredNorm();
+    if (hh == 0) continue;
+    const double t = (q - lam * e).dot(h) / hh;
+    if (std::abs(t) > kMaxWidths) continue;
+    take(std::abs(t), s_[i] + lam * L, t * std::sqrt(hh));
+  }
+}
+
+// Whether an inner segment i can have a candidate for p with |t| <= bound:
+// its candidates lie within the box of c_i, c_i+1 widened by bound times
+// the larger of h_i, h_i+1 per axis (plus rounding slack).
+bool LaneFrame::may_reach(std::size_t i, const Vec2& p, double bound) const {
+  if (!(bound < std::numeric_limits<double>::infinity())) return true;
+  const double w = bound * (1.0 + kReachSlack) + kReachSlackM;
+  const double wx = w * std::max(std::abs(h_[i].x()), std::abs(h_[i + 1].x())),
+               wy = w * std::max(std::abs(h_[i].y()), std::abs(h_[i + 1].y()));
+  return p.x() >= std::min(c_[i].x(), c_[i + 1].x()) - wx - kReachSlackM &&
+         p.x() <= std::max(c_[i].x(), c_[i + 1].x()) + wx + kReachSlackM &&
+         p.y() >= std::min(c_[i].y(), c_[i + 1].y()) - wy - kReachSlackM &&
+         p.y() <= std::max(c_[i].y(), c_[i + 1].y()) + wy + kReachSlackM;
+}
+
+// Method: every segment in order, the first smallest |t| wins; inner
+// segments that cannot come as close as the best so far (or the hint
+// segment's candidate, evaluated first) are skipped, which cannot change
+// the winner: every segment with a candidate at or below that bound is
+// evaluated, in order.
+std::optional<FrenetPoint> LaneFrame::project(const Vec2& p, std::size_t* hint) const {
+  const std::size_t nseg = c_.size() - 1;
+  double bound = std::numeric_limits<double>::infinity();
+  if (hint != nullptr && *hint < nseg) {
+    Best probe;
+    project_segment(*hint, p, probe);
+    bound = probe.t_abs;
+  }
+  Best best;
+  for (std::size_t i = 0; i < nseg; ++i) {
+    if (i != 0 && i + 1 != nseg && !may_reach(i, p, std::min(bound, best.t_abs))) continue;
+    project_segment(i, p, best);
+  }
+  if (!best.point) return std::nullopt;
+  if (hint != nullptr) *hint = best.segment;
+  return best.point;
 }
 
 }  // namespace umbra

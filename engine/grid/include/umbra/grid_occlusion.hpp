@@ -110,7 +110,7 @@ class GridOcclusion final : public OcclusionModel {
   std::vector<std::vector<Alias>> overlap_pairs(const std::vector<std::vector<int>>& cand);
   enum class Cover : std::uint8_t;
   bool row_aliases(std::size_t gi, int gr, const std::vector<int>& cand, std::vector<Cover>& cover,
-                   std::vector<Alias>& pairs, std::atomic<std::size_t>& nalias);
+                   std::vector<std::size_t>& hint, std::vector<Alias>& pairs, std::atomic<std::size_t>& nalias);
   void build_row_totals();
   void build_links();
   void add_link(const LaneGrid& g, int to, bool backward);
@@ -160,6 +160,7 @@ class GridOcclusion final : public OcclusionModel {
   void sweep_of(std::size_t lane, int dir, float add_s, bool from_entry, kernels::ReachSweep& out);
   void reach_sweep_whole(std::size_t a, std::size_t b);
   void pair_sweeps();
+  void build_lane_costs();
   bool reach_exchange();
   void reach_finish(std::size_t lane);
   struct AreaPair {

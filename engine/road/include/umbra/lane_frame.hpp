@@ -14,6 +14,7 @@
 // not cross each other (true for any lanelet that is a simple polygon).
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -38,7 +39,10 @@ class LaneFrame {
     Vec2 at(double d) const { return centre + d * dir; }
   };
   Rung rung(double s) const;
-  std::optional<FrenetPoint> project(const Vec2& p) const;
+  // hint (optional): in, a segment to try first (any value: only a speed
+  // hint, the result is the same); out, the result's segment. Consecutive
+  // points along a row give good hints.
+  std::optional<FrenetPoint> project(const Vec2& p, std::size_t* hint = nullptr) const;
   // Half the lane width at s (half the rung): the offset of either bound.
   double half_width(double s) const;
   Vec2 tangent(double s) const;
@@ -52,6 +56,13 @@ class LaneFrame {
 
  private:
   std::size_t segment_at(double s) const;
+  struct Best {
+    double t_abs = std::numeric_limits<double>::infinity();
+    std::optional<FrenetPoint> point;
+    std::size_t segment = 0;
+  };
+  void project_segment(std::size_t i, const Vec2& p, Best& out) const;
+  bool may_reach(std::size_t i, const Vec2& p, double bound) const;
   std::vector<Vec2> c_;    // rung midpoints (centre line vertices)
   std::vector<Vec2> h_;    // half rungs: left point - midpoint
   std::vector<double> s_;  // arc length at each vertex
