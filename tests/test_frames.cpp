@@ -1,4 +1,5 @@
 // Lane frames, the road network's queries and routes.
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -86,6 +87,45 @@ TEST(Frame, RoundTripOnRealCurvedLanelets) {
   }
   EXPECT_GE(curved, 20);
   EXPECT_LE(folded, curved / 10);
+}
+
+// project() with a hint gives the plain call's answer bit for bit, for any
+// hint (the pruning may only skip segments that cannot win), and reports
+// the winning segment: on every lanelet of the shared scenarios (folded
+// ones too: their ties are the hard case), points in, near and off the
+// lane, hints at random, at the ends and past them.
+TEST(Frame, ProjectWithAHintIsTheSameBits) {
+  UMBRA_REQUIRE_SHARED();
+  std::mt19937 rng(9);
+  std::size_t tested = 0, found = 0;
+  for (const std::string& file : test::all_shared_scenarios()) {
+    if (file.find("/spec/") != std::string::npos) continue;
+    const Scenario sc = read_commonroad_file(file);
+    const RoadNetwork net(sc);
+    for (const Lane& l : net.lanes()) {
+      const std::size_t nseg = l.frame.centre().size() - 1;
+      std::uniform_real_distribution<double> us(-2, l.length() + 2), uf(-1.6, 1.6);
+      std::uniform_int_distribution<std::size_t> uh(0, nseg + 2);
+      for (int k = 0; k < 20; ++k) {
+        const double s = us(rng);
+        const Vec2 p = l.frame.point(std::clamp(s, 0.0, l.length()), uf(rng) * l.half_width(s));
+        const auto plain = l.frame.project(p);
+        std::size_t hint = k % 4 == 0 ? 0 : k % 4 == 1 ? nseg - 1 : uh(rng);
+        const auto hinted = l.frame.project(p, &hint);
+        ++tested;
+        ASSERT_EQ(plain.has_value(), hinted.has_value()) << file << " lanelet " << l.id;
+        if (!plain) continue;
+        ++found;
+        ASSERT_EQ(plain->s, hinted->s) << file << " lanelet " << l.id;
+        ASSERT_EQ(plain->d, hinted->d) << file << " lanelet " << l.id;
+        ASSERT_LT(hint, nseg);
+        std::size_t again = hint;  // the reported segment as the hint: the same answer
+        const auto twice = l.frame.project(p, &again);
+        ASSERT_TRUE(twice && twice->s == plain->s && twice->d == plain->d && again == hint);
+      }
+    }
+  }
+  EXPECT_GT(found, tested / 2);
 }
 
 // Widths match the distance of the bounds from the centre line.
