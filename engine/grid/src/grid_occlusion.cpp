@@ -7,10 +7,6 @@
 #include <limits>
 #include <numeric>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "grid_threads.hpp"
 #include "umbra/error.hpp"
 #include "umbra/kernels/bitgrid.hpp"
@@ -148,10 +144,7 @@ void GridOcclusion::size_cell_arrays(const GridTotals& n) {
 // range): centre, area (shoelace over the corners) and validity (area > 0,
 // centre on the lanelet).
 void GridOcclusion::fill_cells() {
-  TsanLoop geometry_loop;
-  geometry_loop.fork();
-  tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
-    TsanLoop::Task task(geometry_loop);
+  for_lanes(threads_->arena, grids_.size(), true, [&](std::size_t gi) {
     const LaneGrid& g = grids_[gi];
     const Lane& l = net_.lane(g.lane);
     for (int r = 0; r < g.rows; ++r) {
@@ -175,7 +168,6 @@ void GridOcclusion::fill_cells() {
       }
     }
   });
-  geometry_loop.join();
 }
 
 // Phase 5: overlaps. Where lanes overlap (intersections), a cell's area counts
@@ -221,16 +213,12 @@ std::vector<std::vector<int>> GridOcclusion::overlap_candidates() const {
 std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(const std::vector<std::vector<int>>& cand) {
   std::atomic<std::size_t> nalias{0};
   std::vector<std::vector<Alias>> pairs(grids_.size());
-  TsanLoop alias_loop;
-  alias_loop.fork();
-  tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t gi) {
-    TsanLoop::Task task(alias_loop);
+  for_lanes(threads_->arena, grids_.size(), true, [&](std::size_t gi) {
     std::vector<Cover> cover(cand[gi].size());
     std::vector<std::size_t> hint(cand[gi].size(), 0);  // per candidate the segment of its last projection
     for (int gr = 0; gr < grids_[gi].rows; ++gr)
       if (!row_aliases(gi, gr, cand[gi], cover, hint, pairs[gi], nalias)) return;  // over budget: the error follows
   });
-  alias_loop.join();
   if (nalias.load() > cfg_.max_cells) throw overlap_over_budget(file_, cfg_.max_cells, "overlap links");
   return pairs;
 }

@@ -7,8 +7,6 @@
 #include <cmath>
 #include <limits>
 
-#include <tbb/parallel_for.h>
-
 #include "grid_threads.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
@@ -81,10 +79,7 @@ void GridOcclusion::build_reach() {
 // chamfer factor and both sweep directions' step costs, the lane's cheapest
 // cost per metre, floor and mark margin.
 void GridOcclusion::build_lane_costs() {
-  TsanLoop cost_loop;
-  cost_loop.fork();
-  tbb::parallel_for(std::size_t{0}, grids_.size(), [&](std::size_t i) {
-    TsanLoop::Task task(cost_loop);
+  for_lanes(threads_->arena, grids_.size(), true, [&](std::size_t i) {
     const LaneGrid& g = grids_[i];
     ReachLane& rl = reach_lanes_[i];
     // Speed 0: nothing moves there (cost infinite); the lane keeps its budgets.
@@ -98,7 +93,6 @@ void GridOcclusion::build_lane_costs() {
     rl.floor_s = g.speed_mps > 0 ? static_cast<float>(kFloorCells * cfg_.resolution_m * inv_speed) : 0.0f;
     rl.mark_s = g.speed_mps > 0 ? static_cast<float>(kMarkCells * cfg_.resolution_m * inv_speed) : 0.0f;
   });
-  cost_loop.join();
 }
 
 // A path of length v * dt crosses at most ceil(v * dt / shortest lanelet) + 1
