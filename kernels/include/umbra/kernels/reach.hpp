@@ -107,8 +107,9 @@ struct ReachSweep {
 // sweep stops at a quiet row past the first. Every other row: reach_row
 // with the stencil rows as sources, and its kind stored. The same bits as
 // those reach_row calls. Rows of 8 to 32 columns stay in registers from row
-// to row (a row's chain waits only for the row before, not for memory), and
-// skipped rows are not read. Preconditions: a full row holds top_s in every
+// to row (a row's chain waits only for the row before, not for memory; 9 to
+// 16 columns in one 16-float register on AVX-512 builds), and skipped rows
+// are not read. Preconditions: a full row holds top_s in every
 // cell unless add_s > 0 or stale (it is then filled); in a whole sweep, a
 // row whose kind is none holds kNoReach in every cell (as reach_row and
 // reach_finish_row leave them; a row raised since is marked mixed). A sweep
@@ -121,11 +122,12 @@ void reach_sweep(const ReachSweep& s, float* __restrict scratch);
 // both lanes have 9 to 16 columns and the build has AVX-512, their rows in
 // turn, so that one lane's row runs while the other's waits for the row
 // before it (a sweep's rows form one dependent chain). scratch_a, scratch_b:
-// 2 * cols floats each. O(a.visit * a.cols + b.visit * b.cols).
+// 2 * cols floats each. O(a.visit * a.cols + b.visit * b.cols); allocates
+// nothing.
 void reach_sweep_pair(const ReachSweep& a, const ReachSweep& b, float* __restrict scratch_a,
                       float* __restrict scratch_b);
-// Whether reach_sweep_pair interleaves (rather than runs one after the
-// other) two lanes of which one has `cols` columns: 9 to 16 with AVX-512.
+// Whether a lane of `cols` columns can take part in reach_sweep_pair's
+// interleaving (both lanes must): 9 to 16 columns on an AVX-512 build.
 bool reach_pair_interleaves(int cols);
 
 // v[c] = value for c in [0, cols): by whole vectors (the last one ending at
