@@ -48,18 +48,16 @@ InputError overlap_over_budget(const std::string& file, std::size_t max_cells, c
 GridOcclusion::GridOcclusion(const RoadNetwork& net, const EngineConfig& cfg, double dt_s, const std::string& file)
     : OcclusionModel(net, cfg, dt_s, file) {
   threads_ = std::make_unique<Threads>(cfg.threads);
-  threads_->arena.execute([&] {         // the parallel phases on cfg.threads, as the steps
-    check_bin_budget();                 // 1. depth buffer within kMaxBins
-    const GridTotals n = size_grids();  // 2. rows, columns and offsets per lane (max_cells, max_columns)
-    size_cell_arrays(n);                // 3. flat per-cell arrays and bitsets
-    fill_cells();                       // 4. cell centres, areas, validity
-    build_overlap_aliases();            // 5. overlap weights and aliases (max_cells)
-    build_row_totals();                 // 6. row weight totals and row circles
-    build_links();                      // 7. column maps for flow between lanes
-    size_tracking_buffers(n.words);     // 8. overflow rows for the largest shift (max_cells)
-    size_depth_buffer();                // 9. polar depth buffer and its owners
-    build_reach();                      // 10. disc model: chamfer factors, join pairs (max_cells)
-  });
+  check_bin_budget();                 // 1. depth buffer within kMaxBins
+  const GridTotals n = size_grids();  // 2. rows, columns and offsets per lane (max_cells, max_columns)
+  size_cell_arrays(n);                // 3. flat per-cell arrays and bitsets
+  fill_cells();                       // 4. cell centres, areas, validity
+  build_overlap_aliases();            // 5. overlap weights and aliases (max_cells)
+  build_row_totals();                 // 6. row weight totals and row circles
+  build_links();                      // 7. column maps for flow between lanes
+  size_tracking_buffers(n.words);     // 8. overflow rows for the largest shift (max_cells)
+  size_depth_buffer();                // 9. polar depth buffer and its owners
+  build_reach();                      // 10. disc model: chamfer factors, join pairs (max_cells)
 }
 
 // Phase 1: each sensor's depth buffer size follows from its range and the
@@ -144,7 +142,7 @@ void GridOcclusion::size_cell_arrays(const GridTotals& n) {
 // range): centre, area (shoelace over the corners) and validity (area > 0,
 // centre on the lanelet).
 void GridOcclusion::fill_cells() {
-  for_lanes(threads_->arena, grids_.size(), true, [&](std::size_t gi) {
+  for_lanes_building(grids_.size(), [&](std::size_t gi) {
     const LaneGrid& g = grids_[gi];
     const Lane& l = net_.lane(g.lane);
     for (int r = 0; r < g.rows; ++r) {
@@ -213,7 +211,7 @@ std::vector<std::vector<int>> GridOcclusion::overlap_candidates() const {
 std::vector<std::vector<GridOcclusion::Alias>> GridOcclusion::overlap_pairs(const std::vector<std::vector<int>>& cand) {
   std::atomic<std::size_t> nalias{0};
   std::vector<std::vector<Alias>> pairs(grids_.size());
-  for_lanes(threads_->arena, grids_.size(), true, [&](std::size_t gi) {
+  for_lanes_building(grids_.size(), [&](std::size_t gi) {
     std::vector<Cover> cover(cand[gi].size());
     std::vector<std::size_t> hint(cand[gi].size(), 0);  // per candidate the segment of its last projection
     for (int gr = 0; gr < grids_[gi].rows; ++gr)

@@ -79,7 +79,7 @@ void GridOcclusion::build_reach() {
 // chamfer factor and both sweep directions' step costs, the lane's cheapest
 // cost per metre, floor and mark margin.
 void GridOcclusion::build_lane_costs() {
-  for_lanes(threads_->arena, grids_.size(), true, [&](std::size_t i) {
+  for_lanes_building(grids_.size(), [&](std::size_t i) {
     const LaneGrid& g = grids_[i];
     ReachLane& rl = reach_lanes_[i];
     // Speed 0: nothing moves there (cost infinite); the lane keeps its budgets.

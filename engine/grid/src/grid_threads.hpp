@@ -36,4 +36,21 @@ struct GridOcclusion::Threads {
   explicit Threads(int n) : arena(n > 0 ? n : tbb::task_arena::automatic) {}
 };
 
+// The construction's per-lane loop: f(i) for every lane i on the calling
+// thread's arena (TBB's default: every core), as the grid's construction
+// has always run (each f(i) writes only lane i's ranges). Not on the
+// steps' arena: under TSan, its workers' reads of TBB's objects on the
+// caller's stack (synchronised inside the uninstrumented libtbb) showed as
+// races with the steps' later use of that stack.
+template <class F>
+void for_lanes_building(std::size_t n, F&& f) {
+  TsanLoop loop;
+  loop.fork();
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
+    TsanLoop::Task task(loop);
+    f(i);
+  });
+  loop.join();
+}
+
 }  // namespace umbra
