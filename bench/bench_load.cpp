@@ -73,21 +73,17 @@ void BM_LoadGrid(benchmark::State& st) {
 }
 
 // The whole load of `umbra run` before its first step: read, network, grid.
-void load_whole(benchmark::State& st, int threads) {
+void BM_LoadWhole(benchmark::State& st) {
   const std::string f = scenario_file(static_cast<int>(st.range(0)));
   if (!have(st, f)) return;
   EngineConfig cfg;
-  cfg.threads = threads;
+  cfg.threads = 1;
   for (auto _ : st) {
     const Scenario sc = read_commonroad_file(f);
     const RoadNetwork net(sc);
     benchmark::DoNotOptimize(GridOcclusion(net, cfg, sc.dt_s));
   }
 }
-void BM_LoadWhole(benchmark::State& st) { load_whole(st, 1); }
-// The same on the engine's threads (second argument): the grid's parallel
-// phases (cells, overlaps, step costs) share them; real time.
-void BM_LoadWholeThreads(benchmark::State& st) { load_whole(st, static_cast<int>(st.range(1))); }
 
 void BM_LoadSafetyReference(benchmark::State& st) {
   const std::string f = scenario_file(static_cast<int>(st.range(0)));
@@ -136,12 +132,6 @@ BENCHMARK(BM_LoadLaneFrames)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadNetwork)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadGrid)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadWhole)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LoadWholeThreads)
-    ->ArgNames({"", "threads"})
-    ->Args({0, 2})
-    ->Args({1, 2})
-    ->UseRealTime()
-    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LoadSafetyReference)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // 0: Lanelet2's mapping_example.osm (lat/lon, projected); 1: Autoware's test map (local_x/local_y).
 BENCHMARK(BM_LoadLanelet2Read)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

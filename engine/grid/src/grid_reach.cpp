@@ -75,11 +75,13 @@ void GridOcclusion::build_reach() {
   min_lanelet_m_ = min_len;
 }
 
-// Phase 10c, in parallel per lane (each writes its own rows): per row the
-// chamfer factor and both sweep directions' step costs, the lane's cheapest
-// cost per metre, floor and mark margin.
+// Phase 10c, per lane: per row the chamfer factor and both sweep
+// directions' step costs, the lane's cheapest cost per metre, floor and mark
+// margin. (Not in parallel: one more parallel region in the construction
+// gave TSan more of the stack-reuse reports that docs/reliability.md
+// describes.)
 void GridOcclusion::build_lane_costs() {
-  for_lanes_building(grids_.size(), [&](std::size_t i) {
+  for (std::size_t i = 0; i < grids_.size(); ++i) {
     const LaneGrid& g = grids_[i];
     ReachLane& rl = reach_lanes_[i];
     // Speed 0: nothing moves there (cost infinite); the lane keeps its budgets.
@@ -92,7 +94,7 @@ void GridOcclusion::build_lane_costs() {
     }
     rl.floor_s = g.speed_mps > 0 ? static_cast<float>(kFloorCells * cfg_.resolution_m * inv_speed) : 0.0f;
     rl.mark_s = g.speed_mps > 0 ? static_cast<float>(kMarkCells * cfg_.resolution_m * inv_speed) : 0.0f;
-  });
+  }
 }
 
 // A path of length v * dt crosses at most ceil(v * dt / shortest lanelet) + 1
