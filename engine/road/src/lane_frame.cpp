@@ -134,7 +134,7 @@ void LaneFrame::project_segment(std::size_t i, const Vec2& p, Best& out) const {
 // the larger of h_i, h_i+1 per axis (plus rounding slack).
 bool LaneFrame::may_reach(std::size_t i, const Vec2& p, double bound) const {
   if (!(bound < std::numeric_limits<double>::infinity())) return true;
-  const double w = bound * (1.0 + kReachSlack) + kReachSlackM;
+  const double w = bound * (1.0 + kReachSlack);  // |t| is in half rungs: scaled by h below, metres after
   const double wx = w * std::max(std::abs(h_[i].x()), std::abs(h_[i + 1].x())),
                wy = w * std::max(std::abs(h_[i].y()), std::abs(h_[i + 1].y()));
   return p.x() >= std::min(c_[i].x(), c_[i + 1].x()) - wx - kReachSlackM &&
