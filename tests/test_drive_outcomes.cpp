@@ -2,6 +2,7 @@
 // goal rules, collision classes, the recorded ego among the obstacles; and
 // the planner's sampling and limits.
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <string>
 
@@ -263,6 +264,30 @@ TEST(DriveOutcome, EarlyEgoHoldsInTheGoalRegionUntilItsTimeOpens) {
   EXPECT_GT(fastest, 10.0 - 1e-9);  // it did not crawl from the start
 }
 
+// A late ego with a goal velocity interval: the floor stays inside the
+// interval's upper part (arriving too fast misses the goal too), and the
+// stop carries the interval, the entry and the deadline for the goal term.
+TEST(DriveOutcome, LateFloorStaysInsideTheGoalsVelocityInterval) {
+  Scenario sc = late_goal_scenario();
+  sc.planning_problems[0].goal_states[0].velocity_mps = Interval{5.0, 9.0};
+  const RoadNetwork net(sc);
+  const Route route = plan_route(net, sc.planning_problems[0]);
+  const GoalApproach g = goal_approach(sc.planning_problems[0], net, route.reference);
+  ASSERT_TRUE(g.valid);
+  const double s_start = route.reference.project(Vec2(10, 0))->s;
+  const PlannerStop late = goal_stop(g, s_start, 10.0, 140, sc.dt_s);  // would need about 130 m/s
+  EXPECT_NEAR(late.floor_mps, 9.0 - kGoalSpeedHeadroom * 4.0, 1e-12);
+  EXPECT_EQ(late.entry_lo_mps, 5.0);
+  EXPECT_EQ(late.entry_hi_mps, 9.0);
+  EXPECT_NEAR(late.entry_m, g.s_in_m + kGoalEntryMarginM, 1e-12);
+  EXPECT_NEAR(late.exit_m, g.s_out_m, 1e-12);
+  // The delay counts from the window's middle (step 175), then its end.
+  EXPECT_NEAR(late.deadline_s, 3.5, 1e-9);
+  EXPECT_NEAR(goal_stop(g, s_start, 10.0, 180, sc.dt_s).deadline_s, 2.0, 1e-9);
+  // Standing early: the floor is the interval's lower bound.
+  EXPECT_NEAR(goal_stop(g, g.s_in_m + 5, 0.0, 0, sc.dt_s).floor_mps, 5.0, 1e-12);
+}
+
 TEST(DriveOutcome, RecordedEgoAmongTheObstaclesIsLeftOut) {
   Scenario sc = standing_ego_scenario();
   sc.obstacles = {moving_car(5, 60, 0, 150), moving_car(3, 40.2, 0, 150)};
@@ -280,6 +305,67 @@ TEST(DriveOutcome, RecordedEgoAmongTheObstaclesIsLeftOut) {
   ASSERT_FALSE(r.warnings.empty());
   EXPECT_NE(r.warnings[0].find("obstacle 3"), std::string::npos);
   EXPECT_FALSE(r.collision);
+}
+
+// The first feasible candidate (the one a baseline drives) at step k.
+double first_s_at(const FrenetPlanner& p, int k) { return p.frenet(0, k).s; }
+
+// The goal term: with a deadline the cheapest candidate enters the region
+// about in time, where without it (weight 0) the cheapest keeps the desired speed
+// and is late; a GoalTest met by some candidates makes the cheapest one of
+// them, and a candidate that leaves the region without meeting it is not.
+TEST(Planner, GoalTermPrefersCandidatesThatEnterInTimeAndMeetTheGoal) {
+  const RoadNetwork net = road_network_from_lanelets({straight(1, 0, 300, -4, 4)});
+  const Route route = plan_route(net, problem(Vec2(10, 0), 0, 5, goal_on(1)));
+  FrenetState st;
+  st.s = route.reference.project(Vec2(10, 0))->s;
+  st.s_d = 5;
+  PlannerStop stop;
+  stop.active = true;
+  stop.s_stop_m = st.s + 40;
+  stop.floor_mps = 5;
+  stop.entry_m = st.s + 15;  // 15 m in 2 s: an average of 7.5 m/s from 5 m/s
+  stop.exit_m = st.s + 30;
+  stop.deadline_s = 2.0;
+  const int k_deadline = 20;
+  const auto plan_with = [&](double w, GoalTest test) {
+    PlannerConfig cfg;
+    cfg.desired_speed_mps = 5;
+    cfg.w_goal_late = w;
+    auto p = std::make_unique<FrenetPlanner>(net, route.reference, route.lanes, cfg, 0.1);
+    p->set_stop(stop);
+    if (test) p->set_goal_test(std::move(test));
+    p->plan(st, {});
+    return p;
+  };
+  const auto off = plan_with(0.0, nullptr);
+  ASSERT_GT(off->feasible().count, 0);
+  EXPECT_LT(first_s_at(*off, k_deadline), stop.entry_m - 2.0);  // late by more than 2 m
+  const auto on = plan_with(300.0, nullptr);
+  ASSERT_GT(on->feasible().count, 0);
+  // In time but for about a step (the term trades 0.1 s, 3, against jerk).
+  EXPECT_GT(first_s_at(*on, k_deadline), stop.entry_m - 1.0);
+  EXPECT_GT(first_s_at(*on, k_deadline), first_s_at(*off, k_deadline) + 3.0);
+
+  // A region on the left half only (y 0.5 .. 1.5, the offsets of 1 m): the
+  // cheapest candidate must pass through it, not beside it.
+  const auto meets = [](int, const Vec2& p, double, double) {
+    return p.x() > 25 && p.x() < 40 && p.y() > 0.5 && p.y() < 1.5;
+  };
+  const auto left = plan_with(300.0, meets);
+  ASSERT_GT(left->feasible().count, 0);
+  const TrajectoryBatch& b = left->feasible();
+  bool met = false;
+  for (int k = 0; k < b.steps; ++k)
+    met = met || meets(k, Vec2(b.x[static_cast<std::size_t>(k)], b.y[static_cast<std::size_t>(k)]), 0, 0);
+  EXPECT_TRUE(met);
+  // Without the test the cheapest stays near the centre line: the check
+  // above could fail.
+  bool met_off = false;
+  const TrajectoryBatch& bo = on->feasible();
+  for (int k = 0; k < bo.steps; ++k)
+    met_off = met_off || meets(k, Vec2(bo.x[static_cast<std::size_t>(k)], bo.y[static_cast<std::size_t>(k)]), 0, 0);
+  EXPECT_FALSE(met_off);
 }
 
 TEST(Planner, SamplesEightHundredCandidatesWithinTheLimits) {

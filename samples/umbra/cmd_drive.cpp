@@ -50,6 +50,8 @@ const char* kDriveHelp =
     "                         (constant velocity, the paper's comparison)\n"
     "  --desired-speed V      desired speed (m/s; default: the goal's velocity interval,\n"
     "                         else the lanelet's speed limit, else 50 km/h)\n"
+    "  --goal-weight W        cost per squared second a candidate would enter the goal\n"
+    "                         region late (default 1000; 0: none, as the reference)\n"
     "  --resolution M         cell size (m, default 0.25)\n"
     "  --threads N            worker threads (default: all cores)\n"
     "  --config FILE.yaml     every engine and safety parameter (see umbra config)\n"
@@ -110,6 +112,7 @@ Cli parse(const Args& args) {
   app.add_option("--steps", c.d.steps)->check(whole_number(0, kMaxSteps));
   app.add_option("--replan-every", c.d.replan_every)->check(whole_number(1, kMaxSteps));
   app.add_option("--desired-speed", c.d.planner.desired_speed_mps)->check(positive_number());
+  app.add_option("--goal-weight", c.d.planner.w_goal_late)->check(number_in(0, 1e300));
   add_prediction_option(app, c.d.prediction);
   app.add_option("--resolution", c.d.cfg.resolution_m)->check(positive_number());
   app.add_option("--threads", c.d.cfg.threads)->check(whole_number(0, std::numeric_limits<int>::max()));

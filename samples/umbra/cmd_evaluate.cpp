@@ -59,6 +59,8 @@ const char* kEvaluateHelp =
     "evaluate.csv,\n"
     "                         summary.json\n"
     "  --plots                also DIR/success_rate.png and DIR/latency.png\n"
+    "  --goal-weight W        the planner's cost per squared second of entering the goal\n"
+    "                         region late (default 1000; 0: none, as the reference)\n"
     "  -h, --help             this help\n";
 
 struct Cli {
@@ -68,6 +70,7 @@ struct Cli {
   int jobs = 0, steps = -1;
   std::string out = "out/evaluate";
   bool plots = false;
+  double goal_weight = PlannerConfig{}.w_goal_late;
 };
 
 Cli parse(const Args& args) {
@@ -82,6 +85,7 @@ Cli parse(const Args& args) {
   app.add_option("--steps", c.steps)->check(whole_number(0, kMaxSteps));
   app.add_option("--out", c.out);
   app.add_flag("--plots", c.plots);
+  app.add_option("--goal-weight", c.goal_weight)->check(number_in(0, 1e300));
   set.parse(args);
   for (const std::string& m : modes) {
     const DriveMode dm = parse_mode(m);
@@ -101,6 +105,7 @@ EvaluationOptions evaluation_options(const Cli& c, int threads) {
   o.steps = c.steps;
   o.cfg = c.cfg;
   o.cfg.threads = threads;
+  o.planner.w_goal_late = c.goal_weight;
   return o;
 }
 

@@ -241,8 +241,22 @@ PlannerStop goal_stop(const GoalApproach& g, double s_m, double v_mps, int step,
   const double entry_m = std::min(stop.s_stop_m, g.s_in_m + kGoalEntryMarginM);
   const int deadline = step < g.first_step ? g.first_step : g.last_step;
   const double left_m = std::max(0.0, entry_m - s_m), left_s = (deadline - step) * dt_s;
+  stop.entry_m = entry_m;
+  stop.exit_m = g.s_out_m;
+  // The delay counts from the window's middle (its last step once that has
+  // passed): aiming at the opening would push a late ego to arrive faster
+  // than a velocity interval allows.
+  const int middle = (g.first_step + g.last_step) / 2;
+  stop.deadline_s = ((step < middle ? middle : g.last_step) - step) * dt_s;
   stop.floor_mps = std::max(left_m / left_s, 2 * left_m / left_s - v_mps);
-  if (g.velocity_mps) stop.floor_mps = std::max(stop.floor_mps, g.velocity_mps->lo);
+  if (g.velocity_mps) {
+    // Arriving faster than the interval allows misses the goal as surely as
+    // arriving late: the floor stays inside the interval's upper part.
+    const Interval& v = *g.velocity_mps;
+    stop.floor_mps = std::clamp(stop.floor_mps, v.lo, v.hi - kGoalSpeedHeadroom * (v.hi - v.lo));
+    stop.entry_lo_mps = v.lo;
+    stop.entry_hi_mps = v.hi;
+  }
   return stop;
 }
 
@@ -320,6 +334,7 @@ class ClosedLoop {
   DriveResult res_;
   std::vector<FrenetState> plan_frenet_;  // the trajectory being followed
   int plan_age_ = 0;
+  int plan_step_ = 0;  // the step being planned from (the goal test's time)
 };
 
 EngineConfig mode_config(const DriveOptions& o) {
@@ -370,6 +385,13 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
   if (!o.static_segments.empty()) eng_.set_static_segments(o.static_segments);
   start_state();
   approach_ = goal_approach(pp_, net_, route_.reference);
+  planner_.set_goal_test([this](int ahead, const Vec2& p, double heading_rad, double v_mps) {
+    const int step = plan_step_ + ahead;
+    for (const State& g : pp_.goal_states)
+      if ((!g.time_step || g.time_step->contains(step)) && goal_state_reached(g, net_, p, heading_rad, v_mps, step))
+        return true;
+    return false;
+  });
   chosen_.resize(1, planner_.steps());
   // Every obstacle's branches (or its one straight line), each with a
   // horizon's room: the pool never grows while driving.
@@ -621,6 +643,7 @@ void ClosedLoop::brake_along_path() {
 // along the path. Returns the batch the chosen trajectory came from (null
 // for the brake along the path), `pick` its index there.
 const TrajectoryBatch* ClosedLoop::plan(DriveStep& ds, int& pick) {
+  plan_step_ = ds.step;
   planner_.set_stop(goal_stop(approach_, fs_.s, fs_.s_d, ds.step, sc_.dt_s));
   planner_.plan(fs_, forecasts());
   const TrajectoryBatch& fb = planner_.feasible();

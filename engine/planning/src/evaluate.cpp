@@ -89,6 +89,7 @@ EvaluationRow evaluate_drive(const Scenario& sc, const std::string& file, DriveM
   d.mode = m;
   d.steps = o.steps;
   d.cfg = o.cfg;
+  d.planner = o.planner;
   try {
     const DriveResult r = drive(sc, d);
     row.outcome = to_string(r.outcome);

@@ -29,6 +29,13 @@ constexpr double kZeroProbabilityGapSigmas = 40.0;
 // nothing to its cost; the margin covers the rounding of the per-step
 // projection (below a nanometre at a scenario's coordinates) many times.
 constexpr double kFarSkipMarginM = 1.0;
+// The goal term's delay is counted up to this (s): beyond, every candidate
+// is equally too late and the other terms decide.
+constexpr double kGoalDelayCapS = 10.0;
+// The goal test runs only this close (m, along the path) to the region's
+// stretch of the path: a region off the path's centre line may be met a
+// little before or after it (offsets up to 3 m, curved paths).
+constexpr double kGoalTestReachM = 3.0;
 
 struct Quartic {  // s(t) = s0 + v0 t + a0/2 t^2 + c3 t^3 + c4 t^4 up to T, then constant speed
   double s0, v0, a0, c3, c4, T;
@@ -353,8 +360,43 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
           ++overlaps;
       }
     }
+  const double late_s = cdrivable_[cc] ? goal_delay_s(c) : 0.0;
   ccost_[cc] = cjerk_[cc] + cfg_.w_velocity * dv * dv + cfg_.w_collision_probability * prob +
-               cfg_.w_predicted_collision * overlaps;
+               cfg_.w_predicted_collision * overlaps + cfg_.w_goal_late * late_s * late_s;
+}
+
+// Step 2, the cost's goal term: how much later than stop_.deadline_s
+// candidate c enters the goal region (at stop_.entry_m), driving on at its
+// end speed past the horizon; 0 without a deadline or when in time.
+double FrenetPlanner::goal_delay_s(int c) const {
+  if (!stop_.active || !(stop_.deadline_s > 0) || !(cfg_.w_goal_late > 0)) return 0;
+  if (goal_test_)
+    for (int k = 0; k < steps_; ++k) {
+      const std::size_t i = at(c, k);
+      if (cf_[i].s >= stop_.entry_m - kGoalTestReachM && cf_[i].s <= stop_.exit_m + kGoalTestReachM &&
+          goal_test_(k, Vec2(cx_[i], cy_[i]), ch_[i], cv_[i]))
+        return 0;
+    }
+  const FrenetState& end = cf_[at(c, steps_ - 1)];
+  // Left behind, or inside too fast for the goal's velocity interval: missed.
+  if (end.s > stop_.exit_m || (end.s >= stop_.entry_m && end.s_d > stop_.entry_hi_mps)) return kGoalDelayCapS;
+  for (int k = 0; k < steps_; ++k)
+    if (cf_[at(c, k)].s >= stop_.entry_m) return std::max(0.0, k * dt_s_ - stop_.deadline_s);
+  const double rest_s = time_to_cover(stop_.entry_m - end.s, end.s_d);
+  return std::clamp((steps_ - 1) * dt_s_ + rest_s - stop_.deadline_s, 0.0, kGoalDelayCapS);
+}
+
+// The time (s) to cover distance_m from speed v_mps past the horizon,
+// speeding up at the stop's comfortable rate to the speed the approach aims
+// at (the desired speed, or the floor when late), then holding it: a slow
+// candidate can still make up time later, so only a real delay counts.
+double FrenetPlanner::time_to_cover(double distance_m, double v_mps) const {
+  const double a = stop_.decel_mps2, v = std::max(0.0, v_mps);
+  const double top = std::max({cfg_.desired_speed_mps, stop_.floor_mps, v});
+  if (!(a > 0) || !(top > kSlowMps)) return kGoalDelayCapS;
+  const double ramp_s = (top - v) / a, ramp_m = 0.5 * (v + top) * ramp_s;
+  if (distance_m <= ramp_m) return (std::sqrt(v * v + 2 * a * distance_m) - v) / a;
+  return ramp_s + (distance_m - ramp_m) / top;
 }
 
 // Step 2, the cost's shortcut: whether forecast oi stays so far from

@@ -188,6 +188,10 @@ PlannerStop goal_stop(const GoalApproach& g, double s_m, double v_mps, int step,
 // the plan's tracking error.
 inline constexpr double kGoalEntryMarginM = 1.0;
 
+// The floor's cap below a goal's upper velocity bound, as a fraction of the
+// velocity interval: the speed the ego reaches overshoots its aim a little.
+inline constexpr double kGoalSpeedHeadroom = 0.25;
+
 // The scenario with the added agents appended as dynamic obstacles. Throws
 // AgentPlacementError for an agent that stands on no lanelet (in its
 // orientation, when given).

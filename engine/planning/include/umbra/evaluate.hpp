@@ -21,8 +21,9 @@ std::optional<DriveMode> drive_mode_from_string(const std::string& name);
 
 struct EvaluationOptions {
   std::vector<DriveMode> modes{DriveMode::Ours};
-  int steps = -1;    // at most this many steps per drive (-1: until the end)
-  EngineConfig cfg;  // cfg.threads: the threads of each drive
+  int steps = -1;         // at most this many steps per drive (-1: until the end)
+  EngineConfig cfg;       // cfg.threads: the threads of each drive
+  PlannerConfig planner;  // every drive's planner (the desired speed stays each problem's)
 };
 
 // One drive's row of evaluate.csv. outcome: to_string(DriveOutcome) or

@@ -12,6 +12,8 @@
 // extrapolated along the last segment).
 #pragma once
 
+#include <functional>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -66,6 +68,14 @@ struct PlannerConfig {
   // reference's collision-probability cost alone).
   double w_predicted_collision = 1e6;
   double obstacle_margin_m = 0.3;  // added to the ego box for the hard check
+  // Cost per squared second by which a candidate would enter the goal
+  // region after its deadline (PlannerStop): umbra's closed loop, not the
+  // reference's (which has no goal time); 0 turns it off. At 1000, 0.1 s
+  // late (10) outweighs the longitudinal jerk of a 5 m/s speed ramp over
+  // 1.4 s instead of 3 s (about 11 against 1.1, so a goal at stake wins
+  // over comfort); the shared set's outcomes stop changing from there on
+  // (docs/reproduction.md, "Whole scenario sets").
+  double w_goal_late = 1000.0;
   double max_curvature_1pm() const;
 };
 
@@ -76,12 +86,32 @@ struct PlannerConfig {
 // from which it still stops there at decel_mps2, so the candidates that slow
 // down in time are the cheap ones; floor_mps, the average speed that reaches
 // the stop when the interval opens, wins when the ego is late.
+//
+// entry_m and deadline_s (from now; 0: none) say where the goal region must
+// be entered and by when: a candidate that would enter later pays
+// PlannerConfig::w_goal_late per squared second of delay (its end speed
+// alone does not tell a slow ramp from a fast one). Past the horizon it is
+// taken to speed up at decel_mps2 to the desired speed (or the floor) and
+// hold it. One that meets the goal within its horizon (the planner's
+// GoalTest) is not late; one that leaves the region behind (exit_m) without
+// meeting it, or ends inside it faster than the goal's velocity interval,
+// misses it and counts as the longest delay.
 struct PlannerStop {
   bool active = false;
   double s_stop_m = 0;
   double decel_mps2 = 3.0;  // comfortable braking toward the stop (m/s^2)
   double floor_mps = 0;     // never aim below this
+  double entry_m = 0;       // arc length at which the region counts as entered
+  double deadline_s = 0;    // time left to enter it (s; 0: no deadline)
+  // The goal's velocity interval (m/s).
+  double entry_lo_mps = 0, entry_hi_mps = std::numeric_limits<double>::infinity();
+  double exit_m = std::numeric_limits<double>::infinity();  // arc length past which the region is left behind
 };
+
+// Whether a state `steps_ahead` steps from now meets the goal (position,
+// time, velocity, orientation: the closed loop's CommonRoad check).
+using GoalTest =
+    std::function<bool(int steps_ahead, const Vec2& position, double orientation_rad, double velocity_mps)>;
 
 // The ego in the frame of the reference path: arc length s, offset d, and
 // their first two time derivatives.
@@ -134,6 +164,8 @@ class FrenetPlanner {
   const CurvilinearFrame& reference() const { return gamma_; }
   // A point to stop at for the next plan() calls (the closed loop's goal_stop).
   void set_stop(const PlannerStop& stop) { stop_ = stop; }
+  // The goal check for the stop's goal term (none: the delay alone decides).
+  void set_goal_test(GoalTest test) { goal_test_ = std::move(test); }
   // Room for this many forecasts per plan() (their per-cycle tables): with
   // it, plan() allocates nothing for up to that many (a closed loop's pool).
   void reserve_forecasts(std::size_t forecasts);
@@ -149,6 +181,8 @@ class FrenetPlanner {
   void to_world(int c);
   bool on_road(int c) const;
   void score(int c, std::span<const ObstacleForecast> obstacles);
+  double goal_delay_s(int c) const;
+  double time_to_cover(double distance_m, double v_mps) const;
   bool far_apart(int c, std::size_t oi, const ObstacleForecast& o, double overlap_gap_m) const;
   bool collision_free(int c, std::span<const ObstacleForecast> obstacles);
   void store_sorted();
@@ -177,6 +211,7 @@ class FrenetPlanner {
   std::vector<FrenetState> frenet_;  // feasible, [i * steps + t]
   std::vector<FrenetState> fallback_frenet_;
   PlannerStop stop_;
+  GoalTest goal_test_;
   // Tables of fill_tables() (sized once) and fill_forecast_directions() (per
   // cycle, reusing their capacity), the candidate's directions of
   // collision_free() ([step]).
