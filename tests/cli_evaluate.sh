@@ -42,6 +42,16 @@ assert len(j["skipped"]) == 2, j["skipped"]
 PY
 "$umbra" evaluate "$tmp/set/a.xml" --steps 5 --plots --out "$tmp/p" > /dev/null 2>&1 || { echo "FAIL: --plots"; fail=1; }
 [ -s "$tmp/p/success_rate.png" ] && [ -s "$tmp/p/latency.png" ] || { echo "FAIL: plots missing"; fail=1; }
+# --goal-weight reaches every drive: without the goal term the baseline
+# creeps into the crossing pedestrian of this file; with it, it is through first.
+P=$S/extra/OSC_PedestrianCollision-1_1_T-1.xml
+for w in 0 default; do
+  args=(); [ $w = default ] || args=(--goal-weight $w)
+  "$umbra" evaluate "$P" --mode baseline "${args[@]}" --out "$tmp/w$w" > /dev/null 2>&1 || { echo "FAIL: --goal-weight $w"; fail=1; }
+done
+grep -q ",baseline,ego_fault," "$tmp/w0/evaluate.csv" || { echo "FAIL: --goal-weight 0 not ego_fault"; cat "$tmp/w0/evaluate.csv"; fail=1; }
+grep -q ",baseline,goal," "$tmp/wdefault/evaluate.csv" || { echo "FAIL: default goal weight not goal"; cat "$tmp/wdefault/evaluate.csv"; fail=1; }
+"$umbra" evaluate "$P" --goal-weight -1 > /dev/null 2>&1; [ $? = 1 ] || { echo "FAIL: negative goal weight is not exit 1"; fail=1; }
 "$umbra" evaluate /nonexistent > /dev/null 2>&1; [ $? = 2 ] || { echo "FAIL: missing input is not exit 2"; fail=1; }
 "$umbra" evaluate "$tmp/set" --mode fastest > /dev/null 2>&1; [ $? = 1 ] || { echo "FAIL: bad mode is not exit 1"; fail=1; }
 exit $fail
