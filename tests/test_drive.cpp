@@ -2,6 +2,7 @@
 // planner's candidates.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -164,6 +165,50 @@ TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
     EXPECT_LT(route.reference.project(Vec2(c.x[last], c.y[last]))->s, st.s + 12.0);
   }
   EXPECT_GT(planner.rejected().count, 0);
+}
+
+// The road check against brute force (every lanelet's containment test), on
+// points spread over each shared scenario's map and beyond: the corridor
+// shortcut and the network's index answer as the whole network does.
+TEST(Planner, RoadCheckIsTheBruteForceAnswer) {
+  UMBRA_REQUIRE_SHARED();
+  int checked = 0, on_road = 0;
+  for (const std::string& file : test::all_shared_scenarios()) {
+    const Scenario sc = read_commonroad_file(file);
+    if (sc.planning_problems.empty() || sc.lanelets.empty()) continue;
+    const RoadNetwork net(sc);
+    Route route;
+    try {
+      route = plan_route(net, sc.planning_problems[0]);
+    } catch (const std::exception&) {
+      continue;  // a start on no lanelet
+    }
+    const FrenetPlanner planner(net, route.reference, route.lanes, PlannerConfig{}, sc.dt_s);
+    Box2 all{net.lane(0).box.lo, net.lane(0).box.hi};
+    for (const Lane& l : net.lanes()) {
+      all.lo = all.lo.cwiseMin(l.box.lo);
+      all.hi = all.hi.cwiseMax(l.box.hi);
+    }
+    const Vec2 pad(10, 10), lo = all.lo - pad, span = all.hi + pad - lo;
+    std::uint64_t state = 12345;
+    for (int i = 0; i < 4000; ++i) {
+      // Half the points near the route (where the corridor decides), half anywhere.
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      const double u = static_cast<double>(state >> 11) / 9007199254740992.0;
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      const double w = static_cast<double>(state >> 11) / 9007199254740992.0;
+      const double s = u * route.reference.length();
+      const Vec2 p =
+          i % 2 ? route.reference.point(s) + Vec2(8 * w - 4, 8 * u - 4) : lo + Vec2(u * span.x(), w * span.y());
+      bool brute = false;
+      for (const Lane& l : net.lanes()) brute = brute || (!l.walkable && l.contains(p));
+      EXPECT_EQ(planner.drivable_at(p), brute) << file << " at " << p.transpose();
+      ++checked;
+      on_road += brute ? 1 : 0;
+    }
+  }
+  EXPECT_GT(checked, 40000);
+  EXPECT_GT(on_road, checked / 10);  // the points test both answers
 }
 
 // The paper's sweep (paper profile): every R_max from 0.05 to infinity drives

@@ -20,15 +20,23 @@ constexpr double kMinCurvatureStepM = 0.05;
 // heading is piecewise constant per 0.5 m segment, so the heading change of a
 // single step measures the vertices' noise as much as the turn.
 constexpr int kYawWindowSteps = 3;
-// At a gap of this many standard deviations the Gaussian collision
-// probability exp(-gap^2 / 2) <= exp(-800) is exactly 0 in double precision
-// (it underflows below exp(-745.2)): the cost skips the exp without a change.
-constexpr double kZeroProbabilityGapSigmas = 40.0;
+// From a gap of this many standard deviations on, the Gaussian collision
+// probability exp(-gap^2 / 2) <= exp(-50) < 2e-22 per step counts as 0: with
+// w_collision_probability 0.05, a thousand forecasts over a horizon change a
+// cost by less than 1e-17, below the rounding of any cost over 0.1, and the
+// shared set's drives are the same with it as with the exact zero (40 sigma,
+// exp(-800)), while the crowd scenarios' cycles take half the time
+// (docs/benchmarks.md, "The planning cycle").
+constexpr double kZeroProbabilityGapSigmas = 10.0;
 // An obstacle whose whole forecast stays this much beyond both that gap and
-// the overlap test's reach from a candidate's whole trajectory adds exactly
-// nothing to its cost; the margin covers the rounding of the per-step
-// projection (below a nanometre at a scenario's coordinates) many times.
+// the overlap test's reach from a candidate's whole trajectory adds nothing
+// to its cost; the margin covers the rounding of the per-step projection
+// (below a nanometre at a scenario's coordinates) many times.
 constexpr double kFarSkipMarginM = 1.0;
+// The road check's corridor: the route's lanes' boxes grown by this (m).
+// Any size is exact (outside it the network's index answers); this one
+// holds the offsets of 3 m and the path's overshoot in turns.
+constexpr double kCorridorM = 6.0;
 // The goal term's delay is counted up to this (s): beyond, every candidate
 // is equally too late and the other terms decide.
 constexpr double kGoalDelayCapS = 10.0;
@@ -104,6 +112,32 @@ std::vector<int> lanes_near_route(const RoadNetwork& net, const std::vector<int>
   return out;
 }
 
+// The route's lanes' boxes grown by kCorridorM: where the candidates run.
+std::vector<Box2> route_corridor(const RoadNetwork& net, const std::vector<int>& route) {
+  std::vector<Box2> out;
+  const Vec2 grow(kCorridorM, kCorridorM);
+  for (int l : route) out.push_back({net.lane(l).box.lo - grow, net.lane(l).box.hi + grow});
+  return out;
+}
+
+bool boxes_meet(const Box2& a, const Box2& b) {
+  return a.lo.x() <= b.hi.x() && b.lo.x() <= a.hi.x() && a.lo.y() <= b.hi.y() && b.lo.y() <= a.hi.y();
+}
+
+// `near` (lanes_near_route) followed by every other drivable lane whose box
+// meets the corridor: together, every drivable lane that can hold a point
+// of the corridor, so that the road check needs no other lane there.
+std::vector<int> corridor_lanes(const RoadNetwork& net, std::vector<int> near, const std::vector<Box2>& corridor) {
+  std::vector<unsigned char> listed(net.size(), 0);
+  for (int l : near) listed[static_cast<std::size_t>(l)] = 1;
+  for (const Lane& ln : net.lanes()) {
+    if (ln.walkable || listed[static_cast<std::size_t>(ln.index)]) continue;
+    if (std::any_of(corridor.begin(), corridor.end(), [&](const Box2& b) { return boxes_meet(b, ln.box); }))
+      near.push_back(ln.index);
+  }
+  return near;
+}
+
 }  // namespace
 
 FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gamma, std::vector<int> route_lanes,
@@ -119,7 +153,8 @@ FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gam
   if (cfg_.desired_speed_mps <= 0) cfg_.desired_speed_mps = cfg_.urban_speed_mps;
   steps_ = static_cast<int>(std::lround(cfg.horizon_s / dt_s)) + 1;
   candidates_ = static_cast<int>(cfg.end_times_s.size() * cfg.lateral_offsets_m.size()) * cfg.speed_count;
-  road_lanes_ = lanes_near_route(net_, route_lanes_);
+  corridor_ = route_corridor(net_, route_lanes_);
+  road_lanes_ = corridor_lanes(net_, lanes_near_route(net_, route_lanes_), corridor_);
   road_query_ = net_.make_lane_query();
   fill_tables();
   const std::size_t n = static_cast<std::size_t>(candidates_), nt = n * static_cast<std::size_t>(steps_);
@@ -163,6 +198,7 @@ void FrenetPlanner::reserve_forecasts(std::size_t forecasts) {
   forecast_begin_.reserve(forecasts);
   forecast_lo_.reserve(forecasts);
   forecast_hi_.reserve(forecasts);
+  forecast_skip_m_.reserve(forecasts);
   forecast_dir_.reserve(forecasts * static_cast<std::size_t>(steps_));
 }
 
@@ -173,6 +209,7 @@ void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> o
   forecast_dir_.clear();
   forecast_lo_.clear();
   forecast_hi_.clear();
+  forecast_skip_m_.clear();
   for (const ObstacleForecast& o : obstacles) {
     forecast_begin_.push_back(forecast_dir_.size());
     const std::size_t n = std::min(static_cast<std::size_t>(steps_), o.centre.size());
@@ -183,9 +220,26 @@ void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> o
     }
     forecast_lo_.push_back(lo);
     forecast_hi_.push_back(hi);
+    forecast_skip_m_.push_back(skip_distance_m(o));
     for (std::size_t k = 0; k < n; ++k)
       forecast_dir_.emplace_back(std::cos(o.heading_rad[k]), std::sin(o.heading_rad[k]));
   }
+}
+
+// The distance between the bounding boxes of a candidate's and forecast
+// o's centres beyond which o adds exactly nothing to the cost (far_apart):
+// the Gaussian's exact zero or the overlap test's reach, whichever is
+// larger, plus the boxes' reach and kFarSkipMarginM; 0: never skip.
+double FrenetPlanner::skip_distance_m(const ObstacleForecast& o) const {
+  const double sigma = cfg_.prediction_sigma_m;
+  if (!(sigma > 0)) return 0;
+  const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
+  const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
+  const double overlap_gap_m = 0.5 * std::hypot(len, wid);  // as score() has it
+  // The boxes' centres may be this close and still touch (aligned boxes'
+  // half extents, as the cost's gap measures them).
+  const double reach_m = std::hypot(0.5 * (o.length_m + cfg_.ego_length_m), 0.5 * (o.width_m + cfg_.ego_width_m));
+  return std::max(kZeroProbabilityGapSigmas * sigma, overlap_gap_m) + reach_m + kFarSkipMarginM;
 }
 
 // Steps: (1) the end speeds; (2) per end time x end offset x end speed, in
@@ -293,21 +347,21 @@ bool FrenetPlanner::kinematics_ok(int c) const {
 // Step 2, the road: a drivable lanelet holds every point (the lanes near
 // the route first, then the whole network).
 bool FrenetPlanner::on_road(int c) const {
-  for (int k = 0; k < steps_; ++k) {
-    const Vec2 p(cx_[at(c, k)], cy_[at(c, k)]);
-    bool found = false;
-    for (int l : road_lanes_) {
-      const Lane& ln = net_.lane(l);
-      if (ln.box.contains(p) && ln.contains(p)) {
-        found = true;
-        break;
-      }
-    }
-    if (found) continue;
-    for (int l : net_.lanes_at(p, road_query_)) found = found || !net_.lane(l).walkable;
-    if (!found) return false;
-  }
+  for (int k = 0; k < steps_; ++k)
+    if (!drivable_at(Vec2(cx_[at(c, k)], cy_[at(c, k)]))) return false;
   return true;
+}
+
+bool FrenetPlanner::drivable_at(const Vec2& p) const {
+  for (int l : road_lanes_) {
+    const Lane& ln = net_.lane(l);
+    if (ln.box.contains(p) && ln.contains(p)) return true;
+  }
+  // Inside the corridor road_lanes_ held every lane that could hold p.
+  if (std::any_of(corridor_.begin(), corridor_.end(), [&](const Box2& b) { return b.contains(p); })) return false;
+  for (int l : net_.lanes_at(p, road_query_))
+    if (!net_.lane(l).walkable) return true;
+  return false;
 }
 
 // Step 2, the cost: jerks and distance (from sample()), the end speed's
@@ -333,10 +387,11 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
   const double overlap_gap_m = 0.5 * std::hypot(len, wid);
   double prob = 0;
   int overlaps = 0;
+  const CentreBox box = cdrivable_[cc] ? centre_box(c) : CentreBox{};
   if (cdrivable_[cc])
     for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
       const ObstacleForecast& o = obstacles[oi];
-      if (far_apart(c, oi, o, overlap_gap_m)) continue;
+      if (far_apart(box, oi)) continue;
       const Vec2* dir = forecast_dir_.data() + forecast_begin_[oi];
       const bool soft = !(o.speed_mps < cfg_.hard_check_below_mps);
       for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
@@ -399,22 +454,27 @@ double FrenetPlanner::time_to_cover(double distance_m, double v_mps) const {
   return ramp_s + (distance_m - ramp_m) / top;
 }
 
-// Step 2, the cost's shortcut: whether forecast oi stays so far from
-// candidate c (their bounding boxes of centres, less the boxes' reach) that
-// every step would add exp() == 0 and no overlap to the cost.
-bool FrenetPlanner::far_apart(int c, std::size_t oi, const ObstacleForecast& o, double overlap_gap_m) const {
-  const double sigma = cfg_.prediction_sigma_m;
-  if (!(sigma > 0)) return false;
+// Step 2, the cost's shortcut: the bounding box of candidate c's centres,
+// once for all forecasts.
+FrenetPlanner::CentreBox FrenetPlanner::centre_box(int c) const {
   const std::size_t b = at(c, 0), e = b + static_cast<std::size_t>(steps_);
   const auto [x0, x1] = std::minmax_element(cx_.begin() + b, cx_.begin() + e);
   const auto [y0, y1] = std::minmax_element(cy_.begin() + b, cy_.begin() + e);
+  return {*x0, *x1, *y0, *y1};
+}
+
+// Step 2, the cost's shortcut: whether forecast oi stays so far from the
+// candidate (their bounding boxes of centres, less the boxes' reach,
+// forecast_skip_m_) that every step would add exp() == 0 and no overlap to
+// the cost. The squared distance decides where hypot did: the skip distance
+// has kFarSkipMarginM of slack, far more than their rounding differs.
+bool FrenetPlanner::far_apart(const CentreBox& box, std::size_t oi) const {
+  const double need_m = forecast_skip_m_[oi];
+  if (!(need_m > 0)) return false;
   const Vec2 &lo = forecast_lo_[oi], &hi = forecast_hi_[oi];
-  const double dx = std::max({0.0, lo.x() - *x1, *x0 - hi.x()}), dy = std::max({0.0, lo.y() - *y1, *y0 - hi.y()});
-  // The boxes' centres may be this close and still touch (aligned boxes'
-  // half extents, as the cost's gap measures them).
-  const double reach_m = std::hypot(0.5 * (o.length_m + cfg_.ego_length_m), 0.5 * (o.width_m + cfg_.ego_width_m));
-  const double need_m = std::max(kZeroProbabilityGapSigmas * sigma, overlap_gap_m) + reach_m + kFarSkipMarginM;
-  return std::hypot(dx, dy) >= need_m;
+  const double dx = std::max({0.0, lo.x() - box.x1, box.x0 - hi.x()});
+  const double dy = std::max({0.0, lo.y() - box.y1, box.y0 - hi.y()});
+  return dx * dx + dy * dy >= need_m * need_m;
 }
 
 // Step 2, hard collisions: the ego box, grown by obstacle_margin_m, against

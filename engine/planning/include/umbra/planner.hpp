@@ -170,6 +170,11 @@ class FrenetPlanner {
   // it, plan() allocates nothing for up to that many (a closed loop's pool).
   void reserve_forecasts(std::size_t forecasts);
   const PlannerConfig& config() const { return cfg_; }
+  // The road check of one point: whether a drivable (not walkable) lanelet
+  // holds p. The lanes near the route are tried first; inside the route's
+  // corridor they are every lane there is, elsewhere the network's index
+  // answers. Uses the planner's query buffers: not thread-safe.
+  bool drivable_at(const Vec2& p) const;
 
  private:
   // Steps of plan(), in order (docs/design.md, "The planning cycle").
@@ -183,7 +188,12 @@ class FrenetPlanner {
   void score(int c, std::span<const ObstacleForecast> obstacles);
   double goal_delay_s(int c) const;
   double time_to_cover(double distance_m, double v_mps) const;
-  bool far_apart(int c, std::size_t oi, const ObstacleForecast& o, double overlap_gap_m) const;
+  struct CentreBox {
+    double x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+  };
+  CentreBox centre_box(int c) const;
+  double skip_distance_m(const ObstacleForecast& o) const;
+  bool far_apart(const CentreBox& box, std::size_t oi) const;
   bool collision_free(int c, std::span<const ObstacleForecast> obstacles);
   void store_sorted();
   void store_fallback(int brake);
@@ -194,7 +204,11 @@ class FrenetPlanner {
   const RoadNetwork& net_;
   CurvilinearFrame gamma_;
   std::vector<int> route_lanes_;
-  std::vector<int> road_lanes_;                // drivable lanes of the route and beside it: the road check's first try
+  // The road check: the drivable lanes of the route, beside it, then every
+  // other one that meets the corridor (the route's lanes' boxes, grown),
+  // inside which they are all the lanes there are.
+  std::vector<int> road_lanes_;
+  std::vector<Box2> corridor_;
   mutable RoadNetwork::LaneQuery road_query_;  // the road check's buffers (no allocation once grown)
   PlannerConfig cfg_;
   double dt_s_;
@@ -220,6 +234,7 @@ class FrenetPlanner {
   std::vector<std::size_t> forecast_begin_;
   std::vector<Vec2> forecast_dir_, ego_dir_;
   std::vector<Vec2> forecast_lo_, forecast_hi_;  // per forecast: its centres' bounding box
+  std::vector<double> forecast_skip_m_;          // per forecast: skip_distance_m
 };
 
 }  // namespace umbra
