@@ -24,7 +24,9 @@ std::string planning_file(int which) {
   switch (which) {
     case 0: return dir + "OcclusionAwareMotionPlanning/T-Junction-left-turn.xml";
     case 1: return dir + "OcclusionAwareMotionPlanning/evaluation_occlusion_tracking/DEU_Wolfsburg-5_1_T-3.xml";
-    default: return dir + "Frenetix-Motion-Planner/ZAM_Tjunction-1_23_T-1.xml";
+    case 2: return dir + "Frenetix-Motion-Planner/ZAM_Tjunction-1_23_T-1.xml";
+    case 3: return dir + "extra/USA_Lanker-1_1_T-1.xml";
+    default: return dir + "extra/DEU_Ffb-1_366_P--5139.xml";
   }
 }
 
@@ -63,7 +65,11 @@ void BM_PlanningCycle(benchmark::State& st) {
   st.counters["feasible"] = cycles > 0 ? feasible / cycles : 0;
   st.counters["phantoms"] = cycles > 0 ? phantoms / cycles : 0;
 }
-// 0: the paper's T-junction, 1: an evaluation scenario (Wolfsburg-5), 2: a Frenetix T-junction.
-BENCHMARK(BM_PlanningCycle)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(3);
+// 0: the paper's T-junction, 1: an evaluation scenario (Wolfsburg-5), 2: a
+// Frenetix T-junction; the heaviest of the evaluation set: 3: USA_Lanker-1_1
+// (24 vehicles, each along up to three lane branches, until its goal ends
+// the drive), 4: DEU_Ffb-1_366_P (362 pedestrians, most of them near the ego
+// in the first two cycles).
+BENCHMARK(BM_PlanningCycle)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace

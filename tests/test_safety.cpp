@@ -358,6 +358,25 @@ TEST(Assess, EqualsThePairByPairMaximumAndIsThreadIndependent) {
     risky += m > 0.01;
   }
   EXPECT_GT(risky, 10);
+  // A range alone (as the closed loop rates candidates in cost order) gives
+  // the same bits for its trajectories, on one thread and on two, and
+  // leaves the others untouched.
+  for (Rig* rig : {&a, &b}) {
+    std::vector<TrajectoryRisk> part(N);
+    part[0].max_risk = part[N - 1].max_risk = -7;
+    rig->safety->assess(batch, part, 1, 200);
+    rig->safety->assess(batch, part, 201, N - 202);
+    EXPECT_EQ(part[0].max_risk, -7);
+    EXPECT_EQ(part[N - 1].max_risk, -7);
+    for (int i = 1; i < N - 1; ++i) {
+      EXPECT_EQ(part[static_cast<std::size_t>(i)].max_risk, ra[static_cast<std::size_t>(i)].max_risk);
+      EXPECT_EQ(part[static_cast<std::size_t>(i)].max_harm, ra[static_cast<std::size_t>(i)].max_harm);
+      EXPECT_EQ(part[static_cast<std::size_t>(i)].worst_agent, ra[static_cast<std::size_t>(i)].worst_agent);
+    }
+  }
+  std::vector<TrajectoryRisk> part(N);
+  EXPECT_THROW(a.safety->assess(batch, part, N - 1, 2), std::out_of_range);
+  EXPECT_THROW(a.safety->assess(batch, part, -1, 2), std::out_of_range);
 }
 
 TEST(Assess, BudgetIsEnforced) {

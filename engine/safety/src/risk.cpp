@@ -74,6 +74,12 @@ RiskAssessor::RiskAssessor(const SafetyConfig& cfg, int threads)
 RiskAssessor::~RiskAssessor() = default;
 
 void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out) const {
+  assess(batch, pred, out, 0, batch.count);
+}
+
+// assess(), step 1: the budget and every array's length.
+void RiskAssessor::check_inputs(const TrajectoryBatch& batch, const Predictions& pred,
+                                std::span<TrajectoryRisk> out) const {
   if (batch.count > cfg_.max_trajectories)
     throw std::length_error("assess: " + std::to_string(batch.count) + " trajectories exceed max_trajectories " +
                             std::to_string(cfg_.max_trajectories));
@@ -85,22 +91,35 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
       static_cast<std::size_t>(std::max(0, batch.count)) * static_cast<std::size_t>(std::max(0, batch.steps));
   if (batch.x.size() < n || batch.y.size() < n || batch.orientation_rad.size() < n || batch.velocity_mps.size() < n)
     throw std::length_error("assess: batch arrays shorter than count * steps");
-  Scratch& m = *scratch_;
-  for (std::size_t k = 0; k < n; ++k) {
-    m.tcos[k] = std::cos(batch.orientation_rad[k]);
-    m.tsin[k] = std::sin(batch.orientation_rad[k]);
-  }
   if (pred.count > 0 && (pred.x.size() < static_cast<std::size_t>(pred.count) * pred.steps ||
                          pred.agent.size() < static_cast<std::size_t>(pred.count)))
     throw std::length_error("assess: prediction arrays shorter than count * steps");
+}
+
+// assess(), step 2: the headings' cos/sin and the boxes (grown by the reach:
+// pairs whose boxes miss cannot collide) of trajectories first .. first +
+// count - 1, and every prediction's box.
+void RiskAssessor::prepare(const TrajectoryBatch& batch, const Predictions& pred, int first, int count) const {
+  Scratch& m = *scratch_;
+  const std::size_t steps = static_cast<std::size_t>(std::max(0, batch.steps));
+  for (std::size_t k = static_cast<std::size_t>(first) * steps; k < static_cast<std::size_t>(first + count) * steps;
+       ++k) {
+    m.tcos[k] = std::cos(batch.orientation_rad[k]);
+    m.tsin[k] = std::sin(batch.orientation_rad[k]);
+  }
   if (static_cast<std::size_t>(pred.count) * 4 > m.pbox.size()) m.pbox.resize(static_cast<std::size_t>(pred.count) * 4);
   for (int j = 0; j < pred.count; ++j)
     bounding_box(pred.x.data(), pred.y.data(), static_cast<std::size_t>(j) * pred.steps, pred.steps, 0.0,
                  m.pbox.data() + 4 * static_cast<std::size_t>(j));
-  // Trajectory boxes grown by the reach: pairs whose boxes miss cannot collide.
-  for (int i = 0; i < batch.count; ++i)
+  for (int i = first; i < first + count; ++i)
     bounding_box(batch.x.data(), batch.y.data(), static_cast<std::size_t>(i) * batch.steps, batch.steps,
                  cfg_.max_distance_m, m.tbox.data() + 4 * static_cast<std::size_t>(i));
+}
+
+// assess(), step 3: trajectory i against every prediction within reach,
+// reduced in prediction order.
+TrajectoryRisk RiskAssessor::risk_of(const TrajectoryBatch& batch, const Predictions& pred, int i) const {
+  const Scratch& m = *scratch_;
   kernels::TrajectoryView tv{batch.count,  batch.steps,  batch.x.data(),           batch.y.data(),
                              m.tcos.get(), m.tsin.get(), batch.velocity_mps.data()};
   kernels::PredictionView pv{pred.count,           pred.steps,         pred.x.data(),       pred.y.data(),
@@ -114,36 +133,43 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
   rp.max_distance_m = cfg_.max_distance_m;
   rp.harm_probability_min = cfg_.harm_probability_min;
   rp.harm_both_parties = cfg_.harm_parties == "both";
-  auto one = [&](int i) {
-    TrajectoryRisk r;
-    const double* tb = m.tbox.data() + 4 * static_cast<std::size_t>(i);
-    for (int j = 0; j < pred.count; ++j) {
-      const double* pb = m.pbox.data() + 4 * static_cast<std::size_t>(j);
-      if (pb[0] > tb[2] || pb[2] < tb[0] || pb[1] > tb[3] || pb[3] < tb[1]) continue;  // never within reach
-      const kernels::PairRisk p = kernels::pair_risk(tv, i, pv, j, rp);
-      if (p.max_risk > r.max_risk) {
-        r.max_risk = p.max_risk;
-        r.worst_agent = pred.agent[static_cast<std::size_t>(j)];
-        r.worst_step = p.risk_step;
-      }
-      // The harm check per prediction, at its own most probable step.
-      r.max_probability = std::max(r.max_probability, p.max_probability);
-      r.max_harm = std::max(r.max_harm, p.harm_at_max_probability);
+  TrajectoryRisk r;
+  const double* tb = m.tbox.data() + 4 * static_cast<std::size_t>(i);
+  for (int j = 0; j < pred.count; ++j) {
+    const double* pb = m.pbox.data() + 4 * static_cast<std::size_t>(j);
+    if (pb[0] > tb[2] || pb[2] < tb[0] || pb[1] > tb[3] || pb[3] < tb[1]) continue;  // never within reach
+    const kernels::PairRisk p = kernels::pair_risk(tv, i, pv, j, rp);
+    if (p.max_risk > r.max_risk) {
+      r.max_risk = p.max_risk;
+      r.worst_agent = pred.agent[static_cast<std::size_t>(j)];
+      r.worst_step = p.risk_step;
     }
-    r.passes = r.max_risk <= cfg_.r_max && r.max_harm <= cfg_.harm_max;
-    out[static_cast<std::size_t>(i)] = r;
-  };
-  const std::size_t pairs = static_cast<std::size_t>(std::max(0, batch.count)) * static_cast<std::size_t>(pred.count);
+    // The harm check per prediction, at its own most probable step.
+    r.max_probability = std::max(r.max_probability, p.max_probability);
+    r.max_harm = std::max(r.max_harm, p.harm_at_max_probability);
+  }
+  r.passes = r.max_risk <= cfg_.r_max && r.max_harm <= cfg_.harm_max;
+  return r;
+}
+
+void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out,
+                          int first, int count) const {
+  check_inputs(batch, pred, out);
+  if (first < 0 || count < 0 || first + count > batch.count)
+    throw std::out_of_range("assess: trajectories " + std::to_string(first) + " .. " + std::to_string(first + count) +
+                            " outside a batch of " + std::to_string(batch.count));
+  prepare(batch, pred, first, count);
+  const std::size_t pairs = static_cast<std::size_t>(count) * static_cast<std::size_t>(pred.count);
   if (pairs < kParallelPairs) {
-    for (int i = 0; i < batch.count; ++i) one(i);
+    for (int i = first; i < first + count; ++i) out[static_cast<std::size_t>(i)] = risk_of(batch, pred, i);
     return;
   }
   TsanLoop loop;  // states TBB's fork/join for ThreadSanitizer (no-op otherwise)
   loop.fork();
-  m.arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, batch.count), [&](const tbb::blocked_range<int>& r) {
+  scratch_->arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(first, first + count), [&](const tbb::blocked_range<int>& r) {
       TsanLoop::Task task(loop);
-      for (int i = r.begin(); i != r.end(); ++i) one(i);
+      for (int i = r.begin(); i != r.end(); ++i) out[static_cast<std::size_t>(i)] = risk_of(batch, pred, i);
     });
   });
   loop.join();

@@ -63,9 +63,18 @@ class RiskAssessor {
   // reduced over predictions in index order (deterministic for any thread
   // count). Throws std::length_error beyond the budget or for short arrays.
   void assess(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out) const;
+  // The same for trajectories first .. first + count - 1 only (out[i] for
+  // those i; the others untouched): each trajectory's risk is its own, so a
+  // caller that walks the batch in cost order can stop at the first that
+  // passes. Throws std::out_of_range for a range outside the batch.
+  void assess(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out, int first,
+              int count) const;
   const SafetyConfig& config() const { return cfg_; }
 
  private:
+  void check_inputs(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out) const;
+  void prepare(const TrajectoryBatch& batch, const Predictions& pred, int first, int count) const;
+  TrajectoryRisk risk_of(const TrajectoryBatch& batch, const Predictions& pred, int i) const;
   struct Scratch;
   SafetyConfig cfg_;
   std::unique_ptr<Scratch> scratch_;

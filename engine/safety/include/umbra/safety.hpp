@@ -92,6 +92,10 @@ class SafetyModule {
   void assess(const TrajectoryBatch& batch, std::span<TrajectoryRisk> out) const {
     assessor_->assess(batch, pred_, out);
   }
+  // Trajectories first .. first + count - 1 only (RiskAssessor::assess).
+  void assess(const TrajectoryBatch& batch, std::span<TrajectoryRisk> out, int first, int count) const {
+    assessor_->assess(batch, pred_, out, first, count);
+  }
   // See select_trajectory(); thresholds from the config when negative.
   Selection select(const TrajectoryBatch& cost_sorted, std::span<const TrajectoryRisk> risks, double r_max = -1,
                    double harm_max = -1) const {
