@@ -249,6 +249,7 @@ double FrenetPlanner::skip_distance_m(const ObstacleForecast& o) const {
 // by cost into feasible() and rejected(), with the fallback.
 void FrenetPlanner::plan(const FrenetState& st, std::span<const ObstacleForecast> obstacles) {
   set_target_speeds(std::hypot(st.s_d, st.d_d));
+  ego_dir_of_ = -1;  // a new cycle's candidates
   fill_forecast_directions(obstacles);
   int c = 0;
   for (const EndTimePowers& t_end : end_powers_)
@@ -410,8 +411,8 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
         const double gap = gap_m / cfg_.prediction_sigma_m;
         if (!(gap >= kZeroProbabilityGapSigmas)) prob += std::exp(-0.5 * gap * gap);
         if (soft && gap_m < overlap_gap_m &&
-            boxes_overlap(Vec2(cx_[i], cy_[i]), Vec2(std::cos(ch_[i]), std::sin(ch_[i])), len, wid, o.centre[kk],
-                          dir[kk], o.length_m, o.width_m))
+            boxes_overlap(Vec2(cx_[i], cy_[i]), ego_directions(c)[kk], len, wid, o.centre[kk], dir[kk], o.length_m,
+                          o.width_m))
           ++overlaps;
       }
     }
@@ -477,24 +478,32 @@ bool FrenetPlanner::far_apart(const CentreBox& box, std::size_t oi) const {
   return dx * dx + dy * dy >= need_m * need_m;
 }
 
+// Step 2, the unit heading of candidate c per step, for the box tests of
+// score() and collision_free(): computed once per candidate, when the first
+// test needs it.
+const Vec2* FrenetPlanner::ego_directions(int c) {
+  if (ego_dir_of_ != c) {
+    for (int k = 0; k < steps_; ++k)
+      ego_dir_[static_cast<std::size_t>(k)] = Vec2(std::cos(ch_[at(c, k)]), std::sin(ch_[at(c, k)]));
+    ego_dir_of_ = c;
+  }
+  return ego_dir_.data();
+}
+
 // Step 2, hard collisions: the ego box, grown by obstacle_margin_m, against
 // the predicted box of each obstacle slower than hard_check_below_mps at the
 // same step (as far as its forecast goes).
 bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obstacles) {
   const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
   const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
-  bool ego_dirs = false;  // the candidate's directions, once for all hard obstacles
   for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
     const ObstacleForecast& o = obstacles[oi];
     if (!(o.speed_mps < cfg_.hard_check_below_mps)) continue;
-    if (!ego_dirs)
-      for (int k = 0; k < steps_; ++k)
-        ego_dir_[static_cast<std::size_t>(k)] = Vec2(std::cos(ch_[at(c, k)]), std::sin(ch_[at(c, k)]));
-    ego_dirs = true;
+    const Vec2* ego_dir = ego_directions(c);
     const Vec2* dir = forecast_dir_.data() + forecast_begin_[oi];
     for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
       const std::size_t i = at(c, k), kk = static_cast<std::size_t>(k);
-      if (boxes_overlap(Vec2(cx_[i], cy_[i]), ego_dir_[kk], len, wid, o.centre[kk], dir[kk], o.length_m, o.width_m))
+      if (boxes_overlap(Vec2(cx_[i], cy_[i]), ego_dir[kk], len, wid, o.centre[kk], dir[kk], o.length_m, o.width_m))
         return false;
     }
   }

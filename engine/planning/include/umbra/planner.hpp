@@ -195,6 +195,7 @@ class FrenetPlanner {
   double skip_distance_m(const ObstacleForecast& o) const;
   bool far_apart(const CentreBox& box, std::size_t oi) const;
   bool collision_free(int c, std::span<const ObstacleForecast> obstacles);
+  const Vec2* ego_directions(int c);
   void store_sorted();
   void store_fallback(int brake);
   std::size_t at(int c, int k) const {
@@ -233,6 +234,7 @@ class FrenetPlanner {
   std::vector<double> step_pow4_, step_pow5_, segment_heading_;
   std::vector<std::size_t> forecast_begin_;
   std::vector<Vec2> forecast_dir_, ego_dir_;
+  int ego_dir_of_ = -1;                          // the candidate ego_dir_ holds (ego_directions)
   std::vector<Vec2> forecast_lo_, forecast_hi_;  // per forecast: its centres' bounding box
   std::vector<double> forecast_skip_m_;          // per forecast: skip_distance_m
 };
