@@ -2,6 +2,7 @@
 // the rows of `umbra evaluate` (umbra/evaluate.hpp), for umbra.sweep.
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -34,7 +35,7 @@ py::dict row_dict(const EvaluationRow& r) {
 }
 
 EvaluationOptions evaluation_options(const std::vector<std::string>& modes, int steps, const std::string& profile,
-                                     const std::optional<std::string>& config_file, int threads) {
+                                     const std::optional<std::string>& config_file, int threads, double goal_weight) {
   EvaluationOptions o;
   o.modes.clear();
   for (const std::string& name : modes) {
@@ -46,6 +47,9 @@ EvaluationOptions evaluation_options(const std::vector<std::string>& modes, int 
   }
   if (steps < -1) throw std::invalid_argument("steps must be -1 (no limit) or >= 0, got " + std::to_string(steps));
   if (threads < 0) throw std::invalid_argument("threads must be >= 0, got " + std::to_string(threads));
+  if (!(goal_weight >= 0) || !std::isfinite(goal_weight))
+    throw std::invalid_argument("goal_weight must be a finite number >= 0, got " + std::to_string(goal_weight));
+  o.planner.w_goal_late = goal_weight;
   o.steps = steps;
   o.cfg = config_file ? config_from_yaml_file(*config_file, profile) : profile_config_or_input_error(profile, "");
   o.cfg.threads = threads;
@@ -53,8 +57,8 @@ EvaluationOptions evaluation_options(const std::vector<std::string>& modes, int 
 }
 
 py::dict evaluate(const std::string& file, const std::vector<std::string>& modes, int steps, const std::string& profile,
-                  const std::optional<std::string>& config_file, int threads) {
-  const EvaluationOptions o = evaluation_options(modes, steps, profile, config_file, threads);
+                  const std::optional<std::string>& config_file, int threads, double goal_weight) {
+  const EvaluationOptions o = evaluation_options(modes, steps, profile, config_file, threads, goal_weight);
   ScenarioEvaluation ev;
   {
     const py::gil_scoped_release no_gil;  // a drive takes seconds: other Python threads run meanwhile
@@ -89,8 +93,9 @@ std::string csv_row(const std::string& scenario, const std::string& mode, const 
 void bind_evaluate(py::module_& m) {
   m.def("evaluate_scenario", &evaluate, py::arg("path"), py::arg("modes") = std::vector<std::string>{"ours"},
         py::arg("steps") = -1, py::arg("profile") = "paper", py::arg("config_file") = std::nullopt,
-        py::arg("threads") = 1,
-        "Drive one CommonRoad file in closed loop in each mode, as `umbra evaluate` does: a dict with 'file', "
+        py::arg("threads") = 1, py::arg("goal_weight") = PlannerConfig{}.w_goal_late,
+        "Drive one CommonRoad file in closed loop in each mode, as `umbra evaluate` does (goal_weight: its "
+        "--goal-weight): a dict with 'file', "
         "'skipped' (non-empty: not evaluated, e.g. 'no planning problem') and 'rows' (one dict per mode with "
         "evaluate.csv's columns and 'csv', the row's line). A file that cannot be read or driven gives rows with "
         "outcome 'refused' and the reason; a bad mode, profile or config file raises");

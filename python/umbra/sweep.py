@@ -36,12 +36,13 @@ DEFAULT_LOCAL_WORKERS = 2
 
 @dataclass(frozen=True)
 class Params:
-    """One parameter set: what evaluate's --steps, --profile and --config give."""
+    """One parameter set: what evaluate's --steps, --profile, --config and --goal-weight give."""
 
     name: str = "default"
     steps: int = -1
     profile: str = "paper"
     config_file: Optional[str] = None
+    goal_weight: Optional[float] = None  # None: the planner's default
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,9 @@ class SweepResult:
 
 def run_job(path: str, mode: str, params: Params) -> Dict[str, Any]:
     """The worker side: one scenario in one mode (one thread: a worker runs one job at a time)."""
+    extra = {} if params.goal_weight is None else {"goal_weight": params.goal_weight}
     return _umbra.evaluate_scenario(
-        path, [mode], steps=params.steps, profile=params.profile, config_file=params.config_file, threads=1
+        path, [mode], steps=params.steps, profile=params.profile, config_file=params.config_file, threads=1, **extra
     )
 
 
@@ -83,6 +85,8 @@ def _check_params(params: Sequence[Params], modes: Sequence[str]) -> None:
             _umbra.EngineConfig.from_yaml(p.config_file, p.profile)
         elif p.profile not in ("paper", "strict"):
             raise ValueError(f"profile must be paper or strict, got '{p.profile}'")
+        if p.goal_weight is not None and not (0 <= p.goal_weight < float("inf")):
+            raise ValueError(f"goal_weight must be a finite number >= 0, got {p.goal_weight}")
 
 
 def _failed_job_rows(path: str, mode: str, error: BaseException) -> Dict[str, Any]:
@@ -248,6 +252,7 @@ def _parse(argv: Sequence[str]) -> argparse.Namespace:
     ap.add_argument("--profile", default="paper", help="paper (default) or strict")
     ap.add_argument("--config", action="append", default=[], help="FILE.yaml, one parameter set each (repeatable)")
     ap.add_argument("--steps", type=int, default=-1, help="at most N steps per drive")
+    ap.add_argument("--goal-weight", type=float, default=None, help="the planner's goal term weight (evaluate's --goal-weight)")
     ap.add_argument("--scheduler", default=None, help="a dask scheduler's address (default: a LocalCluster)")
     ap.add_argument("--workers", type=int, default=DEFAULT_LOCAL_WORKERS, help="LocalCluster worker processes")
     ap.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
@@ -258,8 +263,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """The CLI: exit 0 when written, 1 for a usage error, 2 for bad input or an output that cannot be written."""
     a = _parse(sys.argv[1:] if argv is None else argv)
     modes = [m for arg in a.mode for m in arg.split(",") if m] or ["ours"]
-    params = [Params(os.path.splitext(os.path.basename(c))[0], a.steps, a.profile, c) for c in a.config]
-    params = params or [Params("default", a.steps, a.profile, None)]
+    params = [Params(os.path.splitext(os.path.basename(c))[0], a.steps, a.profile, c, a.goal_weight) for c in a.config]
+    params = params or [Params("default", a.steps, a.profile, None, a.goal_weight)]
     try:
         results = sweep(a.inputs, modes, params, a.scheduler, a.workers)
         dirs = write_outputs(results, a.out)

@@ -134,6 +134,24 @@ def test_bad_arguments_are_refused_before_any_job():
         umbra.evaluate_scenario("x.xml", ["fastest"])
 
 
+def test_goal_weight_reaches_the_drive_and_bad_weights_are_refused():
+    # Without the goal term the baseline creeps into the crossing pedestrian
+    # of this file; with it (the default) it is through first (as evaluate's
+    # --goal-weight, tests/cli_evaluate.sh).
+    f = os.path.join(SHARED, "scenarios", "extra", "OSC_PedestrianCollision-1_1_T-1.xml")
+    if not os.path.exists(f):
+        pytest.skip("shared scenarios not found")
+    off = umbra.evaluate_scenario(f, ["baseline"], goal_weight=0.0)
+    on = umbra.evaluate_scenario(f, ["baseline"])
+    assert off["rows"][0]["outcome"] == "ego_fault"
+    assert on["rows"][0]["outcome"] == "goal"
+    assert sweep.run_job(f, "baseline", sweep.Params(goal_weight=0.0))["rows"][0]["outcome"] == "ego_fault"
+    with pytest.raises(ValueError, match="goal_weight"):
+        umbra.evaluate_scenario(f, ["baseline"], goal_weight=-1.0)
+    with pytest.raises(ValueError, match="goal_weight"):
+        sweep.sweep([f], ["baseline"], [sweep.Params(goal_weight=float("inf"))])
+
+
 def test_evaluate_scenario_refuses_an_unreadable_file_with_its_reason(tmp_path):
     p = tmp_path / "cut.xml"
     p.write_text('<commonRoad><lanelet id="1">\n')
