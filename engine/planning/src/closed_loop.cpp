@@ -392,6 +392,7 @@ ClosedLoop::ClosedLoop(const Scenario& sc, const RoadNetwork& net, const DriveOp
   approach_ = goal_approach(pp_, net_, route_.reference);
   planner_.set_goal_test([this](int ahead, const Vec2& p, double heading_rad, double v_mps) {
     const int step = plan_step_ + ahead;
+    // The time first: most states the planner asks about are outside it.
     for (const State& g : pp_.goal_states)
       if ((!g.time_step || g.time_step->contains(step)) && goal_state_reached(g, net_, p, heading_rad, v_mps, step))
         return true;
