@@ -275,10 +275,6 @@ Scenario with_added_agents(Scenario sc, const RoadNetwork& net, const std::vecto
 
 namespace {
 
-// The risk check's first chunk of candidates (ClosedLoop::first_passing):
-// most cycles pass within it, and it is still a batch worth the kernels.
-constexpr int kRiskChunk = 32;
-
 // Below this speed (m/s) a road user is predicted standing or creeping in a
 // straight line: its heading says little about the lane it will take.
 constexpr double kLaneFollowMinMps = 0.5;
@@ -305,7 +301,6 @@ class ClosedLoop {
   bool goal_reached(const DriveStep& ds) const;
   const TrajectoryBatch* plan(DriveStep& ds, int& pick);
   void select_candidate(DriveStep& ds, int& pick);
-  int first_passing(const TrajectoryBatch& fb);
   bool use_feasible_fallback(DriveStep& ds);
   void brake_along_path();
   void copy_chosen(const TrajectoryBatch& from, int pick);
@@ -601,10 +596,9 @@ bool ClosedLoop::goal_reached(const DriveStep& ds) const {
   return pp_.goal_states.empty() && fs_.s >= route_.reference.length() - kPathEndGoalM;
 }
 
-// The feasible candidates through the risk check (baseline: the cheapest,
-// whose risk alone is reported). Selection as SafetyModule::select, with
-// the risks computed in cost order only as far as the first that passes
-// (first_passing): the same pick, the rest unrated.
+// The feasible candidates through the risk check in cost order (baseline:
+// the cheapest, whose risk alone is reported; SafetyModule::
+// select_in_cost_order rates the others only as far as its pick).
 void ClosedLoop::select_candidate(DriveStep& ds, int& pick) {
   const TrajectoryBatch& fb = planner_.feasible();
   pick = 0;
@@ -612,32 +606,12 @@ void ClosedLoop::select_candidate(DriveStep& ds, int& pick) {
   risks_.resize(static_cast<std::size_t>(fb.count));
   if (o_.mode == DriveMode::Baseline) {
     safety_->assess(fb, risks_, 0, 1);
-  } else if ((pick = first_passing(fb)) < 0) {
-    // None passes: every risk is known, and select() takes the fallback.
-    const Selection sel = safety_->select(fb, risks_);
+  } else {
+    const Selection sel = safety_->select_in_cost_order(fb, risks_);
     pick = sel.index;
     ds.fallback = sel.fallback;
   }
   ds.max_risk = risks_[static_cast<std::size_t>(pick)].max_risk;
-}
-
-// The first feasible candidate, in cost order, that passes R_max and the
-// harm check, or -1. The risks are computed in chunks of kRiskChunk
-// candidates, doubling: at most about twice the candidates up to the pick
-// (and every one when none passes), in few enough calls to stay batched.
-int ClosedLoop::first_passing(const TrajectoryBatch& fb) {
-  const SafetyConfig& sc = safety_->config();
-  int done = 0;
-  for (int chunk = kRiskChunk; done < fb.count; chunk *= 2) {
-    const int n = std::min(chunk, fb.count - done);
-    safety_->assess(fb, risks_, done, n);
-    for (int i = done; i < done + n; ++i) {
-      const TrajectoryRisk& r = risks_[static_cast<std::size_t>(i)];
-      if (r.max_risk <= sc.r_max && r.max_harm <= sc.harm_max) return i;
-    }
-    done += n;
-  }
-  return -1;
 }
 
 // Nothing passed the risk check and fallback is "feasible" (the reference):

@@ -153,6 +153,9 @@ FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gam
   if (cfg_.desired_speed_mps <= 0) cfg_.desired_speed_mps = cfg_.urban_speed_mps;
   steps_ = static_cast<int>(std::lround(cfg.horizon_s / dt_s)) + 1;
   candidates_ = static_cast<int>(cfg.end_times_s.size() * cfg.lateral_offsets_m.size()) * cfg.speed_count;
+  box_length_m_ = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
+  box_width_m_ = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
+  overlap_gap_m_ = 0.5 * std::hypot(box_length_m_, box_width_m_);
   corridor_ = route_corridor(net_, route_lanes_);
   road_lanes_ = corridor_lanes(net_, lanes_near_route(net_, route_lanes_), corridor_);
   road_query_ = net_.make_lane_query();
@@ -227,19 +230,17 @@ void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> o
 }
 
 // The distance between the bounding boxes of a candidate's and forecast
-// o's centres beyond which o adds exactly nothing to the cost (far_apart):
-// the Gaussian's exact zero or the overlap test's reach, whichever is
-// larger, plus the boxes' reach and kFarSkipMarginM; 0: never skip.
+// o's centres beyond which o adds nothing to the cost (far_apart): the
+// Gaussian's cut-off (kZeroProbabilityGapSigmas) or the overlap test's
+// reach, whichever is larger, plus the boxes' reach and kFarSkipMarginM;
+// 0: never skip.
 double FrenetPlanner::skip_distance_m(const ObstacleForecast& o) const {
   const double sigma = cfg_.prediction_sigma_m;
   if (!(sigma > 0)) return 0;
-  const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
-  const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
-  const double overlap_gap_m = 0.5 * std::hypot(len, wid);  // as score() has it
   // The boxes' centres may be this close and still touch (aligned boxes'
   // half extents, as the cost's gap measures them).
   const double reach_m = std::hypot(0.5 * (o.length_m + cfg_.ego_length_m), 0.5 * (o.width_m + cfg_.ego_width_m));
-  return std::max(kZeroProbabilityGapSigmas * sigma, overlap_gap_m) + reach_m + kFarSkipMarginM;
+  return std::max(kZeroProbabilityGapSigmas * sigma, overlap_gap_m_) + reach_m + kFarSkipMarginM;
 }
 
 // Steps: (1) the end speeds; (2) per end time x end offset x end speed, in
@@ -380,12 +381,7 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
     v_des = std::max(stop_.floor_mps, std::min(v_des, std::sqrt(2 * stop_.decel_mps2 * left)));
   }
   const double dv = cv_end_[cc] - v_des;
-  const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
-  const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
-  // Beyond this gap (m) between the boxes as if aligned, the real (rotated)
-  // boxes cannot overlap: the ego reaches at most half its diagonal plus the
-  // margin from its centre.
-  const double overlap_gap_m = 0.5 * std::hypot(len, wid);
+  const double len = box_length_m_, wid = box_width_m_, overlap_gap_m = overlap_gap_m_;
   double prob = 0;
   int overlaps = 0;
   const CentreBox box = cdrivable_[cc] ? centre_box(c) : CentreBox{};
@@ -422,8 +418,9 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
 }
 
 // Step 2, the cost's goal term: how much later than stop_.deadline_s
-// candidate c enters the goal region (at stop_.entry_m), driving on at its
-// end speed past the horizon; 0 without a deadline or when in time.
+// candidate c enters the goal region (at stop_.entry_m), past the horizon
+// as time_to_cover has it; 0 without a deadline, when in time or when it
+// meets the goal within the horizon; kGoalDelayCapS when it misses it.
 double FrenetPlanner::goal_delay_s(int c) const {
   if (!stop_.active || !(stop_.deadline_s > 0) || !(cfg_.w_goal_late > 0)) return 0;
   if (goal_test_)
@@ -466,8 +463,8 @@ FrenetPlanner::CentreBox FrenetPlanner::centre_box(int c) const {
 
 // Step 2, the cost's shortcut: whether forecast oi stays so far from the
 // candidate (their bounding boxes of centres, less the boxes' reach,
-// forecast_skip_m_) that every step would add exp() == 0 and no overlap to
-// the cost. The squared distance decides where hypot did: the skip distance
+// forecast_skip_m_) that every step would add no probability and no
+// overlap to the cost. The squared distance decides where hypot did: the skip distance
 // has kFarSkipMarginM of slack, far more than their rounding differs.
 bool FrenetPlanner::far_apart(const CentreBox& box, std::size_t oi) const {
   const double need_m = forecast_skip_m_[oi];
@@ -494,8 +491,7 @@ const Vec2* FrenetPlanner::ego_directions(int c) {
 // the predicted box of each obstacle slower than hard_check_below_mps at the
 // same step (as far as its forecast goes).
 bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obstacles) {
-  const double len = cfg_.ego_length_m + 2 * cfg_.obstacle_margin_m;
-  const double wid = cfg_.ego_width_m + 2 * cfg_.obstacle_margin_m;
+  const double len = box_length_m_, wid = box_width_m_;
   for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
     const ObstacleForecast& o = obstacles[oi];
     if (!(o.speed_mps < cfg_.hard_check_below_mps)) continue;

@@ -175,16 +175,19 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
   loop.join();
 }
 
+int first_passing(std::span<const TrajectoryRisk> risks, int from, int to, double r_max, double harm_max) {
+  for (int i = from; i < to; ++i)
+    if (risks[static_cast<std::size_t>(i)].max_risk <= r_max && risks[static_cast<std::size_t>(i)].max_harm <= harm_max)
+      return i;
+  return -1;
+}
+
 Selection select_trajectory(const TrajectoryBatch& batch, std::span<const TrajectoryRisk> risks, double r_max,
                             double harm_max) {
   Selection s;
   const int n = std::min(batch.count, static_cast<int>(risks.size()));
-  for (int i = 0; i < n; ++i)
-    if (risks[static_cast<std::size_t>(i)].max_risk <= r_max &&
-        risks[static_cast<std::size_t>(i)].max_harm <= harm_max) {
-      s.index = i;
-      return s;
-    }
+  s.index = first_passing(risks, 0, n, r_max, harm_max);
+  if (s.index >= 0) return s;
   if (n == 0 || batch.steps == 0) return s;
   s.fallback = true;
   double best = 1e300;

@@ -605,4 +605,21 @@ void SafetyModule::place_vehicle_phantom(Agent a, double orientation_rad, double
   }
 }
 
+// The first chunk of select_in_cost_order: most cycles pass within it, and
+// it is still a batch worth the kernels.
+constexpr int kRiskChunk = 32;
+
+Selection SafetyModule::select_in_cost_order(const TrajectoryBatch& cost_sorted,
+                                             std::span<TrajectoryRisk> risks) const {
+  int done = 0;
+  for (int chunk = kRiskChunk; done < cost_sorted.count; chunk *= 2) {
+    const int n = std::min(chunk, cost_sorted.count - done);
+    assess(cost_sorted, risks, done, n);
+    const int pick = first_passing(risks, done, done + n, cfg_.r_max, cfg_.harm_max);
+    if (pick >= 0) return Selection{pick, false};
+    done += n;
+  }
+  return select(cost_sorted, risks);  // every risk known: the fallback
+}
+
 }  // namespace umbra

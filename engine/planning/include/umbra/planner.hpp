@@ -212,6 +212,10 @@ class FrenetPlanner {
   std::vector<Box2> corridor_;
   mutable RoadNetwork::LaneQuery road_query_;  // the road check's buffers (no allocation once grown)
   PlannerConfig cfg_;
+  // The ego box of the collision tests, grown by obstacle_margin_m, and the
+  // gap (m) between boxes as if aligned beyond which the real (rotated) ones
+  // cannot overlap: half its diagonal.
+  double box_length_m_ = 0, box_width_m_ = 0, overlap_gap_m_ = 0;
   double dt_s_;
   int steps_, candidates_;
   // Every candidate of a cycle, [c * steps + t], sized once.

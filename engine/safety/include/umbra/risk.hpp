@@ -85,5 +85,8 @@ class RiskAssessor {
 // earliest of equals), flagged as fallback. index -1 for an empty batch.
 Selection select_trajectory(const TrajectoryBatch& cost_sorted, std::span<const TrajectoryRisk> risks, double r_max,
                             double harm_max);
+// The first i in [from, to) with risks[i] within r_max and harm_max (the
+// pass rule of select_trajectory), or -1.
+int first_passing(std::span<const TrajectoryRisk> risks, int from, int to, double r_max, double harm_max);
 
 }  // namespace umbra
