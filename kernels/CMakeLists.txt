@@ -5,6 +5,7 @@ add_library(umbra_kernels
   src/reach.cpp
   src/risk.cpp
   src/boundary.cpp
+  src/chamfer.cpp
 )
 # `#pragma omp simd` in the risk kernel: vectorisation only, no OpenMP runtime.
 # -fno-math-errno: sqrt must not set errno, or the loop cannot vectorise (no kernel reads errno).

@@ -26,6 +26,7 @@ add_executable(umbra_tests
   test_kernel_bitgrid.cpp
   test_kernel_visibility.cpp
   test_kernel_reach.cpp
+  test_kernel_chamfer.cpp
   test_html_report.cpp
   test_sensors.cpp
   test_static_occluders.cpp

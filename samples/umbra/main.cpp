@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "umbra/error.hpp"
+#include "umbra/memory.hpp"
 
 namespace {
 
@@ -93,6 +94,8 @@ int main(int argc, char** argv) {
   // A file size limit (ulimit -f) makes a write fail (EFBIG), reported as an
   // error, instead of killing the program.
   std::signal(SIGXFSZ, SIG_IGN);
+  // A set evaluation loads one scenario after another: reuse the memory.
+  umbra::retain_freed_memory();
   try {
     return dispatch(argc, argv);
   } catch (const umbra::InternalError& e) {

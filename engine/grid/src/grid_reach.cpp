@@ -10,6 +10,7 @@
 #include "grid_threads.hpp"
 #include "umbra/error.hpp"
 #include "umbra/grid_occlusion.hpp"
+#include "umbra/kernels/chamfer.hpp"
 #include "umbra/kernels/reach.hpp"
 
 namespace umbra {
@@ -81,6 +82,7 @@ void GridOcclusion::build_reach() {
 // gave TSan more of the stack-reuse reports that docs/reliability.md
 // describes.)
 void GridOcclusion::build_lane_costs() {
+  std::vector<double> keys;  // chamfer_factor's per-cell gap keys, one row at a time
   for (std::size_t i = 0; i < grids_.size(); ++i) {
     const LaneGrid& g = grids_[i];
     ReachLane& rl = reach_lanes_[i];
@@ -88,7 +90,7 @@ void GridOcclusion::build_lane_costs() {
     const double inv_speed = g.speed_mps > 0 ? 1.0 / g.speed_mps : std::numeric_limits<double>::infinity();
     rl.cost_per_m = std::numeric_limits<float>::infinity();
     for (int r = 0; r < g.rows; ++r) {
-      const float c = static_cast<float>(chamfer_factor(g, r) * inv_speed);
+      const float c = static_cast<float>(chamfer_factor(g, r, keys) * inv_speed);
       rl.cost_per_m = std::min(rl.cost_per_m, c);
       for (int dir : {+1, -1}) row_stencil(g, r, dir, c, stencil_at(i, r, dir));
     }
@@ -213,18 +215,25 @@ bool gap_key(const Vec2& ref, const Vec2* v, int n, double& key) {
 // but only for the cells whose gap key comes within kGapKeySlack of the
 // row's largest (or that have no key): the row's maximum is among them, so
 // the factor is bit for bit the one of the exact test on every cell.
-float GridOcclusion::chamfer_factor(const LaneGrid& g, int r) const {
-  if (r < 1) return g.rows > 1 ? chamfer_factor(g, 1) : 1.0f;
+float GridOcclusion::chamfer_factor(const LaneGrid& g, int r, std::vector<double>& keys) const {
+  if (r < 1) return g.rows > 1 ? chamfer_factor(g, 1, keys) : 1.0f;
   const float *x = cx_.data() + g.cell0, *y = cy_.data() + g.cell0;
   const int margin = g.cols >= 5 ? 2 : 0;
-  std::vector<double> keys(static_cast<std::size_t>(g.cols), std::numeric_limits<double>::infinity());
-  double top = -std::numeric_limits<double>::infinity();  // largest key of the row
+  constexpr double kNoKey = std::numeric_limits<double>::infinity();
+  keys.assign(static_cast<std::size_t>(g.cols), kNoKey);
   Vec2 ref, v[kMaxDirections];
-  for (int c = margin; c < g.cols - margin; ++c) {
-    const int n = cell_directions(g, x, y, r, c, ref, v);
-    double key = 0;
-    if (gap_key(ref, v, n, key)) top = std::max(top, keys[static_cast<std::size_t>(c)] = key);
+  if (margin > 0 && r >= 2) {  // every direction on the grid: the vectorised keys
+    kernels::gap_keys(x, y, g.cols, r, margin, g.cols - margin, keys.data());
+  } else {
+    for (int c = margin; c < g.cols - margin; ++c) {
+      const int n = cell_directions(g, x, y, r, c, ref, v);
+      double key = 0;
+      if (gap_key(ref, v, n, key)) keys[static_cast<std::size_t>(c)] = key;
+    }
   }
+  double top = -std::numeric_limits<double>::infinity();  // largest key of the row
+  for (int c = margin; c < g.cols - margin; ++c)
+    if (keys[static_cast<std::size_t>(c)] != kNoKey) top = std::max(top, keys[static_cast<std::size_t>(c)]);
   double worst = 0;  // widest gap (rad)
   for (int c = margin; c < g.cols - margin; ++c) {
     const double key = keys[static_cast<std::size_t>(c)];
@@ -259,8 +268,9 @@ void GridOcclusion::row_stencil(const LaneGrid& g, int r, int dir, float cost, f
     };
     const Vec2 n = vec((lo + hi - 1) / 2).normalized();
     const double p0 = vec(lo).dot(n), p1 = vec(hi - 1).dot(n);
-    double b = hi - 1 > lo ? (p1 - p0) / (hi - 1 - lo) : 0.0, a = p0 - b * lo, over = 0;
-    for (int c = lo; c < hi; ++c) over = std::max(over, a + b * c - vec(c).dot(n));
+    double b = hi - 1 > lo ? (p1 - p0) / (hi - 1 - lo) : 0.0, a = p0 - b * lo;
+    const double over = kernels::affine_excess(x + at(r, lo), y + at(r, lo), x + at(sr, lo + off), y + at(sr, lo + off),
+                                               hi - lo, lo, n.x(), n.y(), a, b);
     a -= over;
     if (std::min(a + b * lo, a + b * (hi - 1)) < 0)
       a = std::max(0.0, std::min(p0, p1) - over), b = 0;  // degenerate rows

@@ -117,7 +117,7 @@ class GridOcclusion final : public OcclusionModel {
   void size_tracking_buffers(std::size_t words);
   void size_depth_buffer();
   void build_reach();  // 10. the disc model: chamfer factors, join pairs, inboxes (grid_reach.cpp)
-  float chamfer_factor(const LaneGrid& g, int row) const;
+  float chamfer_factor(const LaneGrid& g, int row, std::vector<double>& keys) const;
   void row_stencil(const LaneGrid& g, int row, int dir, float cost_per_m, float* out) const;
   float* stencil_at(std::size_t lane, int row, int dir);
   void add_join_pairs(std::size_t link);
