@@ -11,6 +11,7 @@
 #include "bindings.hpp"
 #include "umbra/config_yaml.hpp"
 #include "umbra/evaluate_file.hpp"
+#include "umbra/memory.hpp"
 
 namespace umbra {
 namespace py_binding {
@@ -103,6 +104,10 @@ void bind_evaluate(py::module_& m) {
         "The files `umbra evaluate INPUTS...` evaluates, in its order, as (file, skipped) pairs: directories' *.xml "
         "recursively in sorted order; skipped is 'same content as F' for a copy, else ''. Raises InputError for "
         "an input that does not exist");
+  m.def("retain_freed_memory", &retain_freed_memory,
+        "Keep memory freed by one load for the next instead of handing it back to the kernel (glibc's trim and mmap "
+        "thresholds; umbra/memory.hpp), as the umbra program does: for a process that evaluates one scenario after "
+        "another. Process-wide; False where the C library has no such setting. umbra.sweep's workers call it");
   m.def("evaluation_csv_header", &evaluation_csv_header, "evaluate.csv's header line (no line break)");
   m.def("evaluation_csv_row", &csv_row, py::arg("scenario"), py::arg("mode"), py::arg("outcome"),
         py::arg("reason") = "", py::arg("steps") = 0, py::arg("min_velocity_mps") = 0.0,

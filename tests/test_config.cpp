@@ -2,6 +2,8 @@
 // strict differs exactly where docs/safety.md says, and YAML starts from the
 // profile it names.
 #include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <map>
 #include <set>
 #include <sstream>
@@ -12,6 +14,11 @@
 #include "umbra/config.hpp"
 #include "umbra/config_yaml.hpp"
 #include "umbra/error.hpp"
+#include "umbra/memory.hpp"
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace umbra {
 namespace {
@@ -84,6 +91,31 @@ TEST(Profiles, BadNamesAndChoicesAreInputErrors) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("t.yaml:2"), std::string::npos) << e.what();
   }
+}
+
+// retain_freed_memory (umbra/memory.hpp): a block below
+// kLargestHeapBlockBytes comes from the heap, not a mapping of its own, and
+// freeing it hands nothing back to the kernel. Without the setting glibc
+// maps an 8 MiB block by itself (or trims the heap when it is freed).
+TEST(Memory, FreedBlocksStayInTheProcess) {
+#if !defined(__GLIBC__) || defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "glibc's allocator only (the sanitizers bring their own)";
+#else
+  ASSERT_TRUE(retain_freed_memory());
+  constexpr std::size_t kBlock = std::size_t{8} << 20;
+  static_assert(kBlock < kLargestHeapBlockBytes && kBlock < kRetainedFreeBytes);
+  const struct mallinfo2 before = mallinfo2();
+  char* p = static_cast<char*>(std::malloc(kBlock));
+  ASSERT_NE(p, nullptr);
+  std::memset(p, 1, kBlock);
+  asm volatile("" : : "r"(p) : "memory");  // the block escapes: not elided
+  const struct mallinfo2 during = mallinfo2();
+  std::free(p);
+  const struct mallinfo2 after = mallinfo2();
+  EXPECT_EQ(during.hblkhd, before.hblkhd) << "the block has a mapping of its own";
+  EXPECT_GE(during.arena, kBlock);
+  EXPECT_EQ(after.arena, during.arena) << "freeing the block trimmed the heap";
+#endif
 }
 
 }  // namespace

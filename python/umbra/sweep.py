@@ -66,6 +66,7 @@ class SweepResult:
 
 def run_job(path: str, mode: str, params: Params) -> Dict[str, Any]:
     """The worker side: one scenario in one mode (one thread: a worker runs one job at a time)."""
+    _umbra.retain_freed_memory()  # a worker loads one scenario after another (idempotent)
     extra = {} if params.goal_weight is None else {"goal_weight": params.goal_weight}
     return _umbra.evaluate_scenario(
         path, [mode], steps=params.steps, profile=params.profile, config_file=params.config_file, threads=1, **extra

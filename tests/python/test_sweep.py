@@ -160,3 +160,8 @@ def test_evaluate_scenario_refuses_an_unreadable_file_with_its_reason(tmp_path):
     assert r["rows"][0]["reason"].startswith(f"{p}:")
     assert r["rows"][0]["csv"] == umbra.evaluation_csv_row(**{k: v for k, v in r["rows"][0].items() if k != "csv"})
     assert umbra.evaluation_csv_header().startswith("scenario,mode,outcome,reason,")
+
+
+def test_retain_freed_memory_is_a_setting_of_glibc():
+    # Debian's CPython runs on glibc: the setting is made (True), and again.
+    assert umbra.retain_freed_memory() is True and umbra.retain_freed_memory() is True
