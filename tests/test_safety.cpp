@@ -299,6 +299,116 @@ TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
   EXPECT_EQ(rig.safety->tracked_count(), 1);
 }
 
+// n straight trajectories of `steps` steps from random places, headings and
+// speeds around the crossing of crossing_xml.
+TrajectoryBatch random_batch(int n, int steps, unsigned seed) {
+  TrajectoryBatch batch;
+  batch.resize(n, steps);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> px(-5, 15), py(-12, 4), ang(-M_PI, M_PI), spd(0, 10);
+  for (int i = 0; i < n; ++i) {
+    double x = px(rng), y = py(rng), h = ang(rng), v = spd(rng);
+    for (int t = 0; t < steps; ++t) {
+      const std::size_t k = static_cast<std::size_t>(i) * steps + t;
+      batch.x[k] = x;
+      batch.y[k] = y;
+      batch.orientation_rad[k] = h;
+      batch.velocity_mps[k] = v;
+      x += 0.1 * v * std::cos(h);
+      y += 0.1 * v * std::sin(h);
+    }
+  }
+  return batch;
+}
+
+void expect_same_risk(const TrajectoryRisk& a, const TrajectoryRisk& b, int i) {
+  EXPECT_EQ(a.max_risk, b.max_risk) << i;
+  EXPECT_EQ(a.worst_agent, b.worst_agent) << i;
+  EXPECT_EQ(a.worst_step, b.worst_step) << i;
+  EXPECT_EQ(a.max_probability, b.max_probability) << i;
+  EXPECT_EQ(a.max_harm, b.max_harm) << i;
+  EXPECT_EQ(a.passes, b.passes) << i;
+}
+
+// RiskAssessor::assess_until_failure against assess on the same batch, for
+// a strict and a lenient R_max, on one thread and two: the same pass or
+// fail for every trajectory, the passing ones (and every complete one) bit
+// for bit, the partial ones below the full rating; and
+// SafetyModule::select_in_cost_order picks as assess() then select() do,
+// rating its pick in full, the fallback too.
+TEST(Assess, UntilFailureKeepsPassOrFailAndRatesThePassingInFull) {
+  for (const double r_max : {1e-4, 0.02})
+    for (const int threads : {1, 2}) {
+      SafetyConfig s;
+      s.r_max = r_max;
+      EngineConfig cfg;
+      cfg.threads = threads;
+      Rig rig(crossing_xml(5, -6, 8, 2.5), cfg, s);
+      rig.step(0, kEgo);
+      const int N = 600;
+      const TrajectoryBatch batch = random_batch(N, rig.safety->horizon_steps(), 3);
+      std::vector<TrajectoryRisk> full(N), fast(N);
+      const RiskAssessor ra(rig.safety->config(), threads);
+      ra.assess(batch, rig.safety->predictions(), full);
+      ra.assess_until_failure(batch, rig.safety->predictions(), fast, 0, N);
+      int partial = 0, passing = 0, risky = 0;
+      for (int i = 0; i < N; ++i) {
+        const TrajectoryRisk &f = full[static_cast<std::size_t>(i)], &q = fast[static_cast<std::size_t>(i)];
+        EXPECT_EQ(q.passes, f.passes) << i;
+        passing += f.passes;
+        risky += f.max_risk > r_max;
+        if (q.complete) {
+          expect_same_risk(q, f, i);
+          continue;
+        }
+        ++partial;
+        EXPECT_FALSE(q.passes) << i;
+        EXPECT_LE(q.max_risk, f.max_risk) << i;
+        EXPECT_LE(q.max_harm, f.max_harm) << i;
+        EXPECT_LE(q.max_probability, f.max_probability) << i;
+      }
+      EXPECT_GT(passing, 0);
+      EXPECT_GT(risky, 10);
+      EXPECT_GT(partial, 0) << "no trajectory stopped at its first failing prediction";
+      // Cost order: the batch as it is, then copies of one risky trajectory
+      // (none passes: the fallback), each ending a little slower, so that
+      // the fallback is the last, rated only in part before the pick.
+      int x = -1;
+      for (int i = 0; i < N && x < 0; ++i)
+        if (full[static_cast<std::size_t>(i)].max_risk > r_max &&
+            full[static_cast<std::size_t>(i)].worst_step < batch.steps - 1 &&
+            batch.velocity_mps[static_cast<std::size_t>(i + 1) * batch.steps - 1] > 1)
+          x = i;
+      ASSERT_GE(x, 0);
+      constexpr int kCopies = 5;
+      TrajectoryBatch risky_only;
+      risky_only.resize(kCopies, batch.steps);
+      for (int k = 0; k < kCopies; ++k)
+        for (int t = 0; t < batch.steps; ++t) {
+          const std::size_t from = static_cast<std::size_t>(x) * batch.steps + t,
+                            to = static_cast<std::size_t>(k) * batch.steps + t;
+          risky_only.x[to] = batch.x[from];
+          risky_only.y[to] = batch.y[from];
+          risky_only.orientation_rad[to] = batch.orientation_rad[from];
+          risky_only.velocity_mps[to] = batch.velocity_mps[from] - (t == batch.steps - 1 ? 0.1 * k : 0.0);
+        }
+      const TrajectoryBatch* batches[] = {&batch, &risky_only};
+      for (const TrajectoryBatch* b : batches) {
+        std::vector<TrajectoryRisk> all(static_cast<std::size_t>(b->count)), some(static_cast<std::size_t>(b->count));
+        rig.safety->assess(*b, all);
+        const Selection want = rig.safety->select(*b, all), got = rig.safety->select_in_cost_order(*b, some);
+        ASSERT_GE(want.index, 0);
+        EXPECT_EQ(got.index, want.index);
+        EXPECT_EQ(got.fallback, want.fallback);
+        EXPECT_EQ(got.fallback, b == &risky_only);
+        if (b == &risky_only) EXPECT_EQ(got.index, kCopies - 1);
+        EXPECT_TRUE(some[static_cast<std::size_t>(got.index)].complete);
+        expect_same_risk(some[static_cast<std::size_t>(got.index)], all[static_cast<std::size_t>(want.index)],
+                         got.index);
+      }
+    }
+}
+
 TEST(Assess, EqualsThePairByPairMaximumAndIsThreadIndependent) {
   EngineConfig one, two;
   one.threads = 1;
@@ -312,22 +422,7 @@ TEST(Assess, EqualsThePairByPairMaximumAndIsThreadIndependent) {
     EXPECT_EQ(a.safety->agents()[i].position, b.safety->agents()[i].position);
   }
   const int T = a.safety->horizon_steps(), N = 600;
-  TrajectoryBatch batch;
-  batch.resize(N, T);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> px(-5, 15), py(-12, 4), ang(-M_PI, M_PI), spd(0, 10);
-  for (int i = 0; i < N; ++i) {
-    double x = px(rng), y = py(rng), h = ang(rng), v = spd(rng);
-    for (int t = 0; t < T; ++t) {
-      const std::size_t k = static_cast<std::size_t>(i) * T + t;
-      batch.x[k] = x;
-      batch.y[k] = y;
-      batch.orientation_rad[k] = h;
-      batch.velocity_mps[k] = v;
-      x += 0.1 * v * std::cos(h);
-      y += 0.1 * v * std::sin(h);
-    }
-  }
+  const TrajectoryBatch batch = random_batch(N, T, 3);
   std::vector<TrajectoryRisk> ra(N), rb(N);
   a.safety->assess(batch, ra);
   b.safety->assess(batch, rb);

@@ -116,39 +116,86 @@ void RiskAssessor::prepare(const TrajectoryBatch& batch, const Predictions& pred
                  cfg_.max_distance_m, m.tbox.data() + 4 * static_cast<std::size_t>(i));
 }
 
-// assess(), step 3: trajectory i against every prediction within reach,
-// reduced in prediction order.
-TrajectoryRisk RiskAssessor::risk_of(const TrajectoryBatch& batch, const Predictions& pred, int i) const {
+struct RiskAssessor::PairInputs {
+  kernels::TrajectoryView trajectories;
+  kernels::PredictionView predictions;
+  kernels::RiskParams params;
+};
+
+// assess(), step 3: the kernels' views of the batch and the predictions,
+// and the parameters of a pair's rating.
+RiskAssessor::PairInputs RiskAssessor::pair_inputs(const TrajectoryBatch& batch, const Predictions& pred) const {
   const Scratch& m = *scratch_;
-  kernels::TrajectoryView tv{batch.count,  batch.steps,  batch.x.data(),           batch.y.data(),
-                             m.tcos.get(), m.tsin.get(), batch.velocity_mps.data()};
-  kernels::PredictionView pv{pred.count,           pred.steps,         pred.x.data(),       pred.y.data(),
-                             pred.cos_h.data(),    pred.sin_h.data(),  pred.v.data(),       pred.var_xx.data(),
-                             pred.var_xy.data(),   pred.var_yy.data(), pred.mass_kg.data(), pred.is_protected.data(),
-                             pred.isotropic.data()};
-  kernels::RiskParams rp;
-  rp.half_length_m = 0.5 * (cfg_.ego_length_m + cfg_.margin_length_m);
-  rp.half_width_m = 0.5 * (cfg_.ego_width_m + cfg_.margin_width_m);
-  rp.ego_mass_kg = cfg_.ego_mass_kg;
-  rp.max_distance_m = cfg_.max_distance_m;
-  rp.harm_probability_min = cfg_.harm_probability_min;
-  rp.harm_both_parties = cfg_.harm_parties == "both";
+  PairInputs in{
+      {batch.count, batch.steps, batch.x.data(), batch.y.data(), m.tcos.get(), m.tsin.get(), batch.velocity_mps.data()},
+      {pred.count, pred.steps, pred.x.data(), pred.y.data(), pred.cos_h.data(), pred.sin_h.data(), pred.v.data(),
+       pred.var_xx.data(), pred.var_xy.data(), pred.var_yy.data(), pred.mass_kg.data(), pred.is_protected.data(),
+       pred.isotropic.data()},
+      {}};
+  in.params.half_length_m = 0.5 * (cfg_.ego_length_m + cfg_.margin_length_m);
+  in.params.half_width_m = 0.5 * (cfg_.ego_width_m + cfg_.margin_width_m);
+  in.params.ego_mass_kg = cfg_.ego_mass_kg;
+  in.params.max_distance_m = cfg_.max_distance_m;
+  in.params.harm_probability_min = cfg_.harm_probability_min;
+  in.params.harm_both_parties = cfg_.harm_parties == "both";
+  return in;
+}
+
+// Whether trajectory i and prediction j come within reach (their grown
+// bounding boxes meet): pairs that do not cannot collide.
+bool RiskAssessor::within_reach(int i, int j) const {
+  const double* tb = scratch_->tbox.data() + 4 * static_cast<std::size_t>(i);
+  const double* pb = scratch_->pbox.data() + 4 * static_cast<std::size_t>(j);
+  return !(pb[0] > tb[2] || pb[2] < tb[0] || pb[1] > tb[3] || pb[3] < tb[1]);
+}
+
+// assess(), step 4: trajectory i against every prediction within reach,
+// reduced in prediction order. *failing (if given): a prediction that alone
+// fails the pass rule (the one of the largest risk, else of the largest
+// harm), -1 when none does.
+TrajectoryRisk RiskAssessor::risk_of(const PairInputs& in, const Predictions& pred, int i, int* failing) const {
   TrajectoryRisk r;
-  const double* tb = m.tbox.data() + 4 * static_cast<std::size_t>(i);
+  int harm_j = -1, risk_j = -1;
   for (int j = 0; j < pred.count; ++j) {
-    const double* pb = m.pbox.data() + 4 * static_cast<std::size_t>(j);
-    if (pb[0] > tb[2] || pb[2] < tb[0] || pb[1] > tb[3] || pb[3] < tb[1]) continue;  // never within reach
-    const kernels::PairRisk p = kernels::pair_risk(tv, i, pv, j, rp);
+    if (!within_reach(i, j)) continue;
+    const kernels::PairRisk p = kernels::pair_risk(in.trajectories, i, in.predictions, j, in.params);
     if (p.max_risk > r.max_risk) {
       r.max_risk = p.max_risk;
       r.worst_agent = pred.agent[static_cast<std::size_t>(j)];
       r.worst_step = p.risk_step;
+      risk_j = j;
     }
     // The harm check per prediction, at its own most probable step.
     r.max_probability = std::max(r.max_probability, p.max_probability);
-    r.max_harm = std::max(r.max_harm, p.harm_at_max_probability);
+    if (p.harm_at_max_probability > r.max_harm) r.max_harm = p.harm_at_max_probability, harm_j = j;
   }
   r.passes = r.max_risk <= cfg_.r_max && r.max_harm <= cfg_.harm_max;
+  if (failing) *failing = r.max_risk > cfg_.r_max ? risk_j : (r.max_harm > cfg_.harm_max ? harm_j : -1);
+  return r;
+}
+
+// assess_until_failure(), per trajectory: prediction `hint` first; when that
+// pair alone fails the pass rule, the rating stops there (complete false,
+// its values that pair's). Otherwise the full rating, and a failing
+// prediction of it becomes the hint for the next trajectory.
+TrajectoryRisk RiskAssessor::risk_until_failure(const PairInputs& in, const Predictions& pred, int i, int& hint) const {
+  if (hint >= 0 && hint < pred.count && within_reach(i, hint)) {
+    const kernels::PairRisk p = kernels::pair_risk(in.trajectories, i, in.predictions, hint, in.params);
+    if (p.max_risk > cfg_.r_max || p.harm_at_max_probability > cfg_.harm_max) {
+      TrajectoryRisk r;
+      r.max_risk = p.max_risk;
+      r.worst_agent = p.max_risk > 0 ? pred.agent[static_cast<std::size_t>(hint)] : -1;
+      r.worst_step = p.risk_step;
+      r.max_probability = p.max_probability;
+      r.max_harm = p.harm_at_max_probability;
+      r.passes = false;
+      r.complete = false;
+      return r;
+    }
+  }
+  int failing = -1;
+  const TrajectoryRisk r = risk_of(in, pred, i, &failing);
+  if (failing >= 0) hint = failing;
   return r;
 }
 
@@ -158,18 +205,37 @@ void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred,
   if (first < 0 || count < 0 || first + count > batch.count)
     throw std::out_of_range("assess: trajectories " + std::to_string(first) + " .. " + std::to_string(first + count) +
                             " outside a batch of " + std::to_string(batch.count));
+  rate(batch, pred, out, first, count, false);
+}
+
+void RiskAssessor::assess_until_failure(const TrajectoryBatch& batch, const Predictions& pred,
+                                        std::span<TrajectoryRisk> out, int first, int count) const {
+  check_inputs(batch, pred, out);
+  if (first < 0 || count < 0 || first + count > batch.count)
+    throw std::out_of_range("assess: trajectories " + std::to_string(first) + " .. " + std::to_string(first + count) +
+                            " outside a batch of " + std::to_string(batch.count));
+  rate(batch, pred, out, first, count, true);
+}
+
+// The range's ratings, on the calling thread below kParallelPairs pairs,
+// else in blocks on the arena (each block its own hint when `until_failure`).
+void RiskAssessor::rate(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out, int first,
+                        int count, bool until_failure) const {
   prepare(batch, pred, first, count);
+  const PairInputs in = pair_inputs(batch, pred);
+  auto block = [&](int from, int to) {
+    int hint = -1;
+    for (int i = from; i < to; ++i)
+      out[static_cast<std::size_t>(i)] = until_failure ? risk_until_failure(in, pred, i, hint) : risk_of(in, pred, i);
+  };
   const std::size_t pairs = static_cast<std::size_t>(count) * static_cast<std::size_t>(pred.count);
-  if (pairs < kParallelPairs) {
-    for (int i = first; i < first + count; ++i) out[static_cast<std::size_t>(i)] = risk_of(batch, pred, i);
-    return;
-  }
+  if (pairs < kParallelPairs) return block(first, first + count);
   TsanLoop loop;  // states TBB's fork/join for ThreadSanitizer (no-op otherwise)
   loop.fork();
   scratch_->arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(first, first + count), [&](const tbb::blocked_range<int>& r) {
       TsanLoop::Task task(loop);
-      for (int i = r.begin(); i != r.end(); ++i) out[static_cast<std::size_t>(i)] = risk_of(batch, pred, i);
+      block(r.begin(), r.end());
     });
   });
   loop.join();

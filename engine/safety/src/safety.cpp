@@ -614,12 +614,15 @@ Selection SafetyModule::select_in_cost_order(const TrajectoryBatch& cost_sorted,
   int done = 0;
   for (int chunk = kRiskChunk; done < cost_sorted.count; chunk *= 2) {
     const int n = std::min(chunk, cost_sorted.count - done);
-    assess(cost_sorted, risks, done, n);
+    assessor_->assess_until_failure(cost_sorted, pred_, risks, done, n);
     const int pick = first_passing(risks, done, done + n, cfg_.r_max, cfg_.harm_max);
     if (pick >= 0) return Selection{pick, false};
     done += n;
   }
-  return select(cost_sorted, risks);  // every risk known: the fallback
+  // None passes: the fallback (by end speed), rated in full.
+  const Selection s = select(cost_sorted, risks);
+  if (s.index >= 0 && !risks[static_cast<std::size_t>(s.index)].complete) assess(cost_sorted, risks, s.index, 1);
+  return s;
 }
 
 }  // namespace umbra

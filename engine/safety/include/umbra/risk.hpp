@@ -45,6 +45,9 @@ struct TrajectoryRisk {
   // (a prediction counts when that probability exceeds harm_probability_min)
   double max_harm = 0;
   bool passes = true;  // max_risk <= r_max and max_harm <= harm_max
+  // false: rated only until it failed (assess_until_failure): the values
+  // are one prediction's, lower bounds of the full rating's; passes false.
+  bool complete = true;
 };
 
 struct Selection {
@@ -69,12 +72,26 @@ class RiskAssessor {
   // passes. Throws std::out_of_range for a range outside the batch.
   void assess(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out, int first,
               int count) const;
+  // The same, except that a trajectory that fails may be rated only until
+  // it fails (out[i].complete false): for a caller that needs only the
+  // first that passes. Each one that passes is rated in full, bit for bit
+  // as assess() rates it; pass or fail is assess()'s. Starts each
+  // trajectory with the prediction that failed the one before it (in cost
+  // order, neighbours mostly fail on the same agent).
+  void assess_until_failure(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out,
+                            int first, int count) const;
   const SafetyConfig& config() const { return cfg_; }
 
  private:
+  struct PairInputs;  // the kernels' views and parameters (risk.cpp)
   void check_inputs(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out) const;
   void prepare(const TrajectoryBatch& batch, const Predictions& pred, int first, int count) const;
-  TrajectoryRisk risk_of(const TrajectoryBatch& batch, const Predictions& pred, int i) const;
+  void rate(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out, int first, int count,
+            bool until_failure) const;
+  PairInputs pair_inputs(const TrajectoryBatch& batch, const Predictions& pred) const;
+  bool within_reach(int i, int j) const;
+  TrajectoryRisk risk_of(const PairInputs& in, const Predictions& pred, int i, int* failing = nullptr) const;
+  TrajectoryRisk risk_until_failure(const PairInputs& in, const Predictions& pred, int i, int& hint) const;
   struct Scratch;
   SafetyConfig cfg_;
   std::unique_ptr<Scratch> scratch_;

@@ -99,9 +99,11 @@ class SafetyModule {
   // select() with the risks computed in cost order only as far as the
   // first trajectory that passes: chunks of 32, doubling (at most about
   // twice the trajectories up to the pick, in few batched calls), every one
-  // when none passes (then the fallback). The same Selection as assess()
-  // then select(); risks[i] is set for the trajectories rated, up to the
-  // pick. Thresholds from the config.
+  // when none passes (then the fallback), each failing one only until it
+  // fails (RiskAssessor::assess_until_failure). The same Selection as
+  // assess() then select(); risks[i] is set for the trajectories rated, up
+  // to the pick, in full for the pick (complete false for a failing one
+  // rated in part). Thresholds from the config.
   Selection select_in_cost_order(const TrajectoryBatch& cost_sorted, std::span<TrajectoryRisk> risks) const;
   // See select_trajectory(); thresholds from the config when negative.
   Selection select(const TrajectoryBatch& cost_sorted, std::span<const TrajectoryRisk> risks, double r_max = -1,
