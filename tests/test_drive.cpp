@@ -5,7 +5,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <random>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -13,6 +15,7 @@
 #include "test_util.hpp"
 #include "umbra/closed_loop.hpp"
 #include "umbra/commonroad.hpp"
+#include "umbra/geometry.hpp"
 #include "umbra/planner.hpp"
 #include "umbra/road_network.hpp"
 #include "umbra/route.hpp"
@@ -165,6 +168,56 @@ TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
     EXPECT_LT(route.reference.project(Vec2(c.x[last], c.y[last]))->s, st.s + 12.0);
   }
   EXPECT_GT(planner.rejected().count, 0);
+}
+
+// The hard check against brute force: 60 standing obstacles (pedestrian
+// boxes, random headings) on and beside the path; a candidate is feasible
+// with them exactly when it was feasible without them and its grown box
+// meets none of theirs at any step (boxes_overlap at every step, no
+// shortcut).
+TEST(Planner, HardCheckRejectsExactlyTheCandidatesThatMeetAnObstacle) {
+  const Scenario sc = read_commonroad_file(test::default_scenario());
+  const RoadNetwork net(sc);
+  const Route route = plan_route(net, sc.planning_problems.at(0));
+  PlannerConfig cfg;
+  FrenetPlanner planner(net, route.reference, route.lanes, cfg, sc.dt_s);
+  const auto f = route.reference.project(*sc.planning_problems.at(0).initial_state.position);
+  ASSERT_TRUE(f);
+  FrenetState st;
+  st.s = f->s;
+  st.d = f->d;
+  st.s_d = 7.0;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ahead(4, 60), side(-6, 6), turn(-M_PI, M_PI);
+  std::vector<ObstacleForecast> peds(60);
+  for (ObstacleForecast& o : peds) {
+    const double s = st.s + ahead(rng);
+    const Vec2 p = route.reference.point(s) +
+                   side(rng) * Vec2(-std::sin(route.reference.heading(s)), std::cos(route.reference.heading(s)));
+    o.centre.assign(static_cast<std::size_t>(planner.steps()), p);
+    o.heading_rad.assign(static_cast<std::size_t>(planner.steps()), turn(rng));
+    o.length_m = o.width_m = 0.6;
+    o.speed_mps = 0;
+  }
+  const double len = cfg.ego_length_m + 2 * cfg.obstacle_margin_m, wid = cfg.ego_width_m + 2 * cfg.obstacle_margin_m;
+  auto meets_one = [&](const TrajectoryBatch& b, int i) {
+    for (const ObstacleForecast& o : peds)
+      for (int t = 0; t < b.steps; ++t) {
+        const std::size_t k = static_cast<std::size_t>(i) * b.steps + t;
+        if (boxes_overlap(Vec2(b.x[k], b.y[k]), b.orientation_rad[k], len, wid, o.centre[static_cast<std::size_t>(t)],
+                          o.heading_rad[static_cast<std::size_t>(t)], o.length_m, o.width_m))
+          return true;
+      }
+    return false;
+  };
+  planner.plan(st, {});
+  int free = 0, blocked = 0;
+  for (int i = 0; i < planner.feasible().count; ++i) (meets_one(planner.feasible(), i) ? blocked : free) += 1;
+  ASSERT_GT(blocked, 20) << "the obstacles must block some candidates";
+  ASSERT_GT(free, 20);
+  planner.plan(st, peds);
+  EXPECT_EQ(planner.feasible().count, free);
+  for (int i = 0; i < planner.feasible().count; ++i) EXPECT_FALSE(meets_one(planner.feasible(), i)) << i;
 }
 
 // The road check against brute force (every lanelet's containment test), on

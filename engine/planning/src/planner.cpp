@@ -33,6 +33,11 @@ constexpr double kZeroProbabilityGapSigmas = 10.0;
 // to its cost; the margin covers the rounding of the per-step projection
 // (below a nanometre at a scenario's coordinates) many times.
 constexpr double kFarSkipMarginM = 1.0;
+// The hard check skips a step where the centres are farther apart than the
+// two boxes' half diagonals together (their circumscribed circles apart,
+// so no overlap) plus this: it covers the rounding of the separating-axis
+// test's projections (below a nanometre) many times.
+constexpr double kTouchSlackM = 1e-6;
 // The road check's corridor: the route's lanes' boxes grown by this (m).
 // Any size is exact (outside it the network's index answers); this one
 // holds the offsets of 3 m and the path's overshoot in turns.
@@ -202,6 +207,7 @@ void FrenetPlanner::reserve_forecasts(std::size_t forecasts) {
   forecast_lo_.reserve(forecasts);
   forecast_hi_.reserve(forecasts);
   forecast_skip_m_.reserve(forecasts);
+  forecast_touch_m_.reserve(forecasts);
   forecast_dir_.reserve(forecasts * static_cast<std::size_t>(steps_));
 }
 
@@ -213,6 +219,7 @@ void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> o
   forecast_lo_.clear();
   forecast_hi_.clear();
   forecast_skip_m_.clear();
+  forecast_touch_m_.clear();
   for (const ObstacleForecast& o : obstacles) {
     forecast_begin_.push_back(forecast_dir_.size());
     const std::size_t n = std::min(static_cast<std::size_t>(steps_), o.centre.size());
@@ -224,6 +231,8 @@ void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> o
     forecast_lo_.push_back(lo);
     forecast_hi_.push_back(hi);
     forecast_skip_m_.push_back(skip_distance_m(o));
+    forecast_touch_m_.push_back(0.5 * std::hypot(box_length_m_, box_width_m_) +
+                                0.5 * std::hypot(o.length_m, o.width_m) + kTouchSlackM);
     for (std::size_t k = 0; k < n; ++k)
       forecast_dir_.emplace_back(std::cos(o.heading_rad[k]), std::sin(o.heading_rad[k]));
   }
@@ -388,7 +397,7 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
   if (cdrivable_[cc])
     for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
       const ObstacleForecast& o = obstacles[oi];
-      if (far_apart(box, oi)) continue;
+      if (far_apart(box, oi, forecast_skip_m_[oi])) continue;
       const Vec2* dir = forecast_dir_.data() + forecast_begin_[oi];
       const bool soft = !(o.speed_mps < cfg_.hard_check_below_mps);
       for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
@@ -461,13 +470,13 @@ FrenetPlanner::CentreBox FrenetPlanner::centre_box(int c) const {
   return {*x0, *x1, *y0, *y1};
 }
 
-// Step 2, the cost's shortcut: whether forecast oi stays so far from the
-// candidate (their bounding boxes of centres, less the boxes' reach,
-// forecast_skip_m_) that every step would add no probability and no
-// overlap to the cost. The squared distance decides where hypot did: the skip distance
-// has kFarSkipMarginM of slack, far more than their rounding differs.
-bool FrenetPlanner::far_apart(const CentreBox& box, std::size_t oi) const {
-  const double need_m = forecast_skip_m_[oi];
+// Step 2, the shortcuts of the cost and the hard check: whether forecast
+// oi's centres stay farther than need_m from the candidate's (their bounding
+// boxes): for the cost forecast_skip_m_ (every step would add no
+// probability and no overlap), for the hard check forecast_touch_m_. The
+// squared distance decides where hypot did: both distances have far more
+// slack (kFarSkipMarginM, kTouchSlackM) than their rounding differs.
+bool FrenetPlanner::far_apart(const CentreBox& box, std::size_t oi, double need_m) const {
   if (!(need_m > 0)) return false;
   const Vec2 &lo = forecast_lo_[oi], &hi = forecast_hi_[oi];
   const double dx = std::max({0.0, lo.x() - box.x1, box.x0 - hi.x()});
@@ -489,18 +498,26 @@ const Vec2* FrenetPlanner::ego_directions(int c) {
 
 // Step 2, hard collisions: the ego box, grown by obstacle_margin_m, against
 // the predicted box of each obstacle slower than hard_check_below_mps at the
-// same step (as far as its forecast goes).
+// same step (as far as its forecast goes). Forecasts whose centres all stay
+// beyond forecast_touch_m_, and steps whose centres do, cannot overlap and
+// are skipped.
 bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obstacles) {
   const double len = box_length_m_, wid = box_width_m_;
+  CentreBox box;
+  bool have_box = false;
   for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
     const ObstacleForecast& o = obstacles[oi];
     if (!(o.speed_mps < cfg_.hard_check_below_mps)) continue;
+    if (!have_box) box = centre_box(c), have_box = true;
+    const double touch_m = forecast_touch_m_[oi];
+    if (far_apart(box, oi, touch_m)) continue;
     const Vec2* ego_dir = ego_directions(c);
     const Vec2* dir = forecast_dir_.data() + forecast_begin_[oi];
     for (int k = 0; k < steps_ && k < static_cast<int>(o.centre.size()); ++k) {
       const std::size_t i = at(c, k), kk = static_cast<std::size_t>(k);
-      if (boxes_overlap(Vec2(cx_[i], cy_[i]), ego_dir[kk], len, wid, o.centre[kk], dir[kk], o.length_m, o.width_m))
-        return false;
+      const Vec2 p(cx_[i], cy_[i]);
+      if ((p - o.centre[kk]).squaredNorm() > touch_m * touch_m) continue;  // circumscribed circles apart
+      if (boxes_overlap(p, ego_dir[kk], len, wid, o.centre[kk], dir[kk], o.length_m, o.width_m)) return false;
     }
   }
   return true;

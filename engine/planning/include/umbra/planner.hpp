@@ -193,7 +193,7 @@ class FrenetPlanner {
   };
   CentreBox centre_box(int c) const;
   double skip_distance_m(const ObstacleForecast& o) const;
-  bool far_apart(const CentreBox& box, std::size_t oi) const;
+  bool far_apart(const CentreBox& box, std::size_t oi, double need_m) const;
   bool collision_free(int c, std::span<const ObstacleForecast> obstacles);
   const Vec2* ego_directions(int c);
   void store_sorted();
@@ -241,6 +241,7 @@ class FrenetPlanner {
   int ego_dir_of_ = -1;                          // the candidate ego_dir_ holds (ego_directions)
   std::vector<Vec2> forecast_lo_, forecast_hi_;  // per forecast: its centres' bounding box
   std::vector<double> forecast_skip_m_;          // per forecast: skip_distance_m
+  std::vector<double> forecast_touch_m_;         // per forecast: its box and the grown ego box cannot meet beyond this
 };
 
 }  // namespace umbra
