@@ -129,18 +129,31 @@ TEST(Drive, AddedAgentFollowsItsLanelet) {
                std::invalid_argument);
 }
 
-TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
+// The bundled scenario's route and a planner on it (default config), the
+// ego at the planning problem's start at 7 m/s.
+struct BundledPlanner {
   const Scenario sc = read_commonroad_file(test::default_scenario());
-  const RoadNetwork net(sc);
+  const RoadNetwork net{sc};
   const Route route = plan_route(net, sc.planning_problems.at(0));
-  PlannerConfig cfg;
-  FrenetPlanner planner(net, route.reference, route.lanes, cfg, sc.dt_s);
-  const auto f = route.reference.project(*sc.planning_problems.at(0).initial_state.position);
-  ASSERT_TRUE(f);
-  FrenetState st;
-  st.s = f->s;
-  st.d = f->d;
-  st.s_d = 7.0;
+  const PlannerConfig cfg;
+  FrenetPlanner planner{net, route.reference, route.lanes, cfg, sc.dt_s};
+  const FrenetState st = start();
+  FrenetState start() const {
+    const auto f = route.reference.project(*sc.planning_problems.at(0).initial_state.position);
+    FrenetState x;
+    x.s = f.value().s;
+    x.d = f.value().d;
+    x.s_d = 7.0;
+    return x;
+  }
+};
+
+TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
+  BundledPlanner bp;
+  const Route& route = bp.route;
+  const PlannerConfig& cfg = bp.cfg;
+  FrenetPlanner& planner = bp.planner;
+  const FrenetState& st = bp.st;
   planner.plan(st, {});
   const TrajectoryBatch& b = planner.feasible();
   ASSERT_GT(b.count, 10);
@@ -176,17 +189,11 @@ TEST(Planner, CandidatesAreSortedFeasibleAndWithinLimits) {
 // meets none of theirs at any step (boxes_overlap at every step, no
 // shortcut).
 TEST(Planner, HardCheckRejectsExactlyTheCandidatesThatMeetAnObstacle) {
-  const Scenario sc = read_commonroad_file(test::default_scenario());
-  const RoadNetwork net(sc);
-  const Route route = plan_route(net, sc.planning_problems.at(0));
-  PlannerConfig cfg;
-  FrenetPlanner planner(net, route.reference, route.lanes, cfg, sc.dt_s);
-  const auto f = route.reference.project(*sc.planning_problems.at(0).initial_state.position);
-  ASSERT_TRUE(f);
-  FrenetState st;
-  st.s = f->s;
-  st.d = f->d;
-  st.s_d = 7.0;
+  BundledPlanner bp;
+  const Route& route = bp.route;
+  const PlannerConfig& cfg = bp.cfg;
+  FrenetPlanner& planner = bp.planner;
+  const FrenetState& st = bp.st;
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> ahead(4, 60), side(-6, 6), turn(-M_PI, M_PI);
   std::vector<ObstacleForecast> peds(60);
