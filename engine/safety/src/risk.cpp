@@ -201,26 +201,23 @@ TrajectoryRisk RiskAssessor::risk_until_failure(const PairInputs& in, const Pred
 
 void RiskAssessor::assess(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out,
                           int first, int count) const {
-  check_inputs(batch, pred, out);
-  if (first < 0 || count < 0 || first + count > batch.count)
-    throw std::out_of_range("assess: trajectories " + std::to_string(first) + " .. " + std::to_string(first + count) +
-                            " outside a batch of " + std::to_string(batch.count));
   rate(batch, pred, out, first, count, false);
 }
 
 void RiskAssessor::assess_until_failure(const TrajectoryBatch& batch, const Predictions& pred,
                                         std::span<TrajectoryRisk> out, int first, int count) const {
+  rate(batch, pred, out, first, count, true);
+}
+
+// Both assess() over a range and assess_until_failure(): the checks, then
+// the range's ratings, on the calling thread below kParallelPairs pairs,
+// else in blocks on the arena (each block its own hint when `until_failure`).
+void RiskAssessor::rate(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out, int first,
+                        int count, bool until_failure) const {
   check_inputs(batch, pred, out);
   if (first < 0 || count < 0 || first + count > batch.count)
     throw std::out_of_range("assess: trajectories " + std::to_string(first) + " .. " + std::to_string(first + count) +
                             " outside a batch of " + std::to_string(batch.count));
-  rate(batch, pred, out, first, count, true);
-}
-
-// The range's ratings, on the calling thread below kParallelPairs pairs,
-// else in blocks on the arena (each block its own hint when `until_failure`).
-void RiskAssessor::rate(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out, int first,
-                        int count, bool until_failure) const {
   prepare(batch, pred, first, count);
   const PairInputs in = pair_inputs(batch, pred);
   auto block = [&](int from, int to) {
