@@ -97,6 +97,8 @@ TEST(Profiles, BadNamesAndChoicesAreInputErrors) {
 // kLargestHeapBlockBytes comes from the heap, not a mapping of its own, and
 // freeing it hands nothing back to the kernel. Without the setting glibc
 // maps an 8 MiB block by itself (or trims the heap when it is freed).
+// ctest runs each test in a process of its own, so no earlier test's frees
+// have raised glibc's dynamic threshold first.
 TEST(Memory, FreedBlocksStayInTheProcess) {
 #if !defined(__GLIBC__) || defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
   GTEST_SKIP() << "glibc's allocator only (the sanitizers bring their own)";

@@ -225,6 +225,13 @@ TEST(Planner, HardCheckRejectsExactlyTheCandidatesThatMeetAnObstacle) {
   planner.plan(st, peds);
   EXPECT_EQ(planner.feasible().count, free);
   for (int i = 0; i < planner.feasible().count; ++i) EXPECT_FALSE(meets_one(planner.feasible(), i)) << i;
+  // A forecast that is not finite is not skipped however far it is: the
+  // separating-axis test's answer for it (an overlap) stands.
+  ObstacleForecast bad = peds[0];
+  bad.centre.assign(bad.centre.size(), route.reference.point(st.s) + Vec2(500, 500));
+  bad.heading_rad[3] = std::numeric_limits<double>::quiet_NaN();
+  planner.plan(st, std::vector<ObstacleForecast>{bad});
+  EXPECT_EQ(planner.feasible().count, 0);
 }
 
 // The road check against brute force (every lanelet's containment test), on

@@ -11,6 +11,11 @@ namespace umbra::kernels {
 // angle, no atan2), the order check, then per neighbouring pair 1 - cos.
 // Branch-free, so the loop vectorises across the row's cells.
 void gap_keys(const float* x, const float* y, int cols, int row, int c_begin, int c_end, double* key) {
+#if defined(UMBRA_CHECK_PRECONDITIONS)
+  // Sanitizer builds: a source off the grid would read a neighbouring
+  // lane's cells of the same flat array, which no sanitizer sees; trap.
+  if (row < 2 || c_begin < 2 || c_end > cols - 2) __builtin_trap();
+#endif
   constexpr double kInf = std::numeric_limits<double>::infinity();
   constexpr int kStraight = 4;  // kGapSources[4] = {1, 0}
   const std::ptrdiff_t n = cols;

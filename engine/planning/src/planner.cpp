@@ -143,6 +143,15 @@ std::vector<int> corridor_lanes(const RoadNetwork& net, std::vector<int> near, c
   return near;
 }
 
+// Whether forecast o's first n centres and headings and its size are all
+// finite.
+bool finite_forecast(const ObstacleForecast& o, std::size_t n) {
+  if (!std::isfinite(o.length_m) || !std::isfinite(o.width_m)) return false;
+  for (std::size_t k = 0; k < n; ++k)
+    if (!o.centre[k].allFinite() || !std::isfinite(o.heading_rad[k])) return false;
+  return true;
+}
+
 }  // namespace
 
 FrenetPlanner::FrenetPlanner(const RoadNetwork& net, const CurvilinearFrame& gamma, std::vector<int> route_lanes,
@@ -231,8 +240,11 @@ void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> o
     forecast_lo_.push_back(lo);
     forecast_hi_.push_back(hi);
     forecast_skip_m_.push_back(skip_distance_m(o));
-    forecast_touch_m_.push_back(0.5 * std::hypot(box_length_m_, box_width_m_) +
-                                0.5 * std::hypot(o.length_m, o.width_m) + kTouchSlackM);
+    // A forecast with a value that is not finite is never skipped: the
+    // separating-axis test decides as before (it reports an overlap).
+    forecast_touch_m_.push_back(finite_forecast(o, n) ? 0.5 * std::hypot(box_length_m_, box_width_m_) +
+                                                            0.5 * std::hypot(o.length_m, o.width_m) + kTouchSlackM
+                                                      : std::numeric_limits<double>::infinity());
     for (std::size_t k = 0; k < n; ++k)
       forecast_dir_.emplace_back(std::cos(o.heading_rad[k]), std::sin(o.heading_rad[k]));
   }

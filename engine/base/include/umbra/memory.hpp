@@ -1,6 +1,7 @@
 // Process-wide allocator settings for programs that load one scenario after
-// another (umbra evaluate, the benchmarks). A library does not change them by
-// itself: a program that embeds umbra chooses.
+// another (umbra evaluate, the benchmarks, umbra.sweep's worker processes).
+// The C++ library does not change them by itself: a program that embeds
+// umbra chooses.
 #pragma once
 
 #include <cstddef>

@@ -75,9 +75,11 @@ class RiskAssessor {
   // The same, except that a trajectory that fails may be rated only until
   // it fails (out[i].complete false): for a caller that needs only the
   // first that passes. Each one that passes is rated in full, bit for bit
-  // as assess() rates it; pass or fail is assess()'s. Starts each
-  // trajectory with the prediction that failed the one before it (in cost
-  // order, neighbours mostly fail on the same agent).
+  // as assess() rates it, and pass or fail is assess()'s, for any thread
+  // count; which failing ones are rated in part, and their partial values,
+  // may depend on it (each block of work starts afresh). Within a block,
+  // each trajectory starts with the prediction that failed the one before
+  // it (in cost order, neighbours mostly fail on the same agent).
   void assess_until_failure(const TrajectoryBatch& batch, const Predictions& pred, std::span<TrajectoryRisk> out,
                             int first, int count) const;
   const SafetyConfig& config() const { return cfg_; }
