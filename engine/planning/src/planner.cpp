@@ -242,9 +242,9 @@ void FrenetPlanner::fill_forecast_directions(std::span<const ObstacleForecast> o
     forecast_skip_m_.push_back(skip_distance_m(o));
     // A forecast with a value that is not finite is never skipped: the
     // separating-axis test decides as before (it reports an overlap).
-    forecast_touch_m_.push_back(finite_forecast(o, n) ? 0.5 * std::hypot(box_length_m_, box_width_m_) +
-                                                            0.5 * std::hypot(o.length_m, o.width_m) + kTouchSlackM
-                                                      : std::numeric_limits<double>::infinity());
+    forecast_touch_m_.push_back(finite_forecast(o, n)
+                                    ? overlap_gap_m_ + 0.5 * std::hypot(o.length_m, o.width_m) + kTouchSlackM
+                                    : std::numeric_limits<double>::infinity());
     for (std::size_t k = 0; k < n; ++k)
       forecast_dir_.emplace_back(std::cos(o.heading_rad[k]), std::sin(o.heading_rad[k]));
   }
@@ -281,8 +281,10 @@ void FrenetPlanner::plan(const FrenetState& st, std::span<const ObstacleForecast
         to_world(c);
         const std::size_t cc = static_cast<std::size_t>(c);
         cdrivable_[cc] = cdrivable_[cc] && kinematics_ok(c) && on_road(c);
-        score(c, obstacles);
-        cok_[cc] = cdrivable_[cc] && collision_free(c, obstacles);
+        // The candidate's centres' box, once for the cost's and the hard check's shortcuts.
+        const CentreBox box = cdrivable_[cc] ? centre_box(c) : CentreBox{};
+        score(c, box, obstacles);
+        cok_[cc] = cdrivable_[cc] && collision_free(c, box, obstacles);
 
         ++c;
       }
@@ -392,7 +394,7 @@ bool FrenetPlanner::drivable_at(const Vec2& p) const {
 // with every predicted obstacle, and w_predicted_collision per step at which
 // the ego box (grown by obstacle_margin_m) overlaps the predicted box of an
 // obstacle that the hard check leaves out (the moving ones).
-void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
+void FrenetPlanner::score(int c, const CentreBox& box, std::span<const ObstacleForecast> obstacles) {
   const std::size_t cc = static_cast<std::size_t>(c);
   double v_des = cfg_.desired_speed_mps;
   if (stop_.active) {
@@ -405,7 +407,6 @@ void FrenetPlanner::score(int c, std::span<const ObstacleForecast> obstacles) {
   const double len = box_length_m_, wid = box_width_m_, overlap_gap_m = overlap_gap_m_;
   double prob = 0;
   int overlaps = 0;
-  const CentreBox box = cdrivable_[cc] ? centre_box(c) : CentreBox{};
   if (cdrivable_[cc])
     for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
       const ObstacleForecast& o = obstacles[oi];
@@ -473,8 +474,8 @@ double FrenetPlanner::time_to_cover(double distance_m, double v_mps) const {
   return ramp_s + (distance_m - ramp_m) / top;
 }
 
-// Step 2, the cost's shortcut: the bounding box of candidate c's centres,
-// once for all forecasts.
+// Step 2, the shortcuts of the cost and the hard check: the bounding box of
+// candidate c's centres, once for all forecasts (plan() passes it to both).
 FrenetPlanner::CentreBox FrenetPlanner::centre_box(int c) const {
   const std::size_t b = at(c, 0), e = b + static_cast<std::size_t>(steps_);
   const auto [x0, x1] = std::minmax_element(cx_.begin() + b, cx_.begin() + e);
@@ -513,14 +514,11 @@ const Vec2* FrenetPlanner::ego_directions(int c) {
 // same step (as far as its forecast goes). Forecasts whose centres all stay
 // beyond forecast_touch_m_, and steps whose centres do, cannot overlap and
 // are skipped.
-bool FrenetPlanner::collision_free(int c, std::span<const ObstacleForecast> obstacles) {
+bool FrenetPlanner::collision_free(int c, const CentreBox& box, std::span<const ObstacleForecast> obstacles) {
   const double len = box_length_m_, wid = box_width_m_;
-  CentreBox box;
-  bool have_box = false;
   for (std::size_t oi = 0; oi < obstacles.size(); ++oi) {
     const ObstacleForecast& o = obstacles[oi];
     if (!(o.speed_mps < cfg_.hard_check_below_mps)) continue;
-    if (!have_box) box = centre_box(c), have_box = true;
     const double touch_m = forecast_touch_m_[oi];
     if (far_apart(box, oi, touch_m)) continue;
     const Vec2* ego_dir = ego_directions(c);

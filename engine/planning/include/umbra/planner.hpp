@@ -185,7 +185,6 @@ class FrenetPlanner {
   bool kinematics_ok(int c) const;
   void to_world(int c);
   bool on_road(int c) const;
-  void score(int c, std::span<const ObstacleForecast> obstacles);
   double goal_delay_s(int c) const;
   double time_to_cover(double distance_m, double v_mps) const;
   struct CentreBox {
@@ -194,7 +193,8 @@ class FrenetPlanner {
   CentreBox centre_box(int c) const;
   double skip_distance_m(const ObstacleForecast& o) const;
   bool far_apart(const CentreBox& box, std::size_t oi, double need_m) const;
-  bool collision_free(int c, std::span<const ObstacleForecast> obstacles);
+  void score(int c, const CentreBox& box, std::span<const ObstacleForecast> obstacles);
+  bool collision_free(int c, const CentreBox& box, std::span<const ObstacleForecast> obstacles);
   const Vec2* ego_directions(int c);
   void store_sorted();
   void store_fallback(int brake);
