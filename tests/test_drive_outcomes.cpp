@@ -5,6 +5,7 @@
 #include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -297,6 +298,15 @@ TEST(DriveOutcome, RecordedEgoAmongTheObstaclesIsLeftOut) {
   Scenario off = sc;
   off.obstacles[1] = moving_car(3, 41.5, 0, 150);
   EXPECT_FALSE(find_ego_obstacle(off, off.planning_problems[0]));
+  // Never a building, a static obstacle or a pedestrian on that spot.
+  for (const auto& [role, type] : {std::pair{ObstacleRole::Environment, ObstacleType::Building},
+                                   std::pair{ObstacleRole::Static, ObstacleType::Car},
+                                   std::pair{ObstacleRole::Dynamic, ObstacleType::Pedestrian}}) {
+    Scenario other = sc;
+    other.obstacles[1].role = role;
+    other.obstacles[1].type = type;
+    EXPECT_FALSE(find_ego_obstacle(other, other.planning_problems[0]));
+  }
   DriveOptions o;
   o.mode = DriveMode::Baseline;
   o.planner.desired_speed_mps = 1e-3;
@@ -392,7 +402,9 @@ TEST(Planner, SamplesEightHundredCandidatesWithinTheLimits) {
       const std::size_t k = static_cast<std::size_t>(i) * b.steps + t;
       const double step = std::hypot(b.x[k] - b.x[k - 1], b.y[k] - b.y[k - 1]);
       const double turn = std::fabs(wrap_angle(b.orientation_rad[k] - b.orientation_rad[k - 1]));
-      if (step > 0.05) EXPECT_LE(turn / step, kappa + 1e-9);
+      if (step > 0.05) {
+        EXPECT_LE(turn / step, kappa + 1e-9);
+      }
       // Lateral acceleration: speed x yaw rate, the yaw rate averaged over
       // 0.3 s (the planner's window, which keeps the reference path's vertex
       // noise out of the limit).

@@ -184,6 +184,9 @@ std::optional<std::size_t> find_ego_obstacle(const Scenario& sc, const PlanningP
   std::optional<std::size_t> best;
   double best_d = kEgoObstacleDistanceM;
   for (std::size_t i = 0; i < sc.obstacles.size(); ++i) {
+    // A recorded ego is a vehicle that moves: a building, a static obstacle
+    // or a pedestrian where the ego starts is a real obstacle.
+    if (sc.obstacles[i].role != ObstacleRole::Dynamic || sc.obstacles[i].type == ObstacleType::Pedestrian) continue;
     const auto pose = sc.obstacles[i].pose_at(t0);
     if (!pose) continue;
     const double d = (pose->position - *s.position).norm();

@@ -131,10 +131,11 @@ struct AgentPlacementError : std::invalid_argument {
 // AgentPlacementError for an added agent on no lanelet.
 DriveResult drive(const Scenario& sc, const DriveOptions& o, const std::function<void(const DriveView&)>& on_step = {});
 
-// The obstacle that is the ego itself in a recorded scenario: one whose pose
-// at the initial time lies within kEgoObstacleDistanceM of the initial
-// position with heading within kEgoObstacleHeadingRad (the nearest of
-// several). Nullopt when none does or the problem has no initial position.
+// The obstacle that is the ego itself in a recorded scenario: a dynamic
+// obstacle, not a pedestrian, whose pose at the initial time lies within
+// kEgoObstacleDistanceM of the initial position with heading within
+// kEgoObstacleHeadingRad (the nearest of several). Nullopt when none does or
+// the problem has no initial position.
 inline constexpr double kEgoObstacleDistanceM = 0.5;
 inline constexpr double kEgoObstacleHeadingRad = 0.35;  // 20 degrees
 std::optional<std::size_t> find_ego_obstacle(const Scenario& sc, const PlanningProblem& pp);
