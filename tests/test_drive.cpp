@@ -67,6 +67,31 @@ TEST(Drive, HiddenCyclistOursSlowsEarlyAndDoesNotCollideBaselineDoesWorse) {
   }
 }
 
+// ZAM_Urban-3_34 (docs/reproduction.md): its pedestrians exist at steps 0
+// and 1 only; pedestrian 444, last seen stepping onto the ego's lane 36 m
+// ahead, is tracked out of sight and holds the ego below the speed its goal
+// needs. Without tracked obstacles in the risk (max_tracked 0), or without
+// that one pedestrian, the ego reaches the goal.
+TEST(Drive, APedestrianTrackedOutOfSightHoldsTheEgoBackOnUrban3_34) {
+  UMBRA_REQUIRE_SHARED();
+  const Scenario sc = read_commonroad_file(test::shared_scenarios() + "/extra/ZAM_Urban-3_34_P-48837.xml");
+  const DriveOptions o;
+  const DriveResult held = drive(sc, o);
+  EXPECT_FALSE(held.collision);
+  EXPECT_FALSE(held.goal_reached);
+  DriveOptions untracked = o;
+  untracked.cfg.safety.max_tracked = 0;
+  EXPECT_TRUE(drive(sc, untracked).goal_reached);
+  Scenario without = sc;
+  const auto it =
+      std::find_if(without.obstacles.begin(), without.obstacles.end(), [](const Obstacle& ob) { return ob.id == 444; });
+  ASSERT_NE(it, without.obstacles.end());
+  without.obstacles.erase(it);
+  const DriveResult free = drive(without, o);
+  EXPECT_TRUE(free.goal_reached);
+  EXPECT_FALSE(free.collision);
+}
+
 // With lane-following predictions (the default) the baseline, once it sees
 // the cyclist, foresees its path along the lanelet and avoids it as well;
 // ours still slows before the cyclist is visible and never collides.
