@@ -21,6 +21,9 @@ void bind_safety_config(py::module_& m) {
       .def_readwrite("max_vehicles", &SafetyConfig::max_vehicles,
                      "At most this many vehicle phantoms (cars, bicycles, trucks together)")
       .def_readwrite("max_tracked", &SafetyConfig::max_tracked, "At most this many obstacles tracked out of sight")
+      .def_readwrite("drop_tracks_in_view", &SafetyConfig::drop_tracks_in_view,
+                     "Drop a tracked obstacle once a sensor sees every place it could have reached (default False: "
+                     "keep it track_timeout_s, as the reference)")
       .def_readwrite("max_predictions_per_agent", &SafetyConfig::max_predictions_per_agent,
                      "At most this many predictions per agent (path x end-speed factor)")
       .def_readwrite("max_trajectories", &SafetyConfig::max_trajectories, "Budget of one Engine.assess call")

@@ -896,6 +896,60 @@ TEST(KernelVisibility, TargetsAgainstExactRayCasting) {
 // 27.6 deg) pass cos >= cos(8 deg) - 8/64 = 0.865, which admits centres up to
 // 30.1 deg. KNOWN KERNEL BUG: this test fails until bin_in_fov() compares
 // angles (e.g. the bin centre against half fov + half a bin, 4/B rad).
+// circle_in_view (visibility.hpp): true only when every point of the disc is
+// visible by exact ray casting (within float tolerance of a boundary), on the
+// random scenes; the hand cases below show it is not always false.
+TEST(KernelVisibility, CircleInViewOnlyWhenEveryPointIsVisible) {
+  std::mt19937 rng(7011);
+  long in_view = 0, discs = 0;
+  for (int idx = 0; idx < 300; ++idx) {
+    const Scene s = make_scene(rng, idx);
+    SCOPED_TRACE(testing::Message() << "scene " << idx << " bins " << s.v.bins);
+    for (int k = 0; k < 40; ++k) {
+      const V2 c = random_place(rng, s.range, 0.02, 1.1);
+      const double r = log_uniform(rng, 0.05, 15.0);
+      const float fx = fl(s.v.sx + c.x), fy = fl(s.v.sy + c.y), fr = fl(r);
+      ++discs;
+      if (!kernels::circle_in_view(s.depth, s.v, fx, fy, fr)) continue;
+      ++in_view;
+      const V2 cc{static_cast<double>(fx) - s.v.sx, static_cast<double>(fy) - s.v.sy};
+      // The boundary and four inner rings, 64 points each, and the centre.
+      for (int ring = 0; ring <= 4; ++ring)
+        for (int j = 0; j < (ring == 0 ? 1 : 64); ++j) {
+          const V2 p = cc + (fr * ring / 4.0) * polar(1.0, 2 * kPi * j / 64.0);
+          if (!exact_visible(s, p) && boundary_closeness(s, p) > 1)
+            ADD_FAILURE() << "disc at (" << cc.x << ", " << cc.y << ") radius " << fr
+                          << " is called in view, but its point (" << p.x << ", " << p.y << ") is hidden";
+        }
+    }
+  }
+  // Both answers occur often enough for the check to mean something.
+  EXPECT_GT(in_view, discs / 50) << in_view << " of " << discs;
+  EXPECT_LT(in_view, discs / 2) << in_view << " of " << discs;
+}
+
+TEST(KernelVisibility, CircleInViewHandCases) {
+  PolarView v;
+  v.range_m = 60;
+  v.bins = kernels::bins_for(v.range_m, 0.125f);
+  std::vector<float> depth(static_cast<std::size_t>(v.bins));
+  kernels::depth_clear(depth, v);
+  EXPECT_TRUE(kernels::circle_in_view(depth, v, 20, 0, 2));
+  EXPECT_FALSE(kernels::circle_in_view(depth, v, 58.5, 0, 2));  // reaches past the range
+  EXPECT_FALSE(kernels::circle_in_view(depth, v, 1, 0, 2));     // the sensor inside it
+  // A post at 10 m hides part of the disc behind it, not a disc beside it.
+  kernels::depth_add_circle(depth, {}, v, 10, 0.5f, 0.2f, 1);
+  EXPECT_FALSE(kernels::circle_in_view(depth, v, 20, 0, 2));
+  EXPECT_TRUE(kernels::circle_in_view(depth, v, 0, 20, 2));
+  // A disc nearer than the post, in its bins, is in view.
+  EXPECT_TRUE(kernels::circle_in_view(depth, v, 5, 0.25f, 0.5f));
+  // A field of view of 90 degrees ahead: a disc across its edge is not in view.
+  kernels::depth_clear(depth, v);
+  v.cos_half_fov = std::cos(static_cast<float>(kPi) / 4);
+  EXPECT_TRUE(kernels::circle_in_view(depth, v, 20, 0, 2));
+  EXPECT_FALSE(kernels::circle_in_view(depth, v, 20, 20, 2));
+}
+
 TEST(KernelVisibility, SegmentOutsideANarrowFieldOfViewIsNotVisible) {
   PolarView v;
   v.bins = 64;

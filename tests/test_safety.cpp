@@ -299,6 +299,43 @@ TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
   EXPECT_EQ(rig.safety->tracked_count(), 1);
 }
 
+// drop_tracks_in_view: a car last seen 36 m away in open view is gone as
+// soon as the sensor sees every place it could have reached; behind a truck
+// (the sight line from the ego to it crosses the truck) it stays tracked.
+TEST(TrackedObstacles, DroppedInViewOnlyWhenEveryPlaceItCouldReachIsSeen) {
+  Observation car;
+  car.slot = 0;
+  car.id = 42;
+  car.type = AgentType::Car;
+  car.position = Vec2(10, -30);
+  car.orientation_rad = M_PI / 2;
+  car.velocity_mps = 5;
+  car.length_m = 4.5;
+  car.width_m = 1.8;
+  // Steps 0 (seen) to last (not seen); the tracked count after each.
+  auto tracked = [&](const std::string& xml, bool drop, int last) {
+    SafetyConfig scfg;
+    scfg.drop_tracks_in_view = drop;
+    Rig rig(xml, {}, scfg);
+    std::vector<Observation> obs{car};
+    std::vector<int> counts;
+    for (int t = 0; t <= last; ++t) {
+      scenario_occluders(rig.sc, t, rig.eng->origin(), false, rig.occ, rig.targets);
+      rig.eng->step(t, kEgo, rig.occ, rig.targets);
+      obs[0].visible = t == 0;
+      rig.safety->update(t, kEgo, obs);
+      counts.push_back(rig.safety->tracked_count());
+    }
+    return counts;
+  };
+  const std::string open = crossing_xml(0, 0, 0, 0), behind_truck = crossing_xml(0, -15, 8, 3);
+  EXPECT_EQ(tracked(open, false, 3), (std::vector<int>{0, 1, 1, 1}));
+  EXPECT_EQ(tracked(open, true, 3), (std::vector<int>{0, 0, 0, 0}));
+  std::vector<int> kept(21, 1);  // seen at step 0, tracked 2 s after
+  kept[0] = 0;
+  EXPECT_EQ(tracked(behind_truck, true, 20), kept);
+}
+
 // n straight trajectories of `steps` steps from random places, headings and
 // speeds around the crossing of crossing_xml.
 TrajectoryBatch random_batch(int n, int steps, unsigned seed) {

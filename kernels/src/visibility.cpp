@@ -8,6 +8,8 @@ namespace umbra::kernels {
 namespace {
 
 constexpr float kDiamondTurn = 4.0f;  // diamond angle of a full turn
+// circle_in_view widens the radius by this fraction and this many metres.
+constexpr float kInViewSlackFraction = 1e-3f, kInViewSlackM = 1e-3f;
 
 // Unit-diamond direction (|x| + |y| = 1) of diamond angle p.
 inline void diamond_dir(float p, float& x, float& y) {
@@ -210,6 +212,29 @@ bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx,
       vis = d2 < v.range_m * v.range_m && d2 <= depth2[static_cast<std::size_t>(b)] * kSelfSlack;
   });
   return vis;
+}
+
+// Method: the circle's farthest distance from the sensor, D + r, against
+// the depth of every bin of its tangent span, widened by kInViewSlackFraction and kInViewSlackM so that
+// float rounding of the tangent bearings cannot drop an edge bin. A bin's
+// depth is its nearest occluder, so a point nearer than that is in view
+// wherever it lies in the bin. Field of view: the span's edges within the
+// half angle. O(bins spanned).
+bool circle_in_view(std::span<const float> depth2, const PolarView& v, float cx, float cy, float r) {
+  if (v.bins <= 0 || depth2.size() < static_cast<std::size_t>(v.bins) || !(r >= 0)) return false;
+  cx -= v.sx, cy -= v.sy;
+  const float wide = r * (1.0f + kInViewSlackFraction) + kInViewSlackM;
+  const float D = std::sqrt(cx * cx + cy * cy);
+  if (!(D > wide)) return false;  // the sensor inside it, or too close to tell
+  const float far2 = (D + wide) * (D + wide);
+  if (!(far2 < v.range_m * v.range_m)) return false;
+  if (v.cos_half_fov >= -1.0f) {
+    const float off = std::acos(std::clamp((cx * v.hx + cy * v.hy) / D, -1.0f, 1.0f)) + std::asin(wide / D);
+    if (!(off <= std::acos(std::clamp(v.cos_half_fov, -1.0f, 1.0f)))) return false;
+  }
+  bool all = true;
+  circle_bins(v, cx, cy, wide, [&](int b, float) { all = all && far2 < depth2[static_cast<std::size_t>(b)]; });
+  return all;
 }
 
 bool point_visible(std::span<const float> depth2, const PolarView& v, float x, float y) {

@@ -89,6 +89,7 @@ class SafetyConfig:
     max_pedestrians: int
     max_vehicles: int
     max_tracked: int
+    drop_tracks_in_view: bool
     max_predictions_per_agent: int
     max_trajectories: int
     horizon_s: float

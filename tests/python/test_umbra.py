@@ -185,6 +185,11 @@ def test_profiles_from_python():
     assert c.safety.fallback == "collision_free" and abs(c.safety.r_max - 0.2) < 1e-12
     c.cadence_steps = 3
     assert "cadence_steps: 3 " in c.to_yaml()
+    # An option outside both profiles, set from Python and kept in the YAML.
+    assert not paper.safety.drop_tracks_in_view and not strict.safety.drop_tracks_in_view
+    c.safety.drop_tracks_in_view = True
+    assert "drop_tracks_in_view: true " in c.to_yaml()
+    assert umbra.EngineConfig.from_yaml_string(c.to_yaml()).safety.drop_tracks_in_view
     with pytest.raises(Exception):
         umbra.EngineConfig.from_profile("lenient")
 

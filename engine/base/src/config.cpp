@@ -33,6 +33,8 @@ void check_safety_config(const SafetyConfig& s, const std::string& path) {
       throw InputError(path, 0, "prediction_length_scale, prediction_width_scale and turn_window_m must be positive");
   if (!(s.turn_probe_m >= 0) || !std::isfinite(s.turn_probe_m) || !std::isfinite(s.turn_min_angle_rad))
     throw InputError(path, 0, "turn_probe_m must be >= 0 and turn_min_angle_rad finite");
+  if (!(s.track_reach_accel_mps2 >= 0) || !std::isfinite(s.track_reach_accel_mps2))
+    throw InputError(path, 0, "track_reach_accel_mps2 must be finite and >= 0");
 }
 
 }  // namespace

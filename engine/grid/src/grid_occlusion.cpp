@@ -404,6 +404,15 @@ bool GridOcclusion::point_visible(const Vec2& world) const {
   return false;
 }
 
+bool GridOcclusion::disc_in_view(const Vec2& world, double radius_m) const {
+  const Vec2 p = world - origin_;
+  for (std::size_t k = 0; k < views_.size(); ++k)
+    if (views_[k].bins > 0 && kernels::circle_in_view(depth_of(k), views_[k], static_cast<float>(p.x()),
+                                                      static_cast<float>(p.y()), static_cast<float>(radius_m)))
+      return true;
+  return false;
+}
+
 std::array<Vec2, 4> GridOcclusion::cell_corners(const LaneGrid& g, int r, int c) const {
   const LaneFrame& f = net_.lane(g.lane).frame;
   return corners_between(g, f.rung(r * g.ds_m), f.rung((r + 1) * g.ds_m), c);

@@ -253,6 +253,11 @@ std::vector<Field> safety_fields() {
       UMBRA_SAFETY_FIELD(variance_growth_per_step, "variance factor per prediction step"),
       UMBRA_SAFETY_FIELD(track_timeout_s, "obstacles out of sight are predicted this long (s)"),
       UMBRA_SAFETY_FIELD(max_tracked, "most obstacles tracked out of sight"),
+      UMBRA_SAFETY_FIELD(drop_tracks_in_view,
+                         "drop a tracked obstacle once a sensor sees every place it could have reached (false: keep it "
+                         "track_timeout_s, as the reference)"),
+      UMBRA_SAFETY_FIELD(track_reach_accel_mps2,
+                         "drop_tracks_in_view: places reached at the last speed plus this acceleration (m/s2)"),
       UMBRA_SAFETY_FIELD(ego_length_m, "ego length (m)"),
       UMBRA_SAFETY_FIELD(ego_width_m, "ego width (m)"),
       UMBRA_SAFETY_FIELD(margin_length_m, "added to the ego length for the collision box (m)"),

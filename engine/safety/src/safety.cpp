@@ -410,6 +410,15 @@ void SafetyModule::add_prediction(int a, Pos&& pos) {
   agents_[static_cast<std::size_t>(a)].predictions++;
 }
 
+// update(), step 2 with drop_tracks_in_view: whether a sensor now sees every
+// place an obstacle last seen as `last`, unseen_s ago, could be (config.hpp).
+bool SafetyModule::gone(const Observation& last, double unseen_s) const {
+  const double reach = std::fabs(last.velocity_mps) * unseen_s +
+                       0.5 * cfg_.track_reach_accel_mps2 * unseen_s * unseen_s +
+                       0.5 * std::hypot(last.length_m, last.width_m);
+  return eng_.disc_in_view(last.position, reach);
+}
+
 // update(), step 2: obstacles out of sight, kept for track_timeout_s from where they were last seen.
 void SafetyModule::track_unseen_obstacles(int step, std::span<const Observation> observations) {
   Impl& m = *impl_;
@@ -427,7 +436,7 @@ void SafetyModule::track_unseen_obstacles(int step, std::span<const Observation>
     }
     if (!tr.seen || tr.last.is_static) continue;
     const double unseen = (step - tr.last_step) * dt_s_;
-    if (unseen > cfg_.track_timeout_s + 1e-9 || unseen < 0) {
+    if (unseen > cfg_.track_timeout_s + 1e-9 || unseen < 0 || (cfg_.drop_tracks_in_view && gone(tr.last, unseen))) {
       tr.seen = false;
       continue;
     }

@@ -92,6 +92,14 @@ struct SafetyConfig {
   // covariance law counted from the last step they were seen.
   double track_timeout_s = 2.0;
   int max_tracked = 64;
+  // Drop an obstacle tracked out of sight once one sensor sees every place
+  // it could have reached since it was last seen: the disc of radius
+  // |v| t + track_reach_accel_mps2 t^2 / 2 + half its diagonal around its
+  // last position (t: time unseen). It would be seen there, so it is gone
+  // (an obstacle whose data end in view, a detection that stops). Off by
+  // default: the reference keeps every one for track_timeout_s.
+  bool drop_tracks_in_view = false;
+  double track_reach_accel_mps2 = 10.0;  // bounds any road user's speed change
   // Risk: the ego footprint enlarged by the margins; masses; thresholds.
   double ego_length_m = 4.508, ego_width_m = 1.61;
   double margin_length_m = 1.0, margin_width_m = 1.0;  // added to the full length and width

@@ -81,6 +81,10 @@ class GridOcclusion final : public OcclusionModel {
   // After step(): whether some sensor saw a world point (same test as a cell
   // centre). False before the first step. O(sensors).
   bool point_visible(const Vec2& world) const;
+  // After step(): whether one sensor saw every point of the disc (world
+  // centre, radius in m; kernels::circle_in_view). False before the first
+  // step. O(sensors x bins the disc spans).
+  bool disc_in_view(const Vec2& world, double radius_m) const;
 
  private:
   // Visibility, tracking, areas and visible targets (step() checks and times).

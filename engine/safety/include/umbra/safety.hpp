@@ -122,6 +122,7 @@ class SafetyModule {
   void size_predictions();
   void clear_outputs();
   void track_unseen_obstacles(int step, std::span<const Observation> observations);
+  bool gone(const Observation& last, double unseen_s) const;
   void add_tracked_agent(std::size_t slot, double unseen);
   void set_area_of_interest(const EgoState& ego);
   void find_vehicle_candidates(std::span<const Observation> observations);

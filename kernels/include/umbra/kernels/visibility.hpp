@@ -51,6 +51,11 @@ void depth_add_circle(std::span<float> depth2, std::span<std::int32_t> owner, co
 bool segment_visible(std::span<const float> depth2, const PolarView& v, float ax, float ay, float bx, float by);
 bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx, float cy, float r);
 
+// True when every point of the circle is in view: within range and field of
+// view and nearer than its bin's depth (conservative: a circle near the edge
+// of that may be reported not in view). False when the sensor lies inside it.
+bool circle_in_view(std::span<const float> depth2, const PolarView& v, float cx, float cy, float r);
+
 // The cell test of visibility_cells() for one point: in range, in the field
 // of view and nearer than its bin's depth.
 bool point_visible(std::span<const float> depth2, const PolarView& v, float x, float y);
