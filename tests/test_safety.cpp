@@ -254,8 +254,8 @@ TEST(Phantoms, PedestrianBehindTheStaticObstacleAsTheMountedSensorSeesIt) {
   EXPECT_GE(peds, 1);
 }
 
-TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
-  Rig rig(crossing_xml(0, 0, 0, 0));
+// A car on the crossing lane, 36 m from kEgo, driving along it (+y) at 5 m/s.
+Observation crossing_car() {
   Observation car;
   car.slot = 0;
   car.id = 42;
@@ -265,6 +265,12 @@ TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
   car.velocity_mps = 5;
   car.length_m = 4.5;
   car.width_m = 1.8;
+  return car;
+}
+
+TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
+  Rig rig(crossing_xml(0, 0, 0, 0));
+  const Observation car = crossing_car();
   std::vector<Observation> obs{car};
   Outlines none;
   auto step = [&](int t, bool visible) {
@@ -303,15 +309,7 @@ TEST(TrackedObstacles, FollowTheirLaneletAndAreDroppedAfterTheTimeout) {
 // soon as the sensor sees every place it could have reached; behind a truck
 // (the sight line from the ego to it crosses the truck) it stays tracked.
 TEST(TrackedObstacles, DroppedInViewOnlyWhenEveryPlaceItCouldReachIsSeen) {
-  Observation car;
-  car.slot = 0;
-  car.id = 42;
-  car.type = AgentType::Car;
-  car.position = Vec2(10, -30);
-  car.orientation_rad = M_PI / 2;
-  car.velocity_mps = 5;
-  car.length_m = 4.5;
-  car.width_m = 1.8;
+  const Observation car = crossing_car();
   // Steps 0 (seen) to last (not seen); the tracked count after each.
   auto tracked = [&](const std::string& xml, bool drop, int last) {
     SafetyConfig scfg;
