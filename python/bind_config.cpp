@@ -24,6 +24,9 @@ void bind_safety_config(py::module_& m) {
       .def_readwrite("drop_tracks_in_view", &SafetyConfig::drop_tracks_in_view,
                      "Drop a tracked obstacle once a sensor sees every place it could have reached (default False: "
                      "keep it track_timeout_s, as the reference)")
+      .def_readwrite("track_reach_accel_mps2", &SafetyConfig::track_reach_accel_mps2,
+                     "drop_tracks_in_view: the places an obstacle reached at its last speed plus this acceleration "
+                     "(m/s2)")
       .def_readwrite("max_predictions_per_agent", &SafetyConfig::max_predictions_per_agent,
                      "At most this many predictions per agent (path x end-speed factor)")
       .def_readwrite("max_trajectories", &SafetyConfig::max_trajectories, "Budget of one Engine.assess call")

@@ -70,8 +70,8 @@ TEST(Drive, HiddenCyclistOursSlowsEarlyAndDoesNotCollideBaselineDoesWorse) {
 // ZAM_Urban-3_34 (docs/reproduction.md): its pedestrians exist at steps 0
 // and 1 only; pedestrian 444, last seen stepping onto the ego's lane 36 m
 // ahead, is tracked out of sight and holds the ego below the speed its goal
-// needs. Without tracked obstacles in the risk (max_tracked 0), or without
-// that one pedestrian, the ego reaches the goal.
+// needs. Without tracked obstacles in the risk (max_tracked 0), with
+// drop_tracks_in_view, or without that one pedestrian, the ego reaches the goal.
 TEST(Drive, APedestrianTrackedOutOfSightHoldsTheEgoBackOnUrban3_34) {
   UMBRA_REQUIRE_SHARED();
   const Scenario sc = read_commonroad_file(test::shared_scenarios() + "/extra/ZAM_Urban-3_34_P-48837.xml");
@@ -82,6 +82,10 @@ TEST(Drive, APedestrianTrackedOutOfSightHoldsTheEgoBackOnUrban3_34) {
   DriveOptions untracked = o;
   untracked.cfg.safety.max_tracked = 0;
   EXPECT_TRUE(drive(sc, untracked).goal_reached);
+  // drop_tracks_in_view: every place it could have reached is in view at once.
+  DriveOptions dropping = o;
+  dropping.cfg.safety.drop_tracks_in_view = true;
+  EXPECT_TRUE(drive(sc, dropping).goal_reached);
   Scenario without = sc;
   const auto it =
       std::find_if(without.obstacles.begin(), without.obstacles.end(), [](const Obstacle& ob) { return ob.id == 444; });

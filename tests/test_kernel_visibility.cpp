@@ -876,26 +876,16 @@ TEST(KernelVisibility, TargetsAgainstExactRayCasting) {
       st.targets, st.circles, st.exact_visible, st.kernel_visible, st.false_visible,
       100.0 * st.false_visible / st.targets, st.false_visible_beyond_tolerance, st.false_hidden,
       100.0 * st.false_hidden / st.targets, st.clearly_visible_lost);
-  // KNOWN KERNEL BUG (reported, not fixed here): with a field of view below
+  // A bug these expectations found, since fixed: with a field of view below
   // 360 degrees some targets lying wholly outside it, by more than a bin,
-  // are reported visible. bin_in_fov() in kernels/src/visibility.cpp adds its
-  // slack 8/B to the cosine (cos >= cos_half_fov - 8/B) while its comment
-  // promises half a bin of angle; in angle that slack is about
-  // 8 / (B sin(half fov)), and sqrt(16 / B) as the half field of view nears 0
-  // or pi (see SegmentOutsideANarrowFieldOfViewIsNotVisible). These
-  // expectations stay strict until the kernel is fixed.
+  // were reported visible, because bin_in_fov() added its slack 8/B to the
+  // cosine instead of half a bin to the angle (fov_bin_threshold() now does
+  // the latter; SegmentOutsideANarrowFieldOfViewIsNotVisible is the minimal
+  // case).
   EXPECT_EQ(st.false_visible_beyond_tolerance, 0);
   EXPECT_EQ(st.clearly_visible_lost, 0);
 }
 
-// The minimal case of the bug above (T1): 64 bins (8/B = 0.125 rad = 7.2
-// deg), a 16 degree field of view (half 8 deg), a segment at bearings 24-28
-// degrees and a circle at 26 degrees: 16-20 degrees outside the field of
-// view. They fall in bins 4 (18.4-24.4 deg) and 5 (24.4-31.0 deg), which lie
-// wholly outside it, yet both bins count as in view: their centres (21.4 and
-// 27.6 deg) pass cos >= cos(8 deg) - 8/64 = 0.865, which admits centres up to
-// 30.1 deg. KNOWN KERNEL BUG: this test fails until bin_in_fov() compares
-// angles (e.g. the bin centre against half fov + half a bin, 4/B rad).
 // circle_in_view (visibility.hpp): true only when every point of the disc is
 // visible by exact ray casting (within float tolerance of a boundary), on the
 // random scenes; the hand cases below show it is not always false.
@@ -950,6 +940,56 @@ TEST(KernelVisibility, CircleInViewHandCases) {
   EXPECT_FALSE(kernels::circle_in_view(depth, v, 20, 20, 2));
 }
 
+// Narrow fields of view (10 to 60 degrees), discs near the heading and
+// near the edge: a disc called in view has every sampled point inside by
+// the kernel's own point test (the bug: float acos near 1 let discs reach
+// 1e-4 rad past a 20 degree edge).
+TEST(KernelVisibility, CircleInViewStaysInsideNarrowFieldsOfView) {
+  std::mt19937 rng(7013);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  PolarView v;
+  v.range_m = 60;
+  v.bins = kernels::bins_for(v.range_m, 0.125f);
+  std::vector<float> depth(static_cast<std::size_t>(v.bins));
+  kernels::depth_clear(depth, v);
+  long in_view = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const double heading = 2 * kPi * u01(rng), half = (5 + 25 * u01(rng)) * kPi / 180;
+    v.hx = fl(std::cos(heading));
+    v.hy = fl(std::sin(heading));
+    v.cos_half_fov = fl(std::cos(half));
+    const double dist = 5 + 50 * u01(rng), edge = 2e-3 * (u01(rng) - 0.5), near = 1e-3 * (u01(rng) - 0.5);
+    // Even k: a small disc whose edge lies within 1e-3 rad of the field of
+    // view's edge. Odd k: a disc centred within 5e-4 rad of the heading whose
+    // edge lies there (where acos of the centre's cosine is least precise).
+    double r = 0.05 + 2 * u01(rng), bearing = heading + half - std::asin(std::min(1.0, r / dist)) + edge;
+    if (k % 2) {
+      bearing = heading + near;
+      r = dist * std::sin(std::max(0.0, half - std::fabs(near) + edge));
+    }
+    const float cx = fl(dist * std::cos(bearing)), cy = fl(dist * std::sin(bearing)), fr = fl(r);
+    if (!kernels::circle_in_view(depth, v, cx, cy, fr)) continue;
+    ++in_view;
+    for (int ring = 1; ring <= 4; ++ring)
+      for (int j = 0; j < 64; ++j) {
+        const float px = fl(cx + fr * ring / 4.0 * std::cos(2 * kPi * j / 64.0));
+        const float py = fl(cy + fr * ring / 4.0 * std::sin(2 * kPi * j / 64.0));
+        if (!kernels::point_visible(depth, v, px, py))
+          ADD_FAILURE() << "disc at (" << cx << ", " << cy << ") radius " << fr << " in view, point (" << px << ", "
+                        << py << ") outside a field of view of " << 2 * half << " rad";
+      }
+  }
+  EXPECT_GT(in_view, 500);
+}
+
+// The minimal case of the bug above (T1): 64 bins (8/B = 0.125 rad = 7.2
+// deg), a 16 degree field of view (half 8 deg), a segment at bearings 24-28
+// degrees and a circle at 26 degrees: 16-20 degrees outside the field of
+// view. They fall in bins 4 (18.4-24.4 deg) and 5 (24.4-31.0 deg), which lie
+// wholly outside it, yet both bins count as in view: their centres (21.4 and
+// 27.6 deg) pass cos >= cos(8 deg) - 8/64 = 0.865, which admits centres up to
+// 30.1 deg. Fixed by comparing angles (the bin centre against half fov +
+// half a bin, 4/B rad: fov_bin_threshold()); this test keeps it fixed.
 TEST(KernelVisibility, SegmentOutsideANarrowFieldOfViewIsNotVisible) {
   PolarView v;
   v.bins = 64;
@@ -968,9 +1008,9 @@ TEST(KernelVisibility, SegmentOutsideANarrowFieldOfViewIsNotVisible) {
   // A cell at those bearings is (correctly) outside the field of view.
   EXPECT_FALSE(kernels::point_visible(ds, v, fl(0.5 * a.x), fl(0.5 * a.y)));
   EXPECT_FALSE(kernels::segment_visible(ds, v, fl(a.x), fl(a.y), fl(b.x), fl(b.y)))
-      << "KNOWN KERNEL BUG: bin_in_fov() slack is in cosine units (see above)";
+      << "bin_in_fov() slack in cosine units again (see above)";
   EXPECT_FALSE(kernels::circle_visible(dc, v, fl(c.x), fl(c.y), 0.3f))
-      << "KNOWN KERNEL BUG: bin_in_fov() slack is in cosine units (see above)";
+      << "bin_in_fov() slack in cosine units again (see above)";
   // The premise: the same targets turned into the field of view are visible.
   const V2 a2 = at(-2, 10), b2 = at(2, 10), c2 = at(0, 8);
   kernels::depth_clear(ds, v);

@@ -332,6 +332,23 @@ TEST(TrackedObstacles, DroppedInViewOnlyWhenEveryPlaceItCouldReachIsSeen) {
   std::vector<int> kept(21, 1);  // seen at step 0, tracked 2 s after
   kept[0] = 0;
   EXPECT_EQ(tracked(behind_truck, true, 20), kept);
+  // A box beside the sight line: the car's centre stays in view, but places
+  // it could have reached within 0.1 s lie in the box's shadow.
+  const std::string beside = crossing_xml(0.5, -13.5, 2, 1);
+  EXPECT_EQ(tracked(beside, true, 20), kept);
+  {
+    Rig rig(beside);
+    scenario_occluders(rig.sc, 0, rig.eng->origin(), false, rig.occ, rig.targets);
+    rig.eng->step(0, kEgo, rig.occ, rig.targets);
+    EXPECT_TRUE(rig.eng->point_visible(car.position));
+    EXPECT_TRUE(rig.eng->disc_in_view(car.position, 0.05));
+    EXPECT_FALSE(rig.eng->disc_in_view(car.position, track_reach_m(car, 0.1, 10.0)));
+  }
+  // The reach: 5 m/s for 0.5 s, 10 m/s2 over 0.5 s, half the 4.5 x 1.8 m diagonal.
+  EXPECT_NEAR(track_reach_m(car, 0.5, 10.0), 2.5 + 1.25 + 0.5 * std::hypot(4.5, 1.8), 1e-12);
+  Observation back = car;
+  back.velocity_mps = -5;  // driving backwards reaches as far
+  EXPECT_NEAR(track_reach_m(back, 0.5, 10.0), track_reach_m(car, 0.5, 10.0), 1e-12);
 }
 
 // n straight trajectories of `steps` steps from random places, headings and

@@ -10,6 +10,9 @@ namespace {
 constexpr float kDiamondTurn = 4.0f;  // diamond angle of a full turn
 // circle_in_view widens the radius by this fraction and this many metres.
 constexpr float kInViewSlackFraction = 1e-3f, kInViewSlackM = 1e-3f;
+// ... and keeps this far inside the field of view's edge, beyond the float
+// error of point_visible's test there (rad).
+constexpr double kInViewFovSlackRad = 1e-4;
 
 // Unit-diamond direction (|x| + |y| = 1) of diamond angle p.
 inline void diamond_dir(float p, float& x, float& y) {
@@ -131,16 +134,22 @@ void depth_add_segment(std::span<float> depth2, std::span<std::int32_t> owner, c
 
 namespace {
 // Nearest squared distance of a circle along the bins of its tangent span.
+// Diamond-angle span [p0, p1] of the circle's tangent directions (the centre
+// direction rotated by -/+ asin(r/D)); p1 may exceed 4 when it wraps.
+inline void tangent_span(float cx, float cy, float r, float D, float& p0, float& p1) {
+  const float s = r / D, c = std::sqrt(std::max(0.0f, 1.0f - s * s));
+  const float lx = cx * c + cy * s, ly = -cx * s + cy * c;
+  const float hx = cx * c - cy * s, hy = cx * s + cy * c;
+  p0 = diamond_angle(lx, ly);
+  p1 = diamond_angle(hx, hy);
+  if (p1 < p0) p1 += kDiamondTurn;
+}
+
 template <class F>
 inline void circle_bins(const PolarView& v, float cx, float cy, float r, F&& f) {
   const float D2 = cx * cx + cy * cy, D = std::sqrt(D2);
-  const float s = r / D, c = std::sqrt(std::max(0.0f, 1.0f - s * s));
-  // Tangent directions: the centre direction rotated by -/+ asin(r/D).
-  const float lx = cx * c + cy * s, ly = -cx * s + cy * c;
-  const float hx = cx * c - cy * s, hy = cx * s + cy * c;
-  const float p0 = diamond_angle(lx, ly);
-  float p1 = diamond_angle(hx, hy);
-  if (p1 < p0) p1 += kDiamondTurn;
+  float p0, p1;
+  tangent_span(cx, cy, r, D, p0, p1);
   const float pc = diamond_angle(cx, cy);
   const float pcu = pc < p0 ? pc + kDiamondTurn : pc;
   for_bins(v, p0, p1, [&](int b, float lo, float hi) {
@@ -219,8 +228,10 @@ bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx,
 // float rounding of the tangent bearings cannot drop an edge bin. A bin's
 // depth is its nearest occluder, so a point nearer than that is in view
 // wherever it lies in the bin. Field of view: the span's edges within the
-// half angle. O(bins spanned).
+// half angle less kInViewFovSlackRad, in double. O(bins spanned), stopping
+// at the first bin that fails.
 bool circle_in_view(std::span<const float> depth2, const PolarView& v, float cx, float cy, float r) {
+  // Phase 1: the circle (widened) off the sensor and within range.
   if (v.bins <= 0 || depth2.size() < static_cast<std::size_t>(v.bins) || !(r >= 0)) return false;
   cx -= v.sx, cy -= v.sy;
   const float wide = r * (1.0f + kInViewSlackFraction) + kInViewSlackM;
@@ -228,13 +239,22 @@ bool circle_in_view(std::span<const float> depth2, const PolarView& v, float cx,
   if (!(D > wide)) return false;  // the sensor inside it, or too close to tell
   const float far2 = (D + wide) * (D + wide);
   if (!(far2 < v.range_m * v.range_m)) return false;
-  if (v.cos_half_fov >= -1.0f) {
-    const float off = std::acos(std::clamp((cx * v.hx + cy * v.hy) / D, -1.0f, 1.0f)) + std::asin(wide / D);
-    if (!(off <= std::acos(std::clamp(v.cos_half_fov, -1.0f, 1.0f)))) return false;
+  // Phase 2: the field of view, in double (float acos near 1 is off by 1e-4 rad).
+  if (!(v.cos_half_fov < -1.0f)) {
+    const double x = cx, y = cy;
+    const double off =
+        std::atan2(std::fabs(x * v.hy - y * v.hx), x * v.hx + y * v.hy) + std::asin(static_cast<double>(wide) / D);
+    if (!(off + kInViewFovSlackRad <= std::acos(std::clamp(static_cast<double>(v.cos_half_fov), -1.0, 1.0))))
+      return false;
   }
-  bool all = true;
-  circle_bins(v, cx, cy, wide, [&](int b, float) { all = all && far2 < depth2[static_cast<std::size_t>(b)]; });
-  return all;
+  // Phase 3: every bin of the tangent span nearer than the farthest point.
+  float p0, p1;
+  tangent_span(cx, cy, wide, D, p0, p1);
+  const float per = static_cast<float>(v.bins) / kDiamondTurn;
+  const int b0 = static_cast<int>(p0 * per), b1 = std::min(static_cast<int>(p1 * per), b0 + v.bins - 1);
+  for (int b = b0; b <= b1; ++b)
+    if (!(far2 < depth2[static_cast<std::size_t>(b % v.bins)])) return false;
+  return true;
 }
 
 bool point_visible(std::span<const float> depth2, const PolarView& v, float x, float y) {

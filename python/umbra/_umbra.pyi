@@ -90,6 +90,7 @@ class SafetyConfig:
     max_vehicles: int
     max_tracked: int
     drop_tracks_in_view: bool
+    track_reach_accel_mps2: float
     max_predictions_per_agent: int
     max_trajectories: int
     horizon_s: float

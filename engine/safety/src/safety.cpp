@@ -413,10 +413,12 @@ void SafetyModule::add_prediction(int a, Pos&& pos) {
 // update(), step 2 with drop_tracks_in_view: whether a sensor now sees every
 // place an obstacle last seen as `last`, unseen_s ago, could be (config.hpp).
 bool SafetyModule::gone(const Observation& last, double unseen_s) const {
-  const double reach = std::fabs(last.velocity_mps) * unseen_s +
-                       0.5 * cfg_.track_reach_accel_mps2 * unseen_s * unseen_s +
-                       0.5 * std::hypot(last.length_m, last.width_m);
-  return eng_.disc_in_view(last.position, reach);
+  return eng_.disc_in_view(last.position, track_reach_m(last, unseen_s, cfg_.track_reach_accel_mps2));
+}
+
+double track_reach_m(const Observation& last, double unseen_s, double accel_mps2) {
+  return std::fabs(last.velocity_mps) * unseen_s + 0.5 * accel_mps2 * unseen_s * unseen_s +
+         0.5 * std::hypot(last.length_m, last.width_m);
 }
 
 // update(), step 2: obstacles out of sight, kept for track_timeout_s from where they were last seen.

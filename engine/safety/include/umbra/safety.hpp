@@ -61,6 +61,11 @@ struct Observation {
   double orientation_rad = 0, velocity_mps = 0, length_m = 0, width_m = 0;
 };
 
+// drop_tracks_in_view: how far an obstacle last seen as `last` can be from
+// its last position after unseen_s (m): |v| t + accel t^2 / 2 plus half its
+// diagonal (every part of it lies within this of the last centre).
+double track_reach_m(const Observation& last, double unseen_s, double accel_mps2);
+
 class SafetyModule {
  public:
   // `obstacle_slots`: capacity for tracked obstacles (Observation::slot).
