@@ -133,7 +133,6 @@ void depth_add_segment(std::span<float> depth2, std::span<std::int32_t> owner, c
 }
 
 namespace {
-// Nearest squared distance of a circle along the bins of its tangent span.
 // Diamond-angle span [p0, p1] of the circle's tangent directions (the centre
 // direction rotated by -/+ asin(r/D)); p1 may exceed 4 when it wraps.
 inline void tangent_span(float cx, float cy, float r, float D, float& p0, float& p1) {
@@ -145,6 +144,7 @@ inline void tangent_span(float cx, float cy, float r, float D, float& p0, float&
   if (p1 < p0) p1 += kDiamondTurn;
 }
 
+// Nearest squared distance of a circle along the bins of its tangent span.
 template <class F>
 inline void circle_bins(const PolarView& v, float cx, float cy, float r, F&& f) {
   const float D2 = cx * cx + cy * cy, D = std::sqrt(D2);
@@ -224,8 +224,10 @@ bool circle_visible(std::span<const float> depth2, const PolarView& v, float cx,
 }
 
 // Method: the circle's farthest distance from the sensor, D + r, against
-// the depth of every bin of its tangent span, widened by kInViewSlackFraction and kInViewSlackM so that
-// float rounding of the tangent bearings cannot drop an edge bin. A bin's
+// the depth of every bin of its tangent span, widened by
+// kInViewSlackFraction and kInViewSlackM so that float rounding of the
+// tangent bearings cannot drop an edge bin (the bins as for_bins counts
+// them, with an early exit). A bin's
 // depth is its nearest occluder, so a point nearer than that is in view
 // wherever it lies in the bin. Field of view: the span's edges within the
 // half angle less kInViewFovSlackRad, in double. O(bins spanned), stopping
@@ -239,7 +241,7 @@ bool circle_in_view(std::span<const float> depth2, const PolarView& v, float cx,
   if (!(D > wide)) return false;  // the sensor inside it, or too close to tell
   const float far2 = (D + wide) * (D + wide);
   if (!(far2 < v.range_m * v.range_m)) return false;
-  // Phase 2: the field of view, in double (float acos near 1 is off by 1e-4 rad).
+  // Phase 2: the field of view, in double (float acos near 1 is off by up to 3e-4 rad).
   if (!(v.cos_half_fov < -1.0f)) {
     const double x = cx, y = cy;
     const double off =
